@@ -1,0 +1,188 @@
+//! Controller gains and the feature switches used for ablation studies.
+use nalgebra::Vector3;
+
+use crate::error::check;
+use crate::{c, ConfigError, Quadrotor, Real};
+
+/// Diagonal gains of eqs. (17), (28) and the integral gain of eq. (35).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Gains<T> {
+    /// K_x of eq. (17) [1/s²].
+    pub k_x: Vector3<T>,
+    /// K_v of eq. (17) [1/s].
+    pub k_v: Vector3<T>,
+    /// K_a of eq. (17) [-].
+    pub k_a: Vector3<T>,
+    /// K_ξ of eq. (28) [1/s²].
+    pub k_xi: Vector3<T>,
+    /// K_ξ̇ of eq. (28) [1/s].
+    pub k_xi_dot: Vector3<T>,
+    /// K_Iω of eq. (35) [PWM duty per rad] (ζ per (rad/s · s)).
+    pub k_i_omega: T,
+}
+
+/// Closed-loop design targets from which [`Gains::from_poles`] computes the gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PoleDesign {
+    /// Natural frequency of the position error dynamics [rad/s].
+    pub position_omega_rad_s: f64,
+    /// Damping ratio of the position error dynamics.
+    pub position_zeta: f64,
+    /// Acceleration feedback gain K_a (same on all axes).
+    pub k_a: f64,
+    /// Natural frequency of the roll/pitch error dynamics [rad/s].
+    pub tilt_omega_rad_s: f64,
+    /// Damping ratio of roll/pitch.
+    pub tilt_zeta: f64,
+    /// Natural frequency of the yaw error dynamics [rad/s].
+    pub yaw_omega_rad_s: f64,
+    /// Damping ratio of yaw.
+    pub yaw_zeta: f64,
+    /// Bandwidth of the eq. (35) integrator loop [rad/s].
+    pub motor_integral_omega_rad_s: f64,
+}
+
+impl PoleDesign {
+    /// The design behind [`Gains::paper_default`].
+    ///
+    /// Time-scale separation from the inside out: the motors (τ_m ≈ 30 ms, ≈ 33 rad/s) and the
+    /// 30 Hz filter (group delay ≈ 7.5 ms) bound the INDI angular-acceleration loop; roll/pitch
+    /// are placed at 16 rad/s, critically damped; yaw, which has ~40× less control authority
+    /// (k_μz vs l k_τ), at 6 rad/s; position at 5 rad/s, ζ = 0.9, i.e. ≈ 3× slower than tilt.
+    /// The motor-speed integrator is slow (5 rad/s): it only has to remove the slowly growing
+    /// p(ω) mismatch due to battery sag.
+    pub const fn paper_default() -> Self {
+        PoleDesign {
+            position_omega_rad_s: 5.0,
+            position_zeta: 0.9,
+            k_a: 0.0,
+            tilt_omega_rad_s: 16.0,
+            tilt_zeta: 1.0,
+            yaw_omega_rad_s: 6.0,
+            yaw_zeta: 1.0,
+            motor_integral_omega_rad_s: 5.0,
+        }
+    }
+}
+
+impl<T: Real> Gains<T> {
+    /// Pole placement of the linearised loops.
+    ///
+    /// * Position, eq. (17): with the inner loops ideal (a = a_c, a_f = a), the error
+    ///   e = x_ref − x obeys `(1 + K_a) ë + K_v ė + K_x e = 0`, so `K_x = (1+K_a) ω²`,
+    ///   `K_v = (1+K_a) 2ζω`.
+    /// * Attitude, eqs. (26), (28), (29): the NDI-linearised loop is ξ̈ = u + ξ̈_ref, so the
+    ///   error obeys `ë + K_ξ̇ ė + K_ξ e = 0`: `K_ξ = ω²`, `K_ξ̇ = 2ζω`.
+    /// * Motor speed, eq. (35): a PWM change δζ moves the steady speed by δζ / p'(ω), so the
+    ///   integrator loop has bandwidth `K_Iω / p'(ω_hover)`: `K_Iω = ω_I p'(ω_hover)`.
+    pub fn from_poles(d: &PoleDesign, quad: &Quadrotor<T>, g_m_s2: T) -> Result<Self, ConfigError> {
+        let f = |name, x: f64| check::non_negative(name, c::<T>(x));
+        let (wp, zp, ka) = (
+            f("position_omega_rad_s", d.position_omega_rad_s)?,
+            f("position_zeta", d.position_zeta)?,
+            f("k_a", d.k_a)?,
+        );
+        let (wt, zt) = (f("tilt_omega_rad_s", d.tilt_omega_rad_s)?, f("tilt_zeta", d.tilt_zeta)?);
+        let (wy, zy) = (f("yaw_omega_rad_s", d.yaw_omega_rad_s)?, f("yaw_zeta", d.yaw_zeta)?);
+        let wi = f("motor_integral_omega_rad_s", d.motor_integral_omega_rad_s)?;
+        let two = c::<T>(2.0);
+        let one_ka = T::one() + ka;
+        let w_h = quad.hover_speed_rad_s(g_m_s2);
+        let p = quad.params().pwm_poly;
+        let dp = p[1] + two * p[2] * w_h;
+        Ok(Gains {
+            k_x: Vector3::repeat(one_ka * wp * wp),
+            k_v: Vector3::repeat(one_ka * two * zp * wp),
+            k_a: Vector3::repeat(ka),
+            k_xi: Vector3::new(wt * wt, wt * wt, wy * wy),
+            k_xi_dot: Vector3::new(two * zt * wt, two * zt * wt, two * zy * wy),
+            k_i_omega: wi * dp,
+        })
+    }
+
+    /// Validates: every gain finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::non_negative_all("k_x", self.k_x.as_slice())?;
+        check::non_negative_all("k_v", self.k_v.as_slice())?;
+        check::non_negative_all("k_a", self.k_a.as_slice())?;
+        check::non_negative_all("k_xi", self.k_xi.as_slice())?;
+        check::non_negative_all("k_xi_dot", self.k_xi_dot.as_slice())?;
+        check::non_negative("k_i_omega", self.k_i_omega)?;
+        Ok(())
+    }
+
+    /// Converts to another scalar type.
+    pub fn cast<U: Real>(&self) -> Gains<U> {
+        let cv = |x: T| -> U { nalgebra::convert(check::to_f64(x)) };
+        Gains {
+            k_x: self.k_x.map(cv),
+            k_v: self.k_v.map(cv),
+            k_a: self.k_a.map(cv),
+            k_xi: self.k_xi.map(cv),
+            k_xi_dot: self.k_xi_dot.map(cv),
+            k_i_omega: cv(self.k_i_omega),
+        }
+    }
+}
+
+impl Gains<f64> {
+    /// [`PoleDesign::paper_default`] applied to [`Quadrotor::paper_default`] with g = 9.80665.
+    pub fn paper_default() -> Self {
+        let q = Quadrotor::paper_default();
+        Gains::from_poles(&PoleDesign::paper_default(), &q, crate::STANDARD_GRAVITY_M_S2)
+            .unwrap_or(Gains {
+                k_x: Vector3::zeros(),
+                k_v: Vector3::zeros(),
+                k_a: Vector3::zeros(),
+                k_xi: Vector3::zeros(),
+                k_xi_dot: Vector3::zeros(),
+                k_i_omega: 0.0,
+            })
+    }
+}
+
+/// Switches for each part of the controller, all on by default. Turning one off replaces it
+/// by the conventional alternative, for ablation studies (`indiquad ablation`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Features {
+    /// Eq. (20) incremental thrust vector; off: model-based `a_c − g i_z`.
+    pub linear_indi: bool,
+    /// Eq. (33) incremental moment; off: model-based `J Ω̇_c + Ω × JΩ`.
+    pub angular_indi: bool,
+    /// Eq. (10) attitude-rate feed-forward from jerk; off: [0, 0, ψ̇_ref].
+    pub jerk_feedforward: bool,
+    /// Eq. (13) attitude-acceleration feed-forward from snap; off: [0, 0, ψ̈_ref].
+    pub snap_feedforward: bool,
+    /// Eq. (34) solved by Newton's method; off: one linearised step (state-of-the-art INDI).
+    pub newton_inversion: bool,
+}
+
+impl Default for Features {
+    fn default() -> Self {
+        Features {
+            linear_indi: true,
+            angular_indi: true,
+            jerk_feedforward: true,
+            snap_feedforward: true,
+            newton_inversion: true,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_gains_place_the_poles() {
+        let g = Gains::paper_default();
+        g.validate().unwrap();
+        let d = PoleDesign::paper_default();
+        // Characteristic polynomial s² + K_v/(1+K_a) s + K_x/(1+K_a): roots at −ζω ± ω√(ζ²−1).
+        let (a1, a0) = (g.k_v[0] / (1.0 + g.k_a[0]), g.k_x[0] / (1.0 + g.k_a[0]));
+        assert!((a0.sqrt() - d.position_omega_rad_s).abs() < 1e-12);
+        assert!((a1 / (2.0 * a0.sqrt()) - d.position_zeta).abs() < 1e-12);
+        assert!((g.k_xi[0].sqrt() - d.tilt_omega_rad_s).abs() < 1e-12);
+        assert!(g.k_i_omega > 0.0);
+    }
+}

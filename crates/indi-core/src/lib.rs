@@ -1,0 +1,84 @@
+//! # indi-core
+//!
+//! The hard-real-time part of **indiquad**: the trajectory-tracking controller of
+//! E. Tal and S. Karaman, *Accurate Tracking of Aggressive Quadrotor Trajectories using
+//! Incremental Nonlinear Dynamic Inversion and Differential Flatness* (CDC 2018).
+//!
+//! `#![no_std]`, no heap, generic over `f32` and `f64`, panic-free step functions.
+//! Constructors validate their parameters and return [`ConfigError`]; per-step functions are
+//! infallible and report problems through [`pipeline::Status`].
+//!
+//! ## Table I, one module per row
+//!
+//! | Table I row | module | equations |
+//! |---|---|---|
+//! | LPF (IMU + motor speeds) | [`filter`] | Sec. III (Butterworth-2 with derivative output) |
+//! | Position and velocity control (PD) | [`position`] | (16), (17) |
+//! | Linear acceleration control (INDI) | [`linear_accel`] | (18)–(23) |
+//! | Jerk and snap tracking (differential flatness) | [`flatness`] | (9)–(15) |
+//! | Attitude and attitude-rate control (NDI) | [`attitude`] | (24)–(30) |
+//! | Angular acceleration control (INDI) | [`angular_accel`] | (31)–(33) |
+//! | Moment and thrust control (inversion) | [`allocation`] | (5)–(7), (34) |
+//! | Motor speed control (integrative) | [`motor`] | (35) |
+//!
+//! [`pipeline::Controller`] composes them into one step. [`vehicle`] holds the G1/G2 model,
+//! [`kinematics`] the ZYX Euler-angle kinematics (S, S⁻¹, Ṡ) shared by several rows.
+//!
+//! ## Conventions
+//! Inertial frame z down (gravity `+g i_z`), body frame FRD, ZYX Euler angles ξ = [φ θ ψ],
+//! `R = [b_x b_y b_z]` maps body to inertial coordinates, specific thrust τ = T/m is negative
+//! (thrust acts along −b_z). SI units everywhere.
+#![no_std]
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+#[cfg(feature = "std")]
+extern crate std;
+
+pub mod allocation;
+pub mod angular_accel;
+pub mod attitude;
+pub mod error;
+pub mod filter;
+pub mod flatness;
+pub mod gains;
+pub mod kinematics;
+pub mod linear_accel;
+pub mod motor;
+pub mod pipeline;
+pub mod position;
+pub mod vehicle;
+
+pub use error::ConfigError;
+pub use gains::{Features, Gains};
+pub use pipeline::{
+    ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement, Status,
+};
+pub use vehicle::{Quadrotor, QuadrotorParams};
+
+/// Floating-point scalar the controller is generic over (`f32` or `f64`).
+///
+/// Every transcendental function goes through [`nalgebra::RealField`], which uses `libm`
+/// in `no_std` builds.
+pub trait Real: nalgebra::RealField + Copy {}
+impl<T: nalgebra::RealField + Copy> Real for T {}
+
+/// Converts an `f64` literal to the scalar type `T`.
+#[inline(always)]
+pub fn c<T: Real>(x: f64) -> T {
+    nalgebra::convert(x)
+}
+
+/// Standard gravity in m/s², used as `g` in eq. (2) unless a configuration says otherwise.
+pub const STANDARD_GRAVITY_M_S2: f64 = 9.80665;
+
+/// `true` if every element is finite.
+#[inline]
+pub(crate) fn all_finite<T: Real, R: nalgebra::Dim, C: nalgebra::Dim, S>(
+    m: &nalgebra::Matrix<T, R, C, S>,
+) -> bool
+where
+    S: nalgebra::RawStorage<T, R, C>,
+{
+    m.iter().all(|x| x.is_finite())
+}

@@ -1,0 +1,381 @@
+//! The whole of Table I as one controller step (see `docs/controller-step.md` for the exact
+//! contract, which the independent numpy reference in `tests/reference` also implements).
+use nalgebra::{Matrix3, SVector, Vector3, Vector4};
+
+use crate::allocation::{self, NewtonSettings};
+use crate::error::check;
+use crate::filter::{Butterworth2Coeffs, FilterBank};
+pub use crate::flatness::FlatOutput;
+use crate::kinematics::euler_from_rotation;
+use crate::motor::MotorSpeedControl;
+use crate::{angular_accel, attitude, c, flatness, linear_accel, position};
+use crate::{ConfigError, Features, Gains, Quadrotor, Real};
+
+/// Sensor data for one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Measurement<T> {
+    /// x [m], inertial (motion capture).
+    pub position_m: Vector3<T>,
+    /// v [m/s], inertial.
+    pub velocity_m_s: Vector3<T>,
+    /// R = [b_x b_y b_z], body (FRD) → inertial (z down).
+    pub rotation: Matrix3<T>,
+    /// Gyro Ω [rad/s], body frame.
+    pub gyro_rad_s: Vector3<T>,
+    /// Accelerometer specific force a^b = Rᵀ(a − g i_z) [m/s²], body frame (hover: [0, 0, −g]).
+    pub accel_m_s2: Vector3<T>,
+    /// Motor speeds ω [rad/s] (encoders), in the order of eq. (6).
+    pub motor_speeds_rad_s: Vector4<T>,
+}
+
+/// Configuration of the controller beyond vehicle and gains.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControllerConfig<T> {
+    /// Control rate [Hz]; Δt = 1/rate is also the Δt of eq. (34).
+    pub rate_hz: T,
+    /// Butterworth cutoff ω_c [rad/s] (paper: 188.5 rad/s = 30 Hz).
+    pub filter_cutoff_rad_s: T,
+    /// g [m/s²].
+    pub gravity_m_s2: T,
+    /// Lower bound on |τ_ref| in the flatness feed-forward [m/s²] (free-fall guard).
+    pub tau_min_m_s2: T,
+    /// Consecutive steps with invalid input before the failsafe command.
+    pub max_invalid_steps: u32,
+    /// Newton iterations at most.
+    pub newton_max_iter: u8,
+    /// Newton tolerance on the scaled residual.
+    pub newton_tol: T,
+    /// Feature switches (all on by default).
+    pub features: Features,
+}
+
+impl<T: Real> ControllerConfig<T> {
+    /// The paper's setup at `rate_hz`: 30 Hz filter, g = 9.80665, τ_min = 1 m/s², failsafe after
+    /// 25 invalid steps, 8 Newton iterations, tolerance 1e-10 (f64) or 1e-5 (f32).
+    pub fn default_for_rate(rate_hz: T) -> Self {
+        let eps = T::default_epsilon();
+        let tol = if eps < c::<T>(1e-10) { c::<T>(1e-10) } else { c::<T>(1e-5) };
+        ControllerConfig {
+            rate_hz,
+            filter_cutoff_rad_s: c::<T>(188.5),
+            gravity_m_s2: c::<T>(crate::STANDARD_GRAVITY_M_S2),
+            tau_min_m_s2: T::one(),
+            max_invalid_steps: 25,
+            newton_max_iter: 8,
+            newton_tol: tol,
+            features: Features::default(),
+        }
+    }
+
+    fn validate(&self) -> Result<(), ConfigError> {
+        check::positive("rate_hz", self.rate_hz)?;
+        check::positive("gravity_m_s2", self.gravity_m_s2)?;
+        check::positive("tau_min_m_s2", self.tau_min_m_s2)?;
+        check::positive("newton_tol", self.newton_tol)?;
+        if self.newton_max_iter == 0 {
+            return Err(ConfigError::OutOfRange { param: "newton_max_iter", value: 0.0 });
+        }
+        if self.max_invalid_steps == 0 {
+            return Err(ConfigError::OutOfRange { param: "max_invalid_steps", value: 0.0 });
+        }
+        Ok(())
+    }
+}
+
+/// Bits of [`Status::invalid_inputs`].
+pub mod channel {
+    /// Position.
+    pub const POSITION: u8 = 1 << 0;
+    /// Velocity.
+    pub const VELOCITY: u8 = 1 << 1;
+    /// Rotation matrix.
+    pub const ROTATION: u8 = 1 << 2;
+    /// Gyro.
+    pub const GYRO: u8 = 1 << 3;
+    /// Accelerometer.
+    pub const ACCEL: u8 = 1 << 4;
+    /// Motor speeds.
+    pub const MOTORS: u8 = 1 << 5;
+    /// Reference (flat outputs).
+    pub const REFERENCE: u8 = 1 << 6;
+}
+
+/// Health of one step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Status<T> {
+    /// Bit i: motor i+1 commanded at a speed bound by eq. (34).
+    pub saturated_motors: u8,
+    /// Bit i: ζ of motor i+1 clipped to the PWM limits by eq. (35).
+    pub pwm_saturated: u8,
+    /// Newton iterations performed.
+    pub newton_iterations: u8,
+    /// Final scaled Newton residual.
+    pub newton_residual: T,
+    /// Newton residual below tolerance.
+    pub newton_converged: bool,
+    /// Channels replaced by their last valid value this step (bits of [`channel`]).
+    pub invalid_inputs: u8,
+    /// Consecutive steps with any invalid channel.
+    pub invalid_count: u32,
+    /// The failsafe command was output.
+    pub failsafe: bool,
+    /// Flatness feed-forward hit a guard (near free-fall reference or singular C).
+    pub flatness_degenerate: bool,
+}
+
+/// Everything one step computes (commands, intermediate commands, estimates, status).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ControlOutput<T> {
+    /// ζ, normalised PWM duty per motor (eq. 35).
+    pub pwm: Vector4<T>,
+    /// ω_c [rad/s] (eq. 34).
+    pub motor_speed_cmd_rad_s: Vector4<T>,
+    /// T_c [N], negative (eq. 21).
+    pub thrust_cmd_n: T,
+    /// μ_c [N·m] (eq. 33).
+    pub moment_cmd_nm: Vector3<T>,
+    /// a_c [m/s²] (eq. 17).
+    pub accel_cmd_m_s2: Vector3<T>,
+    /// (τ b_z)_c [m/s²] (eq. 20).
+    pub thrust_vector_cmd_m_s2: Vector3<T>,
+    /// ξ_c = [φ_c, θ_c, ψ_ref] [rad] (eqs. 22, 23).
+    pub attitude_cmd_rad: Vector3<T>,
+    /// ξ̇_ref [rad/s] (eq. 10).
+    pub xi_ref_dot_rad_s: Vector3<T>,
+    /// ξ̈_ref [rad/s²] (eq. 13).
+    pub xi_ref_ddot_rad_s2: Vector3<T>,
+    /// Ω̇_c [rad/s²] (eq. 30).
+    pub angular_accel_cmd_rad_s2: Vector3<T>,
+    /// f_ext estimate [N] (eq. 18).
+    pub f_ext_est_n: Vector3<T>,
+    /// μ_ext estimate [N·m] (eq. 31).
+    pub mu_ext_est_nm: Vector3<T>,
+    /// Status flags.
+    pub status: Status<T>,
+}
+
+/// Last valid value of every input channel.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Held<T> {
+    meas: Measurement<T>,
+    reference: FlatOutput<T>,
+}
+
+/// The controller of Table I: filters, integrators and input-validation state.
+#[derive(Debug, Clone)]
+pub struct Controller<T: Real> {
+    quad: Quadrotor<T>,
+    gains: Gains<T>,
+    config: ControllerConfig<T>,
+    dt_s: T,
+    hover_speed_rad_s: T,
+    imu_filter: FilterBank<T, 6>,
+    motor_filter: FilterBank<T, 4>,
+    motor_ctrl: MotorSpeedControl<T>,
+    held: Held<T>,
+    invalid_count: u32,
+}
+
+fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
+    v.map(|x| if x.is_finite() { x } else { T::zero() })
+}
+
+impl<T: Real> Controller<T> {
+    /// Validates gains and configuration (the vehicle is validated by [`Quadrotor::new`]),
+    /// designs the filter (cutoff below Nyquist) and starts in the reset state.
+    pub fn new(quad: Quadrotor<T>, gains: Gains<T>, config: ControllerConfig<T>) -> Result<Self, ConfigError> {
+        gains.validate()?;
+        config.validate()?;
+        let coeffs = Butterworth2Coeffs::new(config.filter_cutoff_rad_s, config.rate_hz)?;
+        let g = config.gravity_m_s2;
+        let w_h = quad.hover_speed_rad_s(g);
+        let z = Vector3::zeros();
+        let held = Held {
+            meas: Measurement {
+                position_m: z,
+                velocity_m_s: z,
+                rotation: Matrix3::identity(),
+                gyro_rad_s: z,
+                accel_m_s2: Vector3::new(T::zero(), T::zero(), -g),
+                motor_speeds_rad_s: Vector4::repeat(w_h),
+            },
+            reference: FlatOutput::hover(z, T::zero()),
+        };
+        Ok(Controller {
+            quad,
+            gains,
+            config,
+            dt_s: T::one() / config.rate_hz,
+            hover_speed_rad_s: w_h,
+            imu_filter: FilterBank::new(coeffs),
+            motor_filter: FilterBank::new(coeffs),
+            motor_ctrl: MotorSpeedControl::default(),
+            held,
+            invalid_count: 0,
+        })
+    }
+
+    /// Back to the state right after construction (filters re-initialise on the next sample,
+    /// integrators zero, held inputs forgotten).
+    pub fn reset(&mut self) {
+        if let Ok(fresh) = Controller::new(self.quad, self.gains, self.config) {
+            *self = fresh;
+        }
+    }
+
+    /// The vehicle model.
+    pub fn quad(&self) -> &Quadrotor<T> {
+        &self.quad
+    }
+    /// The gains.
+    pub fn gains(&self) -> &Gains<T> {
+        &self.gains
+    }
+    /// The configuration.
+    pub fn config(&self) -> &ControllerConfig<T> {
+        &self.config
+    }
+    /// Integrator state of eq. (35).
+    pub fn motor_integrals(&self) -> &Vector4<T> {
+        self.motor_ctrl.integral()
+    }
+
+    /// Screens every channel and replaces invalid ones by their last valid value.
+    fn validate_inputs(&mut self, m: &Measurement<T>, r: &FlatOutput<T>) -> u8 {
+        use crate::all_finite;
+        let h = &mut self.held;
+        let mut bad = 0u8;
+        let w_lim = self.quad.omega_bounds().1 * c::<T>(10.0);
+        let ok_pos = all_finite(&m.position_m);
+        let ok_vel = all_finite(&m.velocity_m_s);
+        let ok_rot = all_finite(&m.rotation)
+            && (m.rotation.transpose() * m.rotation - Matrix3::identity()).abs().max() <= c::<T>(1e-2);
+        let ok_gyro = all_finite(&m.gyro_rad_s) && m.gyro_rad_s.abs().max() <= c::<T>(100.0);
+        let ok_acc = all_finite(&m.accel_m_s2) && m.accel_m_s2.abs().max() <= c::<T>(1000.0);
+        let ok_mot = all_finite(&m.motor_speeds_rad_s) && m.motor_speeds_rad_s.abs().max() <= w_lim;
+        let ok_ref = r.is_finite();
+        macro_rules! take {
+            ($ok:expr, $bit:expr, $dst:expr, $src:expr) => {
+                if $ok {
+                    $dst = $src;
+                } else {
+                    bad |= $bit;
+                }
+            };
+        }
+        take!(ok_pos, channel::POSITION, h.meas.position_m, m.position_m);
+        take!(ok_vel, channel::VELOCITY, h.meas.velocity_m_s, m.velocity_m_s);
+        take!(ok_rot, channel::ROTATION, h.meas.rotation, m.rotation);
+        take!(ok_gyro, channel::GYRO, h.meas.gyro_rad_s, m.gyro_rad_s);
+        take!(ok_acc, channel::ACCEL, h.meas.accel_m_s2, m.accel_m_s2);
+        take!(ok_mot, channel::MOTORS, h.meas.motor_speeds_rad_s, m.motor_speeds_rad_s);
+        take!(ok_ref, channel::REFERENCE, h.reference, *r);
+        bad
+    }
+
+    /// One control step: Table I top to bottom. Never panics; every output is finite and
+    /// ζ ∈ [ζ_min, ζ_max]. See `docs/controller-step.md`.
+    pub fn step(&mut self, measurement: &Measurement<T>, reference: &FlatOutput<T>) -> ControlOutput<T> {
+        let invalid = self.validate_inputs(measurement, reference);
+        self.invalid_count = if invalid == 0 { 0 } else { self.invalid_count.saturating_add(1) };
+        let failsafe = self.invalid_count >= self.config.max_invalid_steps;
+        let m = self.held.meas;
+        let r = self.held.reference;
+        let q = &self.quad;
+        let g = self.config.gravity_m_s2;
+        let feat = self.config.features;
+        let dt = self.dt_s;
+
+        // LPF: accelerometer, gyro and motor speeds through identical filters.
+        let imu_in = SVector::<T, 6>::from_fn(|i, _| if i < 3 { m.accel_m_s2[i] } else { m.gyro_rad_s[i - 3] });
+        let (imu_y, imu_yd) = self.imu_filter.step(&imu_in);
+        let (omega_f, omega_dot_f) = self.motor_filter.step(&m.motor_speeds_rad_s);
+        let a_f_body = imu_y.fixed_rows::<3>(0).into_owned();
+        let gyro_f = imu_y.fixed_rows::<3>(3).into_owned();
+        let gyro_dot_f = imu_yd.fixed_rows::<3>(3).into_owned();
+
+        let rot = m.rotation;
+        let xi = euler_from_rotation(&rot);
+        let b_z = linear_accel::body_z(&rot);
+
+        // Eqs. (16), (17).
+        let a_f = position::accel_inertial(&rot, &a_f_body, g);
+        let gn = &self.gains;
+        let a_c = position::accel_command(
+            &gn.k_x, &gn.k_v, &gn.k_a,
+            &r.position_m, &r.velocity_m_s, &r.acceleration_m_s2,
+            &m.position_m, &m.velocity_m_s, &a_f,
+        );
+
+        // Eqs. (5), (18)–(23).
+        let (mu_f, thrust_f) = q.wrench(&omega_f, &omega_dot_f);
+        let tau_f = thrust_f / q.mass_kg();
+        let f_ext = linear_accel::external_force(q.mass_kg(), &a_f, tau_f, &b_z, g);
+        let t_c = if feat.linear_indi {
+            linear_accel::thrust_vector_incremental(tau_f, &b_z, &a_c, &a_f)
+        } else {
+            linear_accel::thrust_vector_model(&a_c, g)
+        };
+        let thrust_c = linear_accel::thrust_command(q.mass_kg(), &t_c);
+        let (phi_c, theta_c) = linear_accel::tilt_from_thrust_vector(&t_c, r.yaw_rad, &b_z);
+        let xi_c = Vector3::new(phi_c, theta_c, r.yaw_rad);
+
+        // Eqs. (10), (13)–(15).
+        let ff = flatness::reference(&r, g, self.config.tau_min_m_s2, feat.jerk_feedforward, feat.snap_feedforward);
+
+        // Eqs. (28)–(30).
+        let att = attitude::angular_accel_command(
+            &gn.k_xi, &gn.k_xi_dot, &xi_c, &ff.xi_ref_dot, &ff.xi_ref_ddot, &xi, &gyro_f,
+        );
+
+        // Eqs. (31)–(33).
+        let j = q.inertia();
+        let mu_ext = angular_accel::external_moment(j, &gyro_f, &gyro_dot_f, &mu_f);
+        let mu_c = if feat.angular_indi {
+            angular_accel::moment_incremental(j, &mu_f, &att.omega_dot_c, &gyro_dot_f)
+        } else {
+            angular_accel::moment_model(j, &gyro_f, &att.omega_dot_c)
+        };
+
+        // Eq. (34), or the failsafe speeds.
+        let settings = NewtonSettings {
+            max_iter: self.config.newton_max_iter,
+            tol: self.config.newton_tol,
+            full_newton: feat.newton_inversion,
+        };
+        let mut inv = allocation::invert(q, &mu_c, thrust_c, &omega_f, dt, &settings);
+        if failsafe || !crate::all_finite(&inv.omega_c) {
+            inv.omega_c = Vector4::repeat(self.hover_speed_rad_s);
+        }
+
+        // Eq. (35).
+        let integrate = !failsafe;
+        let pwm = self.motor_ctrl.step(q, gn.k_i_omega, &inv.omega_c, &m.motor_speeds_rad_s, dt, integrate);
+
+        ControlOutput {
+            pwm: pwm.pwm,
+            motor_speed_cmd_rad_s: inv.omega_c,
+            thrust_cmd_n: if thrust_c.is_finite() { thrust_c } else { T::zero() },
+            moment_cmd_nm: sanitize3(mu_c),
+            accel_cmd_m_s2: sanitize3(a_c),
+            thrust_vector_cmd_m_s2: sanitize3(t_c),
+            attitude_cmd_rad: sanitize3(xi_c),
+            xi_ref_dot_rad_s: sanitize3(ff.xi_ref_dot),
+            xi_ref_ddot_rad_s2: sanitize3(ff.xi_ref_ddot),
+            angular_accel_cmd_rad_s2: sanitize3(att.omega_dot_c),
+            f_ext_est_n: sanitize3(f_ext),
+            mu_ext_est_nm: sanitize3(mu_ext),
+            status: Status {
+                saturated_motors: inv.saturated,
+                pwm_saturated: pwm.saturated,
+                newton_iterations: inv.iterations,
+                newton_residual: if inv.residual.is_finite() { inv.residual } else { T::max_value().unwrap_or(T::one()) },
+                newton_converged: inv.converged,
+                invalid_inputs: invalid,
+                invalid_count: self.invalid_count,
+                failsafe,
+                flatness_degenerate: ff.degenerate,
+            },
+        }
+    }
+}

@@ -1,0 +1,297 @@
+//! Vehicle model: mass, inertia and the rotor effectiveness matrices G1, G2 of eqs. (5)–(7).
+//!
+//! ## Motor layout implied by eq. (6)
+//! Body frame FRD (x forward, y right, z down). A rotor at body position (x, y) producing thrust
+//! `k_τ ω²` along −b_z exerts the moment `(−y, x, 0)·k_τ ω²`. Matching the signs of the first two
+//! rows of G1 gives
+//!
+//! | motor | position (x, y) | spin seen from above | yaw reaction (row 3) |
+//! |---|---|---|---|
+//! | 1 | front-left  (+l_x, −l_y) | clockwise         | −k_μz ω₁² |
+//! | 2 | front-right (+l_x, +l_y) | counter-clockwise | +k_μz ω₂² |
+//! | 3 | rear-right  (−l_x, +l_y) | clockwise         | −k_μz ω₃² |
+//! | 4 | rear-left   (−l_x, −l_y) | counter-clockwise | +k_μz ω₄² |
+//!
+//! i.e. motors are numbered clockwise seen from above starting front-left. A rotor spinning
+//! clockwise seen from above has its angular momentum along +z (down); the drag torque the
+//! body feels is opposite, −z, hence the −k_μz of motors 1 and 3, and accelerating it takes
+//! −J_rz ω̇ from the body: row 3 of G2, eq. (7).
+use nalgebra::{Matrix3, Matrix4, Vector3, Vector4};
+
+use crate::error::check;
+use crate::{c, ConfigError, Real};
+
+/// Raw vehicle parameters, as a user writes them down. Validate with [`Quadrotor::new`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuadrotorParams<T> {
+    /// Vehicle mass m [kg].
+    pub mass_kg: T,
+    /// Full inertia tensor J about the centre of mass in body axes [kg·m²]; symmetric positive definite.
+    pub inertia_kg_m2: Matrix3<T>,
+    /// Moment arm l_x along b_x from the centre of mass to each rotor axis [m] (Fig. 1).
+    pub l_x_m: T,
+    /// Moment arm l_y along b_y [m].
+    pub l_y_m: T,
+    /// Rotor thrust coefficient k_τ: thrust = k_τ ω² [N/(rad/s)²].
+    pub k_tau_n_s2_rad2: T,
+    /// Rotor drag-torque coefficient k_μz: torque = k_μz ω² [N·m/(rad/s)²].
+    pub k_mu_z_nm_s2_rad2: T,
+    /// Rotor + propeller moment of inertia about its axis J_rz [kg·m²], eq. (7).
+    pub j_rz_kg_m2: T,
+    /// Lowest commanded motor speed (idle) [rad/s].
+    pub omega_min_rad_s: T,
+    /// Highest motor speed [rad/s].
+    pub omega_max_rad_s: T,
+    /// Coefficients `[c0, c1, c2]` of the PWM polynomial p(ω) = c0 + c1 ω + c2 ω² of eq. (35)
+    /// (ζ is a normalised PWM duty, dimensionless; c1 in s/rad, c2 in s²/rad²).
+    pub pwm_poly: [T; 3],
+    /// Lowest PWM command ζ_min (normalised duty).
+    pub pwm_min: T,
+    /// Highest PWM command ζ_max (normalised duty).
+    pub pwm_max: T,
+}
+
+impl QuadrotorParams<f64> {
+    /// The documented default vehicle, modelled on the paper's 980 g quadrotor (Sec. IV-A).
+    ///
+    /// | parameter | value | source / reasoning |
+    /// |---|---|---|
+    /// | m | 0.980 kg | paper, Sec. IV-A |
+    /// | J | diag(6.0, 6.5, 11.0)·10⁻³ kg·m² | scaled from RotorPy's hummingbird (0.5 kg, 3.7/3.7/7.0·10⁻³) to a 1 kg, 250 mm-class frame carrying a Jetson TX2 (heavier along x) |
+    /// | l_x = l_y | 0.0884 m | 250 mm motor-to-motor diagonal X frame: 0.125 m · cos 45° |
+    /// | k_τ | 1.25·10⁻⁶ N/(rad/s)² | 6-inch propeller class; 7.2 N per rotor at ω_max |
+    /// | k_μz | 2.0·10⁻⁸ N·m/(rad/s)² | k_μz/k_τ = 0.016 m, typical for 6-inch props |
+    /// | J_rz | 1.0·10⁻⁵ kg·m² | 6-inch prop (≈ 5·10⁻⁶) plus motor bell |
+    /// | ω_min, ω_max | 200, 2400 rad/s | idle speed; 2300 KV motor on 4S under load |
+    /// | p(ω) | 0.04 + 2.5·10⁻⁴ ω + 5·10⁻⁸ ω² | a plausible static-test regression; p(ω_hover ≈ 1386) ≈ 0.48, p(ω_max) ≈ 0.93 leaves ≈ 7 % for battery sag |
+    /// | ζ range | [0, 1] | normalised duty |
+    ///
+    /// Thrust-to-weight at ω_max: 4·7.2 N / (0.98·9.81 N) ≈ 3.0, i.e. ≈ 29 m/s² of specific
+    /// thrust, against the 19 m/s² the k = 1.125 flight of Table II needs: ≥ 2 g plus a third
+    /// of the thrust left for moments.
+    pub fn paper_default() -> Self {
+        QuadrotorParams {
+            mass_kg: 0.980,
+            inertia_kg_m2: Matrix3::from_diagonal(&Vector3::new(6.0e-3, 6.5e-3, 11.0e-3)),
+            l_x_m: 0.0884,
+            l_y_m: 0.0884,
+            k_tau_n_s2_rad2: 1.25e-6,
+            k_mu_z_nm_s2_rad2: 2.0e-8,
+            j_rz_kg_m2: 1.0e-5,
+            omega_min_rad_s: 200.0,
+            omega_max_rad_s: 2400.0,
+            pwm_poly: [0.04, 2.5e-4, 5.0e-8],
+            pwm_min: 0.0,
+            pwm_max: 1.0,
+        }
+    }
+}
+
+impl<T: Real> QuadrotorParams<T> {
+    /// Converts the parameters to another scalar type (e.g. the f64 default to f32).
+    pub fn cast<U: Real>(&self) -> QuadrotorParams<U> {
+        let cv = |x: T| -> U { nalgebra::convert(check::to_f64(x)) };
+        QuadrotorParams {
+            mass_kg: cv(self.mass_kg),
+            inertia_kg_m2: self.inertia_kg_m2.map(cv),
+            l_x_m: cv(self.l_x_m),
+            l_y_m: cv(self.l_y_m),
+            k_tau_n_s2_rad2: cv(self.k_tau_n_s2_rad2),
+            k_mu_z_nm_s2_rad2: cv(self.k_mu_z_nm_s2_rad2),
+            j_rz_kg_m2: cv(self.j_rz_kg_m2),
+            omega_min_rad_s: cv(self.omega_min_rad_s),
+            omega_max_rad_s: cv(self.omega_max_rad_s),
+            pwm_poly: self.pwm_poly.map(cv),
+            pwm_min: cv(self.pwm_min),
+            pwm_max: cv(self.pwm_max),
+        }
+    }
+}
+
+/// A validated vehicle model with the effectiveness matrices of eqs. (6), (7) precomputed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Quadrotor<T> {
+    params: QuadrotorParams<T>,
+    inertia_inv: Matrix3<T>,
+    g1: Matrix4<T>,
+    g2: Matrix4<T>,
+}
+
+impl<T: Real> Quadrotor<T> {
+    /// Validates the parameters: m, l_x, l_y, k_τ, k_μz > 0; J_rz ≥ 0; J finite, symmetric and
+    /// positive definite; 0 ≤ ω_min < ω_max; ζ_min < ζ_max; p(ω) finite and increasing on
+    /// [ω_min, ω_max].
+    pub fn new(p: QuadrotorParams<T>) -> Result<Self, ConfigError> {
+        check::positive("mass_kg", p.mass_kg)?;
+        for x in p.inertia_kg_m2.iter() {
+            check::finite("inertia_kg_m2", *x)?;
+        }
+        let asym = (p.inertia_kg_m2 - p.inertia_kg_m2.transpose()).abs().max();
+        let scale = p.inertia_kg_m2.abs().max();
+        if asym > scale * c::<T>(1e-6) {
+            return Err(ConfigError::NotSymmetric {
+                param: "inertia_kg_m2",
+                asymmetry: check::to_f64(asym),
+            });
+        }
+        let sym = (p.inertia_kg_m2 + p.inertia_kg_m2.transpose()) * c::<T>(0.5);
+        if sym.cholesky().is_none() {
+            return Err(ConfigError::NotPositiveDefinite { param: "inertia_kg_m2" });
+        }
+        check::positive("l_x_m", p.l_x_m)?;
+        check::positive("l_y_m", p.l_y_m)?;
+        check::positive("k_tau_n_s2_rad2", p.k_tau_n_s2_rad2)?;
+        check::positive("k_mu_z_nm_s2_rad2", p.k_mu_z_nm_s2_rad2)?;
+        check::non_negative("j_rz_kg_m2", p.j_rz_kg_m2)?;
+        check::non_negative("omega_min_rad_s", p.omega_min_rad_s)?;
+        check::ordered("omega_min_rad_s/omega_max_rad_s", p.omega_min_rad_s, p.omega_max_rad_s)?;
+        check::ordered("pwm_min/pwm_max", p.pwm_min, p.pwm_max)?;
+        for x in p.pwm_poly {
+            check::finite("pwm_poly", x)?;
+        }
+        // dp/dω = c1 + 2 c2 ω is affine: positive on the interval iff positive at both ends.
+        for w in [p.omega_min_rad_s, p.omega_max_rad_s] {
+            if p.pwm_poly[1] + c::<T>(2.0) * p.pwm_poly[2] * w <= T::zero() {
+                return Err(ConfigError::NotMonotonic { param: "pwm_poly", at: check::to_f64(w) });
+            }
+        }
+        let mut params = p;
+        params.inertia_kg_m2 = sym;
+        Ok(Self::build(params))
+    }
+
+    /// Precomputes J⁻¹, G1, G2 from parameters already validated.
+    fn build(params: QuadrotorParams<T>) -> Self {
+        let p = params;
+        let inertia_inv = p.inertia_kg_m2.try_inverse().unwrap_or_else(Matrix3::identity);
+        let (lx, ly, kt, km, jr) = (
+            p.l_x_m,
+            p.l_y_m,
+            p.k_tau_n_s2_rad2,
+            p.k_mu_z_nm_s2_rad2,
+            p.j_rz_kg_m2,
+        );
+        #[rustfmt::skip]
+        let g1 = Matrix4::new(
+            ly * kt, -ly * kt, -ly * kt,  ly * kt,
+            lx * kt,  lx * kt, -lx * kt, -lx * kt,
+            -km,      km,      -km,       km,
+            -kt,     -kt,      -kt,      -kt,
+        );
+        let z = T::zero();
+        #[rustfmt::skip]
+        let g2 = Matrix4::new(
+            z,   z,  z,   z,
+            z,   z,  z,   z,
+            -jr, jr, -jr, jr,
+            z,   z,  z,   z,
+        );
+        Quadrotor { params, inertia_inv, g1, g2 }
+    }
+
+    /// The validated parameters (inertia symmetrised).
+    pub fn params(&self) -> &QuadrotorParams<T> {
+        &self.params
+    }
+    /// m [kg].
+    pub fn mass_kg(&self) -> T {
+        self.params.mass_kg
+    }
+    /// J [kg·m²].
+    pub fn inertia(&self) -> &Matrix3<T> {
+        &self.params.inertia_kg_m2
+    }
+    /// J⁻¹ [1/(kg·m²)].
+    pub fn inertia_inv(&self) -> &Matrix3<T> {
+        &self.inertia_inv
+    }
+    /// Eq. (6): G1, mapping ω°² to [μ; T].
+    pub fn g1(&self) -> &Matrix4<T> {
+        &self.g1
+    }
+    /// Eq. (7): G2, mapping ω̇ to [μ; T] (rotor spin-up reaction on yaw).
+    pub fn g2(&self) -> &Matrix4<T> {
+        &self.g2
+    }
+    /// Motor speed bounds `(ω_min, ω_max)` [rad/s].
+    pub fn omega_bounds(&self) -> (T, T) {
+        (self.params.omega_min_rad_s, self.params.omega_max_rad_s)
+    }
+
+    /// Eq. (5): `[μ; T] = G1 ω°² + G2 ω̇`. Returns (μ [N·m], T [N], negative upward).
+    pub fn wrench(&self, omega_rad_s: &Vector4<T>, omega_dot_rad_s2: &Vector4<T>) -> (Vector3<T>, T) {
+        let w = self.g1 * omega_rad_s.component_mul(omega_rad_s) + self.g2 * omega_dot_rad_s2;
+        (Vector3::new(w[0], w[1], w[2]), w[3])
+    }
+
+    /// Speed of every motor at hover, `sqrt(m g / (4 k_τ))` [rad/s].
+    pub fn hover_speed_rad_s(&self, g_m_s2: T) -> T {
+        (self.params.mass_kg * g_m_s2 / (c::<T>(4.0) * self.params.k_tau_n_s2_rad2)).sqrt()
+    }
+
+    /// p(ω) of eq. (35), the static PWM that gives speed ω (normalised duty).
+    pub fn pwm_of_speed(&self, omega_rad_s: T) -> T {
+        let [c0, c1, c2] = self.params.pwm_poly;
+        c0 + omega_rad_s * (c1 + omega_rad_s * c2)
+    }
+}
+
+impl Quadrotor<f64> {
+    /// The default vehicle of [`QuadrotorParams::paper_default`].
+    pub fn paper_default() -> Self {
+        // Valid by construction (checked by `default_vehicle_is_valid_and_has_two_g_margin`).
+        Quadrotor::build(QuadrotorParams::paper_default())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn default_vehicle_is_valid_and_has_two_g_margin() {
+        let q = Quadrotor::new(QuadrotorParams::paper_default()).unwrap();
+        let p = q.params();
+        let t_max = 4.0 * p.k_tau_n_s2_rad2 * p.omega_max_rad_s.powi(2);
+        let spec_thrust_max = t_max / p.mass_kg;
+        assert!(spec_thrust_max > 2.0 * 9.81 + 5.0, "{spec_thrust_max}");
+        // p(ω_max) must be reachable within the PWM range, with headroom.
+        assert!(q.pwm_of_speed(p.omega_max_rad_s) < p.pwm_max);
+    }
+
+    #[test]
+    fn layout_matches_eq6() {
+        let q = Quadrotor::paper_default();
+        let z = Vector4::zeros();
+        // Only motor 1 (front-left): positive roll (right side down) and positive pitch (nose up).
+        let (mu, t) = q.wrench(&Vector4::new(1000.0, 0.0, 0.0, 0.0), &z);
+        assert!(mu[0] > 0.0 && mu[1] > 0.0 && mu[2] < 0.0 && t < 0.0);
+        // Moment from a force at a point: r × F with r = (l_x, −l_y, 0), F = (0, 0, −k ω²).
+        let f = -q.params().k_tau_n_s2_rad2 * 1.0e6;
+        let r = Vector3::new(0.0884, -0.0884, 0.0);
+        let m = r.cross(&Vector3::new(0.0, 0.0, f));
+        assert!((m[0] - mu[0]).abs() < 1e-12 && (m[1] - mu[1]).abs() < 1e-12);
+    }
+
+    #[test]
+    fn rejects_bad_parameters() {
+        let mut p = QuadrotorParams::paper_default();
+        p.mass_kg = -1.0;
+        assert_eq!(Quadrotor::new(p).unwrap_err().param(), "mass_kg");
+        let mut p = QuadrotorParams::paper_default();
+        p.inertia_kg_m2[(0, 1)] = 1e-3;
+        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NotSymmetric { .. })));
+        let mut p = QuadrotorParams::paper_default();
+        p.inertia_kg_m2[(2, 2)] = -1e-3;
+        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NotPositiveDefinite { .. })));
+        let mut p = QuadrotorParams::paper_default();
+        p.omega_min_rad_s = 3000.0;
+        assert!(matches!(Quadrotor::new(p), Err(ConfigError::BoundsOrder { .. })));
+        let mut p = QuadrotorParams::paper_default();
+        p.pwm_poly = [0.0, -1.0, 0.0];
+        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NotMonotonic { .. })));
+        let mut p = QuadrotorParams::paper_default();
+        p.k_tau_n_s2_rad2 = f64::NAN;
+        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NonFinite { .. })));
+    }
+}

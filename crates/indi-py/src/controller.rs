@@ -1,0 +1,304 @@
+//! `indiquad._core.Controller` and `ControlOutput`.
+use indi_core::{ControllerConfig, FlatOutput, Gains, Measurement};
+use nalgebra::{Vector3, Vector4};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{attr_f64, attr_vector, matrix3, to_py1};
+use crate::errors::config_error;
+use crate::model::{features_from_py, gains_from_py, quad_from_py};
+
+/// Reads an `indiquad.Measurement`. Shapes are checked; values may be non-finite (the
+/// controller screens them, see docs/controller-step.md).
+pub fn measurement_from_py(py: Python<'_>, m: &Bound<'_, PyAny>) -> PyResult<Measurement<f64>> {
+    let o = "measurement";
+    Ok(Measurement {
+        position_m: attr_vector::<3>(py, o, m, "position")?,
+        velocity_m_s: attr_vector::<3>(py, o, m, "velocity")?,
+        rotation: matrix3(py, "measurement.rotation", &m.getattr("rotation")?)?,
+        gyro_rad_s: attr_vector::<3>(py, o, m, "gyro")?,
+        accel_m_s2: attr_vector::<3>(py, o, m, "accel")?,
+        motor_speeds_rad_s: attr_vector::<4>(py, o, m, "motor_speeds")?,
+    })
+}
+
+/// Reads an `indiquad.FlatOutput`.
+pub fn flat_output_from_py(py: Python<'_>, r: &Bound<'_, PyAny>) -> PyResult<FlatOutput<f64>> {
+    let o = "reference";
+    Ok(FlatOutput {
+        position_m: attr_vector::<3>(py, o, r, "position")?,
+        velocity_m_s: attr_vector::<3>(py, o, r, "velocity")?,
+        acceleration_m_s2: attr_vector::<3>(py, o, r, "acceleration")?,
+        jerk_m_s3: attr_vector::<3>(py, o, r, "jerk")?,
+        snap_m_s4: attr_vector::<3>(py, o, r, "snap")?,
+        yaw_rad: attr_f64(py, o, r, "yaw")?,
+        yaw_rate_rad_s: attr_f64(py, o, r, "yaw_rate")?,
+        yaw_acc_rad_s2: attr_f64(py, o, r, "yaw_acc")?,
+    })
+}
+
+/// Builds a core controller configuration from the Python keyword arguments.
+#[allow(clippy::too_many_arguments)]
+pub fn config_from_py(
+    py: Python<'_>,
+    rate_hz: f64,
+    filter_cutoff_rad_s: f64,
+    features: Option<&Bound<'_, PyAny>>,
+    gravity_m_s2: f64,
+    max_invalid_steps: u32,
+    newton_max_iter: u8,
+    newton_tol: Option<f64>,
+    tau_min_m_s2: f64,
+) -> PyResult<ControllerConfig<f64>> {
+    let mut c = ControllerConfig::default_for_rate(rate_hz);
+    c.filter_cutoff_rad_s = filter_cutoff_rad_s;
+    c.gravity_m_s2 = gravity_m_s2;
+    c.max_invalid_steps = max_invalid_steps;
+    c.newton_max_iter = newton_max_iter;
+    if let Some(t) = newton_tol {
+        c.newton_tol = t;
+    }
+    c.tau_min_m_s2 = tau_min_m_s2;
+    if let Some(f) = features {
+        if !f.is_none() {
+            c.features = features_from_py(f)?;
+        }
+    }
+    let _ = py;
+    Ok(c)
+}
+
+/// The controller of Table I (Tal & Karaman), f64.
+#[pyclass(module = "indiquad._core")]
+pub struct Controller {
+    inner: indi_core::Controller<f64>,
+}
+
+#[pymethods]
+impl Controller {
+    #[new]
+    #[pyo3(signature = (quad, gains, rate_hz = 500.0, *, filter_cutoff_rad_s = 188.5, features = None,
+                        gravity_m_s2 = indi_core::STANDARD_GRAVITY_M_S2, max_invalid_steps = 25,
+                        newton_max_iter = 8, newton_tol = None, tau_min_m_s2 = 1.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        quad: &Bound<'_, PyAny>,
+        gains: &Bound<'_, PyAny>,
+        rate_hz: f64,
+        filter_cutoff_rad_s: f64,
+        features: Option<&Bound<'_, PyAny>>,
+        gravity_m_s2: f64,
+        max_invalid_steps: u32,
+        newton_max_iter: u8,
+        newton_tol: Option<f64>,
+        tau_min_m_s2: f64,
+    ) -> PyResult<Self> {
+        let q = quad_from_py(py, quad)?;
+        let g: Gains<f64> = gains_from_py(py, gains)?;
+        let c = config_from_py(
+            py, rate_hz, filter_cutoff_rad_s, features, gravity_m_s2, max_invalid_steps,
+            newton_max_iter, newton_tol, tau_min_m_s2,
+        )?;
+        let inner = indi_core::Controller::new(q, g, c).map_err(|e| config_error(py, "", e))?;
+        Ok(Controller { inner })
+    }
+
+    /// One control step; see `indiquad.Controller.step`.
+    fn step(&mut self, py: Python<'_>, measurement: &Bound<'_, PyAny>, reference: &Bound<'_, PyAny>) -> PyResult<ControlOutput> {
+        let m = measurement_from_py(py, measurement)?;
+        let r = flat_output_from_py(py, reference)?;
+        Ok(ControlOutput::from(self.inner.step(&m, &r)))
+    }
+
+    /// Back to the freshly constructed state.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Controller period Δt [s].
+    #[getter]
+    fn dt_s(&self) -> f64 {
+        1.0 / self.inner.config().rate_hz
+    }
+
+    /// The eq. (35) integrator values (PWM duty per motor).
+    #[getter]
+    fn motor_integrals<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        to_py1(py, self.inner.motor_integrals().as_slice()).into_any()
+    }
+}
+
+/// Output of one controller step. Arrays are float64 numpy copies; SI units.
+#[pyclass(module = "indiquad._core", frozen)]
+#[derive(Clone)]
+pub struct ControlOutput {
+    inner: indi_core::ControlOutput<f64>,
+}
+
+impl From<indi_core::ControlOutput<f64>> for ControlOutput {
+    fn from(inner: indi_core::ControlOutput<f64>) -> Self {
+        ControlOutput { inner }
+    }
+}
+
+impl ControlOutput {
+    /// The core output (for the simulator bindings).
+    #[allow(dead_code)]
+    pub fn core(&self) -> &indi_core::ControlOutput<f64> {
+        &self.inner
+    }
+}
+
+fn v3<'py>(py: Python<'py>, v: &Vector3<f64>) -> Bound<'py, PyAny> {
+    to_py1(py, v.as_slice()).into_any()
+}
+fn v4<'py>(py: Python<'py>, v: &Vector4<f64>) -> Bound<'py, PyAny> {
+    to_py1(py, v.as_slice()).into_any()
+}
+
+/// Field names exposed by `ControlOutput` (also the keys of `to_dict()`).
+const FIELDS: &[&str] = &[
+    "pwm", "motor_speed_cmd", "thrust_cmd", "moment_cmd", "accel_cmd", "thrust_vector_cmd",
+    "attitude_cmd", "xi_ref_dot", "xi_ref_ddot", "angular_accel_cmd", "f_ext_est", "mu_ext_est",
+    "saturated_motors", "pwm_saturated", "newton_iterations", "newton_residual", "newton_converged",
+    "invalid_inputs", "invalid_count", "failsafe", "flatness_degenerate",
+];
+
+#[pymethods]
+impl ControlOutput {
+    /// ζ, normalised PWM duty per motor, eq. (35).
+    #[getter]
+    fn pwm<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v4(py, &self.inner.pwm)
+    }
+    /// ω_c [rad/s], eq. (34).
+    #[getter]
+    fn motor_speed_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v4(py, &self.inner.motor_speed_cmd_rad_s)
+    }
+    /// T_c [N] (negative), eq. (21).
+    #[getter]
+    fn thrust_cmd(&self) -> f64 {
+        self.inner.thrust_cmd_n
+    }
+    /// μ_c [N·m], eq. (33).
+    #[getter]
+    fn moment_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.moment_cmd_nm)
+    }
+    /// a_c [m/s²], eq. (17).
+    #[getter]
+    fn accel_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.accel_cmd_m_s2)
+    }
+    /// (τ b_z)_c [m/s²], eq. (20).
+    #[getter]
+    fn thrust_vector_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.thrust_vector_cmd_m_s2)
+    }
+    /// ξ_c = [φ_c, θ_c, ψ_ref] [rad], eqs. (22), (23).
+    #[getter]
+    fn attitude_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.attitude_cmd_rad)
+    }
+    /// ξ̇_ref [rad/s], eq. (10).
+    #[getter]
+    fn xi_ref_dot<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.xi_ref_dot_rad_s)
+    }
+    /// ξ̈_ref [rad/s²], eq. (13).
+    #[getter]
+    fn xi_ref_ddot<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.xi_ref_ddot_rad_s2)
+    }
+    /// Ω̇_c [rad/s²], eq. (30).
+    #[getter]
+    fn angular_accel_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.angular_accel_cmd_rad_s2)
+    }
+    /// f_ext estimate [N], eq. (18).
+    #[getter]
+    fn f_ext_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.f_ext_est_n)
+    }
+    /// μ_ext estimate [N·m], eq. (31).
+    #[getter]
+    fn mu_ext_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.mu_ext_est_nm)
+    }
+    /// Bit i: motor i+1 commanded at a speed bound.
+    #[getter]
+    fn saturated_motors(&self) -> u8 {
+        self.inner.status.saturated_motors
+    }
+    /// `True` if any motor command is on a speed bound.
+    #[getter]
+    fn saturated(&self) -> bool {
+        self.inner.status.saturated_motors != 0
+    }
+    /// Bit i: ζ of motor i+1 clipped to the PWM limits.
+    #[getter]
+    fn pwm_saturated(&self) -> u8 {
+        self.inner.status.pwm_saturated
+    }
+    /// Newton iterations performed for eq. (34).
+    #[getter]
+    fn newton_iterations(&self) -> u8 {
+        self.inner.status.newton_iterations
+    }
+    /// Final scaled Newton residual.
+    #[getter]
+    fn newton_residual(&self) -> f64 {
+        self.inner.status.newton_residual
+    }
+    /// Residual below tolerance.
+    #[getter]
+    fn newton_converged(&self) -> bool {
+        self.inner.status.newton_converged
+    }
+    /// Bit mask of channels replaced by their last valid value (1 position, 2 velocity,
+    /// 4 rotation, 8 gyro, 16 accel, 32 motor speeds, 64 reference).
+    #[getter]
+    fn invalid_inputs(&self) -> u8 {
+        self.inner.status.invalid_inputs
+    }
+    /// `True` if any input channel was invalid this step.
+    #[getter]
+    fn invalid_input(&self) -> bool {
+        self.inner.status.invalid_inputs != 0
+    }
+    /// Consecutive steps with invalid input.
+    #[getter]
+    fn invalid_count(&self) -> u32 {
+        self.inner.status.invalid_count
+    }
+    /// The failsafe command (all motors at hover speed) was output.
+    #[getter]
+    fn failsafe(&self) -> bool {
+        self.inner.status.failsafe
+    }
+    /// The flatness feed-forward hit a guard (near free fall or singular C).
+    #[getter]
+    fn flatness_degenerate(&self) -> bool {
+        self.inner.status.flatness_degenerate
+    }
+
+    /// All fields as a dict.
+    fn to_dict<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyDict>> {
+        let d = PyDict::new(slf.py());
+        for f in FIELDS {
+            d.set_item(*f, slf.getattr(*f)?)?;
+        }
+        Ok(d)
+    }
+
+    fn __repr__(&self) -> String {
+        let o = &self.inner;
+        format!(
+            "ControlOutput(pwm={:?}, motor_speed_cmd={:?}, thrust_cmd={:.6}, moment_cmd={:?}, newton_iterations={}, invalid_inputs={}, failsafe={})",
+            o.pwm.as_slice(), o.motor_speed_cmd_rad_s.as_slice(), o.thrust_cmd_n, o.moment_cmd_nm.as_slice(),
+            o.status.newton_iterations, o.status.invalid_inputs, o.status.failsafe
+        )
+    }
+}

@@ -1,0 +1,60 @@
+//! Maps each `indi_core::ConfigError` variant to its own Python exception class, defined in
+//! `indiquad/errors.py` (all subclasses of `indiquad.ParameterError`, itself a `ValueError`).
+use indi_core::ConfigError;
+use pyo3::prelude::*;
+
+/// Builds `indiquad.errors.<class_name>(message)` with attributes set from `attrs`.
+pub fn raise(py: Python<'_>, class_name: &str, message: String, attrs: &[(&str, Py<PyAny>)]) -> PyErr {
+    let build = || -> PyResult<PyErr> {
+        let module = py.import("indiquad.errors")?;
+        let cls = module.getattr(class_name)?;
+        let exc = cls.call1((message.clone(),))?;
+        for (k, v) in attrs {
+            exc.setattr(*k, v.bind(py))?;
+        }
+        Ok(PyErr::from_value(exc))
+    };
+    build().unwrap_or_else(|e| e)
+}
+
+/// The Python class name of a core error.
+fn class_of(e: &ConfigError) -> &'static str {
+    match e {
+        ConfigError::NonFinite { .. } => "NonFiniteParameterError",
+        ConfigError::NonPositive { .. } => "NonPositiveParameterError",
+        ConfigError::Negative { .. } => "NegativeParameterError",
+        ConfigError::BoundsOrder { .. } => "BoundsOrderError",
+        ConfigError::NotSymmetric { .. } => "NotSymmetricError",
+        ConfigError::NotPositiveDefinite { .. } => "NotPositiveDefiniteError",
+        ConfigError::AboveNyquist { .. } => "AboveNyquistError",
+        ConfigError::NotMonotonic { .. } => "NotMonotonicError",
+        ConfigError::OutOfRange { .. } => "OutOfRangeError",
+    }
+}
+
+/// `ConfigError` → Python exception with `.param` (and `.value` where there is one).
+/// `prefix` names the argument the parameter belongs to (e.g. "quad").
+pub fn config_error(py: Python<'_>, prefix: &str, e: ConfigError) -> PyErr {
+    let value: Option<f64> = match e {
+        ConfigError::NonFinite { value, .. }
+        | ConfigError::NonPositive { value, .. }
+        | ConfigError::Negative { value, .. }
+        | ConfigError::OutOfRange { value, .. } => Some(value),
+        ConfigError::AboveNyquist { cutoff_rad_s, .. } => Some(cutoff_rad_s),
+        _ => None,
+    };
+    let param = if prefix.is_empty() { e.param().to_string() } else { format!("{prefix}.{}", e.param()) };
+    let msg = if prefix.is_empty() { e.to_string() } else { format!("{prefix}: {e}") };
+    let value_obj: Py<PyAny> = match value {
+        Some(v) => v.into_pyobject(py).map(|b| b.into_any().unbind()).unwrap_or_else(|_| py.None()),
+        None => py.None(),
+    };
+    let param_obj: Py<PyAny> = param.into_pyobject(py).map(|b| b.into_any().unbind()).unwrap_or_else(|_| py.None());
+    raise(py, class_of(&e), msg, &[("param", param_obj), ("value", value_obj)])
+}
+
+/// A shape/type problem with argument `name`.
+pub fn shape_error(py: Python<'_>, name: &str, detail: String) -> PyErr {
+    let n: Py<PyAny> = name.into_pyobject(py).map(|b| b.into_any().unbind()).unwrap_or_else(|_| py.None());
+    raise(py, "ShapeError", format!("{name}: {detail}"), &[("param", n)])
+}

@@ -1,0 +1,24 @@
+//! Thin PyO3 bindings of indiquad: conversions and error mapping only; all control logic is
+//! in `indi-core`, all simulation in `indi-sim`. The Python package `indiquad` wraps this
+//! native module `indiquad._core`.
+use pyo3::prelude::*;
+
+mod controller;
+mod convert;
+mod errors;
+mod model;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<controller::Controller>()?;
+    m.add_class::<controller::ControlOutput>()?;
+    m.add_class::<model::Butterworth2>()?;
+    m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;
+    m.add_function(wrap_pyfunction!(model::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(model::check_quadrotor, m)?)?;
+    m.add_function(wrap_pyfunction!(model::check_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(model::effectiveness, m)?)?;
+    m.add_function(wrap_pyfunction!(model::invert_wrench, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}

@@ -1,0 +1,217 @@
+//! Vehicle, gains, filter and inversion helpers exposed to Python.
+use indi_core::allocation::{self, NewtonSettings};
+use indi_core::filter::{Butterworth2Coeffs, FilterBank};
+use indi_core::gains::PoleDesign;
+use indi_core::{Features, Gains, Quadrotor, QuadrotorParams, STANDARD_GRAVITY_M_S2};
+use nalgebra::Vector1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::convert::{attr_f64, attr_vector, matrix3, to_py1, to_py3x3, to_py4x4, vector};
+use crate::errors::config_error;
+
+/// Reads an `indiquad.Quadrotor` (or any object with its attributes) and validates it.
+pub fn quad_from_py(py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<Quadrotor<f64>> {
+    let o = "quad";
+    let f = |a: &str| attr_f64(py, o, q, a);
+    let p = QuadrotorParams {
+        mass_kg: f("mass_kg")?,
+        inertia_kg_m2: matrix3(py, "quad.inertia_kg_m2", &q.getattr("inertia_kg_m2")?)?,
+        l_x_m: f("l_x_m")?,
+        l_y_m: f("l_y_m")?,
+        k_tau_n_s2_rad2: f("k_tau")?,
+        k_mu_z_nm_s2_rad2: f("k_mu_z")?,
+        j_rz_kg_m2: f("j_rz_kg_m2")?,
+        omega_min_rad_s: f("omega_min_rad_s")?,
+        omega_max_rad_s: f("omega_max_rad_s")?,
+        pwm_poly: attr_vector::<3>(py, o, q, "pwm_poly")?.into(),
+        pwm_min: f("pwm_min")?,
+        pwm_max: f("pwm_max")?,
+    };
+    Quadrotor::new(p).map_err(|e| config_error(py, o, python_name(e)))
+}
+
+/// Core field names that differ from the Python attribute names.
+fn python_name(mut e: indi_core::ConfigError) -> indi_core::ConfigError {
+    use indi_core::ConfigError as E;
+    let rename = |p: &'static str| match p {
+        "k_tau_n_s2_rad2" => "k_tau",
+        "k_mu_z_nm_s2_rad2" => "k_mu_z",
+        other => other,
+    };
+    match &mut e {
+        E::NonFinite { param, .. }
+        | E::NonPositive { param, .. }
+        | E::Negative { param, .. }
+        | E::BoundsOrder { param, .. }
+        | E::NotSymmetric { param, .. }
+        | E::NotPositiveDefinite { param }
+        | E::AboveNyquist { param, .. }
+        | E::NotMonotonic { param, .. }
+        | E::OutOfRange { param, .. } => *param = rename(param),
+    }
+    e
+}
+
+/// Reads an `indiquad.Gains` and validates it.
+pub fn gains_from_py(py: Python<'_>, g: &Bound<'_, PyAny>) -> PyResult<Gains<f64>> {
+    let o = "gains";
+    let gains = Gains {
+        k_x: attr_vector::<3>(py, o, g, "k_x")?,
+        k_v: attr_vector::<3>(py, o, g, "k_v")?,
+        k_a: attr_vector::<3>(py, o, g, "k_a")?,
+        k_xi: attr_vector::<3>(py, o, g, "k_xi")?,
+        k_xi_dot: attr_vector::<3>(py, o, g, "k_xi_dot")?,
+        k_i_omega: attr_f64(py, o, g, "k_i_omega")?,
+    };
+    gains.validate().map_err(|e| config_error(py, o, e))?;
+    Ok(gains)
+}
+
+/// Reads an `indiquad.Features`.
+pub fn features_from_py(f: &Bound<'_, PyAny>) -> PyResult<Features> {
+    let b = |a: &str| -> PyResult<bool> { f.getattr(a)?.extract::<bool>() };
+    Ok(Features {
+        linear_indi: b("linear_indi")?,
+        angular_indi: b("angular_indi")?,
+        jerk_feedforward: b("jerk_feedforward")?,
+        snap_feedforward: b("snap_feedforward")?,
+        newton_inversion: b("newton_inversion")?,
+    })
+}
+
+/// The default vehicle's parameters as a dict of Python values (keys = `Quadrotor` fields).
+#[pyfunction]
+pub fn default_quadrotor(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let p = QuadrotorParams::paper_default();
+    let d = PyDict::new(py);
+    d.set_item("mass_kg", p.mass_kg)?;
+    d.set_item("inertia_kg_m2", to_py3x3(py, &p.inertia_kg_m2)?)?;
+    d.set_item("l_x_m", p.l_x_m)?;
+    d.set_item("l_y_m", p.l_y_m)?;
+    d.set_item("k_tau", p.k_tau_n_s2_rad2)?;
+    d.set_item("k_mu_z", p.k_mu_z_nm_s2_rad2)?;
+    d.set_item("j_rz_kg_m2", p.j_rz_kg_m2)?;
+    d.set_item("omega_min_rad_s", p.omega_min_rad_s)?;
+    d.set_item("omega_max_rad_s", p.omega_max_rad_s)?;
+    d.set_item("pwm_poly", to_py1(py, &p.pwm_poly))?;
+    d.set_item("pwm_min", p.pwm_min)?;
+    d.set_item("pwm_max", p.pwm_max)?;
+    Ok(d)
+}
+
+/// Default gains (pole placement of `PoleDesign::paper_default`) for `quad` as a dict.
+#[pyfunction]
+#[pyo3(signature = (quad, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
+pub fn default_gains<'py>(py: Python<'py>, quad: &Bound<'py, PyAny>, gravity_m_s2: f64) -> PyResult<Bound<'py, PyDict>> {
+    let q = quad_from_py(py, quad)?;
+    let g = Gains::from_poles(&PoleDesign::paper_default(), &q, gravity_m_s2).map_err(|e| config_error(py, "gains", e))?;
+    let d = PyDict::new(py);
+    d.set_item("k_x", to_py1(py, g.k_x.as_slice()))?;
+    d.set_item("k_v", to_py1(py, g.k_v.as_slice()))?;
+    d.set_item("k_a", to_py1(py, g.k_a.as_slice()))?;
+    d.set_item("k_xi", to_py1(py, g.k_xi.as_slice()))?;
+    d.set_item("k_xi_dot", to_py1(py, g.k_xi_dot.as_slice()))?;
+    d.set_item("k_i_omega", g.k_i_omega)?;
+    Ok(d)
+}
+
+/// Validates a `Quadrotor`; raises the mapped `ParameterError` subclass.
+#[pyfunction]
+pub fn check_quadrotor(py: Python<'_>, quad: &Bound<'_, PyAny>) -> PyResult<()> {
+    quad_from_py(py, quad).map(|_| ())
+}
+
+/// Validates a `Gains`.
+#[pyfunction]
+pub fn check_gains(py: Python<'_>, gains: &Bound<'_, PyAny>) -> PyResult<()> {
+    gains_from_py(py, gains).map(|_| ())
+}
+
+/// `(G1, G2)` of eqs. (6), (7) as 4×4 arrays.
+#[pyfunction]
+pub fn effectiveness<'py>(py: Python<'py>, quad: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let q = quad_from_py(py, quad)?;
+    Ok((to_py4x4(py, q.g1())?.into_any(), to_py4x4(py, q.g2())?.into_any()))
+}
+
+/// Eq. (34) by Newton's method: returns `(omega_c, iterations, residual, converged, saturated_mask)`.
+#[pyfunction]
+#[pyo3(signature = (quad, moment, thrust, omega_f, dt_s, *, newton=true, max_iter=8, tol=1e-10))]
+#[allow(clippy::too_many_arguments)]
+pub fn invert_wrench<'py>(
+    py: Python<'py>,
+    quad: &Bound<'py, PyAny>,
+    moment: &Bound<'py, PyAny>,
+    thrust: f64,
+    omega_f: &Bound<'py, PyAny>,
+    dt_s: f64,
+    newton: bool,
+    max_iter: u8,
+    tol: f64,
+) -> PyResult<(Bound<'py, PyAny>, u8, f64, bool, u8)> {
+    let q = quad_from_py(py, quad)?;
+    let mu = vector::<3>(py, "moment", moment)?;
+    let wf = vector::<4>(py, "omega_f", omega_f)?;
+    let chk = |name: &'static str, x: f64, pos: bool| {
+        if !x.is_finite() || (pos && x <= 0.0) {
+            Err(config_error(py, "", indi_core::ConfigError::NonPositive { param: name, value: x }))
+        } else {
+            Ok(())
+        }
+    };
+    chk("dt_s", dt_s, true)?;
+    chk("thrust", thrust, false)?;
+    if max_iter == 0 {
+        return Err(config_error(py, "", indi_core::ConfigError::OutOfRange { param: "max_iter", value: 0.0 }));
+    }
+    chk("tol", tol, true)?;
+    let s = NewtonSettings { max_iter, tol, full_newton: newton };
+    let inv = allocation::invert(&q, &mu, thrust, &wf, dt_s, &s);
+    Ok((to_py1(py, inv.omega_c.as_slice()).into_any(), inv.iterations, inv.residual, inv.converged, inv.saturated))
+}
+
+/// Second-order Butterworth low-pass filter with derivative output (Tustin, prewarped),
+/// the filter of Table I. `step(u) -> (y, y_dot)`.
+#[pyclass(module = "indiquad._core")]
+pub struct Butterworth2 {
+    inner: FilterBank<f64, 1>,
+}
+
+#[pymethods]
+impl Butterworth2 {
+    #[new]
+    #[pyo3(signature = (cutoff_rad_s = 188.5, rate_hz = 500.0))]
+    fn new(py: Python<'_>, cutoff_rad_s: f64, rate_hz: f64) -> PyResult<Self> {
+        let c = Butterworth2Coeffs::new(cutoff_rad_s, rate_hz).map_err(|e| config_error(py, "", e))?;
+        Ok(Butterworth2 { inner: FilterBank::new(c) })
+    }
+
+    /// Feeds one sample; returns `(y, y_dot)`. The first sample after construction/reset
+    /// initialises the filter at rest on it. A non-finite sample raises
+    /// `NonFiniteParameterError` and leaves the state unchanged.
+    fn step(&mut self, py: Python<'_>, u: f64) -> PyResult<(f64, f64)> {
+        if !u.is_finite() {
+            return Err(config_error(py, "", indi_core::ConfigError::NonFinite { param: "u", value: u }));
+        }
+        let (y, yd) = self.inner.step(&Vector1::new(u));
+        Ok((y[0], yd[0]))
+    }
+
+    /// Forgets the state.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Cutoff [rad/s].
+    #[getter]
+    fn cutoff_rad_s(&self) -> f64 {
+        self.inner.coeffs().cutoff_rad_s()
+    }
+
+    /// Sample rate [Hz].
+    #[getter]
+    fn rate_hz(&self) -> f64 {
+        self.inner.coeffs().rate_hz()
+    }
+}

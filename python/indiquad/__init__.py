@@ -1,0 +1,64 @@
+"""indiquad: INDI + differential-flatness trajectory tracking for aggressive quadrotor flight.
+
+Implements E. Tal and S. Karaman, "Accurate Tracking of Aggressive Quadrotor Trajectories
+using Incremental Nonlinear Dynamic Inversion and Differential Flatness" (CDC 2018). The
+controller runs in a no_std Rust core (``indi-core``); this package binds it.
+
+Conventions: SI units; inertial frame z down (gravity +g i_z); body frame FRD; ZYX Euler
+angles; rotation matrices map body to inertial; thrust negative (along −b_z).
+"""
+
+from __future__ import annotations
+
+from . import errors
+from ._core import Butterworth2, ControlOutput
+from ._core import __version__ as _native_version
+from ._model import STANDARD_GRAVITY_M_S2, Features, FlatOutput, Gains, Measurement, Quadrotor
+from .controller import Controller
+from .errors import (
+    AboveNyquistError,
+    ArgumentTypeError,
+    BoundsOrderError,
+    IndiquadError,
+    NegativeParameterError,
+    NonFiniteParameterError,
+    NonPositiveParameterError,
+    NotMonotonicError,
+    NotOrthonormalError,
+    NotPositiveDefiniteError,
+    NotSymmetricError,
+    OutOfRangeError,
+    ParameterError,
+    ShapeError,
+)
+from .inversion import invert_wrench
+
+__version__ = _native_version
+
+__all__ = [
+    "STANDARD_GRAVITY_M_S2",
+    "AboveNyquistError",
+    "ArgumentTypeError",
+    "BoundsOrderError",
+    "Butterworth2",
+    "ControlOutput",
+    "Controller",
+    "Features",
+    "FlatOutput",
+    "Gains",
+    "IndiquadError",
+    "Measurement",
+    "NegativeParameterError",
+    "NonFiniteParameterError",
+    "NonPositiveParameterError",
+    "NotMonotonicError",
+    "NotOrthonormalError",
+    "NotPositiveDefiniteError",
+    "NotSymmetricError",
+    "OutOfRangeError",
+    "ParameterError",
+    "Quadrotor",
+    "ShapeError",
+    "errors",
+    "invert_wrench",
+]

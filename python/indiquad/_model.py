@@ -1,0 +1,250 @@
+"""Vehicle parameters, gains, feature switches, reference and measurement types.
+
+All values are SI: m, s, rad, kg, N, N·m, rad/s. Frames follow the paper: inertial z down
+(gravity +g i_z), body FRD, ZYX Euler angles, specific thrust negative upward. Motor order is
+that of eq. (6): 1 front-left, 2 front-right, 3 rear-right, 4 rear-left (1, 3 clockwise seen
+from above).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._arrays import as_array, as_float, error
+from .errors import NotOrthonormalError, ParameterError
+
+STANDARD_GRAVITY_M_S2 = 9.80665
+
+
+def _set(obj: Any, name: str, value: Any) -> None:
+    object.__setattr__(obj, name, value)
+
+
+@dataclass(frozen=True, eq=False)
+class Quadrotor:
+    """Vehicle parameters (validated by the Rust core on construction).
+
+    Attributes:
+        mass_kg: vehicle mass m [kg].
+        inertia_kg_m2: full inertia tensor J [kg·m²], (3, 3), symmetric positive definite.
+        l_x_m, l_y_m: moment arms of Fig. 1 [m].
+        k_tau: rotor thrust coefficient k_τ [N/(rad/s)²].
+        k_mu_z: rotor drag-torque coefficient k_μz [N·m/(rad/s)²].
+        j_rz_kg_m2: rotor + propeller inertia J_rz [kg·m²] (eq. 7).
+        omega_min_rad_s, omega_max_rad_s: motor speed bounds [rad/s].
+        pwm_poly: (3,) coefficients [c0, c1, c2] of p(ω) = c0 + c1 ω + c2 ω² (eq. 35).
+        pwm_min, pwm_max: PWM command limits (normalised duty).
+
+    Raises a :class:`indiquad.ParameterError` subclass naming the field on bad values.
+    """
+
+    mass_kg: float
+    inertia_kg_m2: np.ndarray
+    l_x_m: float
+    l_y_m: float
+    k_tau: float
+    k_mu_z: float
+    j_rz_kg_m2: float
+    omega_min_rad_s: float
+    omega_max_rad_s: float
+    pwm_poly: np.ndarray
+    pwm_min: float = 0.0
+    pwm_max: float = 1.0
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if f.name == "inertia_kg_m2":
+                _set(self, f.name, as_array("quad.inertia_kg_m2", v, (3, 3)))
+            elif f.name == "pwm_poly":
+                _set(self, f.name, as_array("quad.pwm_poly", v, (3,)))
+            else:
+                _set(self, f.name, as_float(f"quad.{f.name}", v))
+        _core.check_quadrotor(self)
+
+    @classmethod
+    def default(cls) -> Quadrotor:
+        """The documented default vehicle resembling the paper's 980 g quadrotor."""
+        return cls(**_core.default_quadrotor())
+
+    def g1(self) -> np.ndarray:
+        """G1 of eq. (6), (4, 4): maps ω°² to [μ; T]."""
+        return _core.effectiveness(self)[0]
+
+    def g2(self) -> np.ndarray:
+        """G2 of eq. (7), (4, 4): maps ω̇ to [μ; T]."""
+        return _core.effectiveness(self)[1]
+
+    def hover_speed_rad_s(self, gravity_m_s2: float = STANDARD_GRAVITY_M_S2) -> float:
+        """Per-motor hover speed sqrt(m g / (4 k_τ)) [rad/s]."""
+        return float(np.sqrt(self.mass_kg * gravity_m_s2 / (4.0 * self.k_tau)))
+
+    def pwm_of_speed(self, omega_rad_s: Any) -> Any:
+        """p(ω) of eq. (35)."""
+        c0, c1, c2 = self.pwm_poly
+        w = np.asarray(omega_rad_s, dtype=np.float64)
+        return c0 + w * (c1 + w * c2)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Fields as a dict (arrays copied)."""
+        return {f.name: np.array(getattr(self, f.name)) if isinstance(getattr(self, f.name), np.ndarray) else getattr(self, f.name) for f in dataclasses.fields(self)}
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Quadrotor):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in dataclasses.fields(self))
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True, eq=False)
+class Gains:
+    """Diagonal gains of eqs. (17), (28) and the integral gain of eq. (35).
+
+    Attributes:
+        k_x [1/s²], k_v [1/s], k_a [-]: (3,) gains of eq. (17).
+        k_xi [1/s²], k_xi_dot [1/s]: (3,) gains of eq. (28) for [φ, θ, ψ].
+        k_i_omega: K_Iω of eq. (35) [PWM duty per rad].
+    """
+
+    k_x: np.ndarray
+    k_v: np.ndarray
+    k_a: np.ndarray
+    k_xi: np.ndarray
+    k_xi_dot: np.ndarray
+    k_i_omega: float
+
+    def __post_init__(self) -> None:
+        for name in ("k_x", "k_v", "k_a", "k_xi", "k_xi_dot"):
+            _set(self, name, as_array(f"gains.{name}", getattr(self, name), (3,)))
+        _set(self, "k_i_omega", as_float("gains.k_i_omega", self.k_i_omega))
+        _core.check_gains(self)
+
+    @classmethod
+    def default(cls, quad: Quadrotor | None = None) -> Gains:
+        """Pole-placement gains (see docs) for ``quad`` (default vehicle if ``None``)."""
+        return cls(**_core.default_gains(quad if quad is not None else Quadrotor.default()))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Gains):
+            return NotImplemented
+        return all(np.array_equal(getattr(self, f.name), getattr(other, f.name)) for f in dataclasses.fields(self))
+
+    __hash__ = None  # type: ignore[assignment]
+
+
+@dataclass(frozen=True)
+class Features:
+    """Switches for each part of the controller (all on = the paper's controller).
+
+    Turning one off substitutes the conventional alternative: linear_indi → model-based
+    thrust vector a_c − g i_z; angular_indi → model-based moment JΩ̇_c + Ω×JΩ;
+    jerk_feedforward / snap_feedforward → only the yaw derivatives; newton_inversion → one
+    linearised step.
+    """
+
+    linear_indi: bool = True
+    angular_indi: bool = True
+    jerk_feedforward: bool = True
+    snap_feedforward: bool = True
+    newton_inversion: bool = True
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            if not isinstance(v, (bool, np.bool_)):
+                raise error(ParameterError, f"features.{f.name}", f"expected a bool, got {v!r}", v)
+            _set(self, f.name, bool(v))
+
+
+_ZERO3 = (0.0, 0.0, 0.0)
+
+
+@dataclass(frozen=True, eq=False)
+class FlatOutput:
+    """Reference flat outputs σ_ref = [x_ref, ψ_ref] of eq. (8) and their derivatives.
+
+    position [m], velocity [m/s], acceleration [m/s²], jerk [m/s³], snap [m/s⁴] are (3,)
+    inertial (z down); yaw [rad], yaw_rate [rad/s], yaw_acc [rad/s²] floats. Values must be finite.
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    jerk: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    snap: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    yaw: float = 0.0
+    yaw_rate: float = 0.0
+    yaw_acc: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "acceleration", "jerk", "snap"):
+            _set(self, name, as_array(f"reference.{name}", getattr(self, name), (3,), finite=True))
+        for name in ("yaw", "yaw_rate", "yaw_acc"):
+            _set(self, name, as_float(f"reference.{name}", getattr(self, name), finite=True))
+
+    @classmethod
+    def hover(cls, position: Any = _ZERO3, yaw: float = 0.0) -> FlatOutput:
+        """Hover at ``position`` with heading ``yaw``."""
+        return cls(position=position, yaw=yaw)
+
+
+@dataclass(frozen=True, eq=False)
+class Measurement:
+    """Sensor data for one controller step.
+
+    Attributes:
+        position [m], velocity [m/s]: (3,) inertial, from motion capture.
+        rotation: (3, 3) body-to-inertial matrix R = [b_x b_y b_z]; must be orthonormal with
+            det +1 (tolerance 1e-5) when finite.
+        gyro: (3,) body rates [rad/s].
+        accel: (3,) body specific force [m/s²] as an accelerometer reads it (hover: [0, 0, −g]).
+        motor_speeds: (4,) [rad/s], eq. (6) order.
+
+    Non-finite values are accepted here: the controller replaces such a channel by its last
+    valid value and flags it (see :class:`indiquad.Controller`).
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray
+    rotation: np.ndarray
+    gyro: np.ndarray
+    accel: np.ndarray
+    motor_speeds: np.ndarray
+
+    def __post_init__(self) -> None:
+        for name, shape in (("position", (3,)), ("velocity", (3,)), ("rotation", (3, 3)), ("gyro", (3,)), ("accel", (3,)), ("motor_speeds", (4,))):
+            _set(self, name, as_array(f"measurement.{name}", getattr(self, name), shape))
+        r = self.rotation
+        if np.all(np.isfinite(r)):
+            err = float(np.max(np.abs(r.T @ r - np.eye(3))))
+            if err > 1e-5 or np.linalg.det(r) < 0.0:
+                msg = f"not a rotation matrix (max|RᵀR − I| = {err:.3g}, det = {np.linalg.det(r):.3g})"
+                raise error(NotOrthonormalError, "measurement.rotation", msg, err)
+
+    @classmethod
+    def from_quaternion(cls, position: Any, velocity: Any, quaternion_wxyz: Any, gyro: Any, accel: Any, motor_speeds: Any) -> Measurement:
+        """Builds the rotation from a unit quaternion [w, x, y, z] (body→inertial, Hamilton).
+
+        The quaternion is normalised; a zero or non-finite quaternion gives a NaN rotation
+        (treated by the controller as an invalid attitude sample).
+        """
+        q = as_array("quaternion_wxyz", quaternion_wxyz, (4,))
+        n = float(np.linalg.norm(q))
+        if not np.isfinite(n) or n < 1e-12:
+            rot = np.full((3, 3), np.nan)
+        else:
+            w, x, y, z = q / n
+            rot = np.array(
+                [
+                    [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+                    [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+                    [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+                ]
+            )
+        return cls(position, velocity, rot, gyro, accel, motor_speeds)

@@ -1,0 +1,85 @@
+"""Exceptions raised by indiquad.
+
+Every error is a subclass of :class:`IndiquadError`; argument errors are also
+:class:`ValueError`. Each validation failure of the Rust core (``indi_core::ConfigError``)
+has its own class below, carrying ``param`` (the argument or parameter name, e.g.
+``"quad.mass_kg"``) and ``value`` (the bad number, or ``None``).
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "IndiquadError",
+    "ParameterError",
+    "ShapeError",
+    "NonFiniteParameterError",
+    "NonPositiveParameterError",
+    "NegativeParameterError",
+    "BoundsOrderError",
+    "NotSymmetricError",
+    "NotPositiveDefiniteError",
+    "AboveNyquistError",
+    "NotMonotonicError",
+    "OutOfRangeError",
+    "NotOrthonormalError",
+    "ArgumentTypeError",
+]
+
+
+class IndiquadError(Exception):
+    """Base class of every indiquad error."""
+
+    param: str | None = None
+    value: object = None
+
+
+class ParameterError(IndiquadError, ValueError):
+    """A parameter or argument has an invalid value."""
+
+
+class ShapeError(IndiquadError, ValueError):
+    """An array argument has the wrong shape or cannot be converted to float64."""
+
+
+class NonFiniteParameterError(ParameterError):
+    """A parameter is NaN or infinite."""
+
+
+class NonPositiveParameterError(ParameterError):
+    """A parameter that must be > 0 is not."""
+
+
+class NegativeParameterError(ParameterError):
+    """A parameter that must be >= 0 is negative."""
+
+
+class BoundsOrderError(ParameterError):
+    """A lower bound is not below its upper bound."""
+
+
+class NotSymmetricError(ParameterError):
+    """A matrix that must be symmetric (the inertia) is not."""
+
+
+class NotPositiveDefiniteError(ParameterError):
+    """A matrix that must be positive definite (the inertia) is not."""
+
+
+class AboveNyquistError(ParameterError):
+    """A filter cutoff is at or above the Nyquist frequency of its sample rate."""
+
+
+class NotMonotonicError(ParameterError):
+    """The PWM polynomial p(omega) of eq. (35) does not increase over the speed range."""
+
+
+class OutOfRangeError(ParameterError):
+    """A value is outside its allowed range."""
+
+
+class NotOrthonormalError(ParameterError):
+    """A rotation matrix is not orthonormal with determinant +1."""
+
+
+class ArgumentTypeError(IndiquadError, TypeError):
+    """An argument has the wrong type (e.g. a dict where a ``Quadrotor`` is expected)."""

@@ -1,0 +1,70 @@
+"""Eq. (34) on its own: motor speeds from a thrust and moment command."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from . import _core
+from ._arrays import as_array, as_float, as_int, require_type
+from ._model import Quadrotor
+
+
+@dataclass(frozen=True)
+class Inversion:
+    """Result of :func:`invert_wrench`.
+
+    Attributes:
+        omega_c: (4,) commanded motor speeds [rad/s], within the vehicle's bounds.
+        iterations: Newton iterations performed.
+        residual: final scaled residual max_i |F_i| / s_i (dimensionless).
+        converged: residual below ``tol``.
+        saturated_motors: bit i set if motor i+1 ended on a speed bound.
+    """
+
+    omega_c: np.ndarray
+    iterations: int
+    residual: float
+    converged: bool
+    saturated_motors: int
+
+
+def invert_wrench(
+    quad: Quadrotor,
+    moment: Any,
+    thrust: float,
+    omega_f: Any,
+    dt_s: float,
+    *,
+    newton: bool = True,
+    max_iter: int = 8,
+    tol: float = 1e-10,
+) -> Inversion:
+    """Solves eq. (34), ``[μ; T] = G1 ω°² + Δt⁻¹ G2 (ω − ω_f)``, for ω by projected Newton.
+
+    Args:
+        quad: vehicle.
+        moment: (3,) μ_c [N·m].
+        thrust: T_c [N] (negative upward).
+        omega_f: (4,) filtered motor speeds [rad/s] (start point and the ω_f of eq. 34).
+        dt_s: Δt [s] > 0.
+        newton: ``False`` performs exactly one linearised step.
+        max_iter: iteration limit (1..255).
+        tol: tolerance on the scaled residual.
+    """
+    require_type("quad", quad, Quadrotor)
+    mu = as_array("moment", moment, (3,), finite=True)
+    wf = as_array("omega_f", omega_f, (4,), finite=True)
+    w, it, res, conv, sat = _core.invert_wrench(
+        quad,
+        mu,
+        as_float("thrust", thrust, finite=True),
+        wf,
+        as_float("dt_s", dt_s),
+        newton=bool(newton),
+        max_iter=as_int("max_iter", max_iter, 1, 255),
+        tol=as_float("tol", tol),
+    )
+    return Inversion(np.asarray(w), int(it), float(res), bool(conv), int(sat))

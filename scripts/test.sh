@@ -1,0 +1,32 @@
+#!/usr/bin/env bash
+# The whole test suite (README command 2): Rust formatting and lints, Rust tests, the
+# no_std/no-alloc build check, then pytest against the installed wheel.
+# Uses ./.venv (created, and the package installed from this checkout, if missing).
+set -euo pipefail
+cd "$(dirname "$0")/.."
+export CARGO_TERM_COLOR=never
+
+step() { printf '\n==> %s\n' "$*"; }
+
+step "cargo fmt --check"
+cargo fmt --all -- --check
+
+step "cargo clippy (all targets, -D warnings)"
+cargo clippy --workspace --all-targets --locked -- -D warnings
+
+step "cargo test"
+cargo test --workspace --locked
+
+step "no_std + no-alloc check (staticlib with its own panic handler, outside the workspace)"
+cargo build --release --locked --manifest-path ci/nostd-check/Cargo.toml
+cargo clippy --release --locked --manifest-path ci/nostd-check/Cargo.toml -- -D warnings
+
+step "python package (release wheel) into .venv"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/python -m pip install --quiet --upgrade pip
+.venv/bin/python -m pip install --quiet ".[test]"
+
+step "pytest (against the installed wheel)"
+.venv/bin/python -m pytest tests

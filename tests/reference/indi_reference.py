@@ -1,0 +1,616 @@
+"""Independent plain-numpy reference implementation of one indiquad controller step.
+
+Written from Tal & Karaman, "Accurate Tracking of Aggressive Quadrotor Trajectories using
+Incremental Nonlinear Dynamic Inversion and Differential Flatness" (CDC 2018) and from
+``docs/controller-step.md`` only -- deliberately *not* from the Rust sources, so that the
+agreement tests compare two independent implementations of the same contract.
+
+Equation numbers in comments refer to the paper.  Conventions (from the doc):
+
+* inertial frame z down, gravity ``+g i_z``; body frame FRD; ``R = [b_x b_y b_z]`` body -> inertial;
+* ZYX Euler angles ``xi = [phi, theta, psi]``, ``R = Rz(psi) Ry(theta) Rx(phi)``;
+* specific thrust ``tau = T/m < 0``.
+
+The class accepts the same ``indiquad`` parameter/measurement objects as the Rust controller but
+only uses attribute access, so ``types.SimpleNamespace`` objects work as well.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = [
+    "ReferenceController",
+    "ReferenceButterworth2",
+    "build_g1",
+    "build_g2",
+    "euler_from_rotation",
+    "rotation_from_euler",
+    "attitude_from_thrust_vector",
+    "flatness_feedforward",
+    "s_matrix",
+    "s_inverse",
+    "s_dot",
+    "wrap_angle",
+    "hover_speed",
+]
+
+E3 = np.array([0.0, 0.0, 1.0])
+IZ_CROSS_T = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # [i_z]x^T
+COS_GUARD = 1e-3  # |c| >= 1e-3, keeping its sign (sign(0) = +)
+THRUST_VECTOR_EPS = 1e-6  # ||t|| below this: keep the current tilt (or i_z for the reference)
+
+# Bits of Status.invalid_inputs
+BIT_POSITION, BIT_VELOCITY, BIT_ROTATION, BIT_GYRO, BIT_ACCEL, BIT_MOTORS, BIT_REFERENCE = range(7)
+
+
+# --------------------------------------------------------------------------------------------
+# Small helpers
+# --------------------------------------------------------------------------------------------
+def _vec(x, n):
+    a = np.asarray(x, dtype=float).reshape(-1)
+    if a.shape != (n,):
+        raise ValueError(f"expected {n} elements, got shape {np.shape(x)}")
+    return a.copy()
+
+
+def _guard(c: float) -> float:
+    """|c| >= 1e-3 keeping its sign, sign(0) = +."""
+    if abs(c) >= COS_GUARD:
+        return float(c)
+    return COS_GUARD if c >= 0.0 else -COS_GUARD
+
+
+def cross_matrix(w) -> np.ndarray:
+    """[w]x such that [w]x v = w x v."""
+    return np.array([[0.0, -w[2], w[1]], [w[2], 0.0, -w[0]], [-w[1], w[0], 0.0]])
+
+
+def wrap_angle(x: float) -> float:
+    """Wrap to (-pi, pi]."""
+    two_pi = 2.0 * math.pi
+    return x + two_pi * math.floor((math.pi - x) / two_pi)
+
+
+def rot_x(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+
+
+def rot_y(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+
+
+def rot_z(a):
+    c, s = math.cos(a), math.sin(a)
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_from_euler(phi, theta, psi) -> np.ndarray:
+    """R = Rz(psi) Ry(theta) Rx(phi) (ZYX, body -> inertial)."""
+    return rot_z(psi) @ rot_y(theta) @ rot_x(phi)
+
+
+def euler_from_rotation(R) -> np.ndarray:
+    """phi = atan2(R32, R33), theta = -asin(clamp(R31)), psi = atan2(R21, R11)."""
+    phi = math.atan2(R[2, 1], R[2, 2])
+    theta = -math.asin(min(1.0, max(-1.0, R[2, 0])))
+    psi = math.atan2(R[1, 0], R[0, 0])
+    return np.array([phi, theta, psi])
+
+
+def s_matrix(phi, theta) -> np.ndarray:
+    """Eq. (3): xi_dot = S Omega (cos(theta) guarded)."""
+    sp, cp = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), _guard(math.cos(theta))
+    tt = st / ct
+    return np.array([[1.0, sp * tt, cp * tt], [0.0, cp, -sp], [0.0, sp / ct, cp / ct]])
+
+
+def s_inverse(phi, theta) -> np.ndarray:
+    """S^-1 in closed form (no division)."""
+    sp, cp = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), math.cos(theta)
+    return np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
+
+
+def s_dot(phi, theta, phi_dot, theta_dot) -> np.ndarray:
+    """S_dot = dS/dphi phi_dot + dS/dtheta theta_dot (psi does not enter S)."""
+    sp, cp = math.sin(phi), math.cos(phi)
+    st, ct = math.sin(theta), _guard(math.cos(theta))
+    tt = st / ct
+    ds_dphi = np.array([[0.0, cp * tt, -sp * tt], [0.0, -sp, -cp], [0.0, cp / ct, -sp / ct]])
+    sec2 = 1.0 / (ct * ct)
+    ds_dtheta = np.array(
+        [[0.0, sp * sec2, cp * sec2], [0.0, 0.0, 0.0], [0.0, sp * st * sec2, cp * st * sec2]]
+    )
+    return ds_dphi * phi_dot + ds_dtheta * theta_dot
+
+
+def build_g1(quad) -> np.ndarray:
+    """Eq. (6): rows [mu_x, mu_y, mu_z, T] per unit omega^2."""
+    ly, lx, kt, km = float(quad.l_y_m), float(quad.l_x_m), float(quad.k_tau), float(quad.k_mu_z)
+    return np.array(
+        [
+            [ly * kt, -ly * kt, -ly * kt, ly * kt],
+            [lx * kt, lx * kt, -lx * kt, -lx * kt],
+            [-km, km, -km, km],
+            [-kt, -kt, -kt, -kt],
+        ]
+    )
+
+
+def build_g2(quad) -> np.ndarray:
+    """Eq. (7): rotor inertia reaction torque about z."""
+    j = float(quad.j_rz_kg_m2)
+    g2 = np.zeros((4, 4))
+    g2[2] = [-j, j, -j, j]
+    return g2
+
+
+def hover_speed(quad, gravity=9.80665) -> float:
+    """sqrt(m g / (4 k_tau))."""
+    return math.sqrt(float(quad.mass_kg) * gravity / (4.0 * float(quad.k_tau)))
+
+
+def attitude_from_thrust_vector(t, psi, fallback_axis):
+    """Eqs. (22), (23) with the commanded body z axis n = -t/||t|| (documented sign of (22)).
+
+    Returns (phi, theta).  If ||t|| < 1e-6, n = fallback_axis.
+    """
+    norm = float(np.linalg.norm(t))
+    n = -np.asarray(t) / norm if norm >= THRUST_VECTOR_EPS else np.asarray(fallback_axis, float)
+    sps, cps = math.sin(psi), math.cos(psi)
+    # (22): phi = asin(n . (i_x s psi - i_y c psi))
+    phi = math.asin(min(1.0, max(-1.0, n[0] * sps - n[1] * cps)))
+    # (23): theta = atan2(n . (i_x c psi + i_y s psi), n . i_z)
+    theta = math.atan2(n[0] * cps + n[1] * sps, n[2])
+    return phi, theta
+
+
+def flatness_feedforward(acc, jerk, snap, yaw, yaw_rate, yaw_acc, gravity=9.80665, tau_min=1.0):
+    """Section II-B: reference attitude rate (10) and acceleration (13)-(15) from flat outputs.
+
+    Evaluated on the reference state: t_ref = a_ref - g i_z, tau_ref = -max(||t_ref||, tau_min).
+    Returns dict with xi_ref, xi_ref_dot, xi_ref_ddot, tau_ref, tau_ref_dot, omega_ref, R_ref.
+    """
+    acc, jerk, snap = (np.asarray(v, float) for v in (acc, jerk, snap))
+    t_ref = acc - gravity * E3
+    tau = -max(float(np.linalg.norm(t_ref)), tau_min)
+    phi, theta = attitude_from_thrust_vector(t_ref, yaw, E3)
+    psi = float(yaw)
+    R = rotation_from_euler(phi, theta, psi)
+    bx, by, bz = R[:, 0], R[:, 1], R[:, 2]
+    sp, cp_raw = math.sin(phi), math.cos(phi)
+    cp = _guard(cp_raw)
+    st, ct = math.sin(theta), math.cos(theta)
+    yaw_dir = np.array([st, -ct * sp / cp, 1.0])  # [s theta, -c theta tan phi, 1]
+
+    # Eq. (10)
+    xi_dot = np.array([-by @ jerk, (bx @ jerk) / cp, 0.0]) / tau + yaw_rate * yaw_dir
+
+    # From eq. (9): tau_dot = b_z^T j;  eq. (3): Omega = S^-1 xi_dot
+    tau_dot = float(bz @ jerk)
+    omega = s_inverse(phi, theta) @ xi_dot
+
+    # Eq. (15)
+    sdot = s_dot(phi, theta, xi_dot[0], xi_dot[1])
+    e = R @ (
+        (2.0 * tau_dot * np.eye(3) + tau * cross_matrix(omega)) @ IZ_CROSS_T @ omega
+        - tau * IZ_CROSS_T @ s_inverse(phi, theta) @ sdot @ omega
+    )
+
+    # Eq. (14)
+    sps, cps = math.sin(psi), math.cos(psi)
+    C = np.array(
+        [
+            [tau * (cp_raw * sps - cps * sp * st), tau * cp_raw * cps * ct, sps * sp + cps * st * cp_raw],
+            [-tau * (cp_raw * cps + sp * sps * st), tau * cp_raw * ct * sps, -cps * sp + sps * st * cp_raw],
+            [-tau * ct * sp, -tau * cp_raw * st, ct * cp_raw],
+        ]
+    )
+
+    # Eq. (13)
+    xi_ddot = np.array([-by @ snap, (bx @ snap) / cp, 0.0]) / tau + yaw_acc * yaw_dir
+    try:
+        cinv_e = np.linalg.solve(C, e)
+        if np.all(np.isfinite(cinv_e)):
+            xi_ddot = xi_ddot - np.array([1.0, 1.0, 0.0]) * cinv_e
+    except np.linalg.LinAlgError:  # C singular: the C^-1 e term is dropped
+        pass
+
+    return {
+        "xi_ref": np.array([phi, theta, psi]),
+        "xi_ref_dot": xi_dot,
+        "xi_ref_ddot": xi_ddot,
+        "tau_ref": tau,
+        "tau_ref_dot": tau_dot,
+        "omega_ref": omega,
+        "R_ref": R,
+        "e": e,
+        "C": C,
+    }
+
+
+# --------------------------------------------------------------------------------------------
+# Filter
+# --------------------------------------------------------------------------------------------
+class ReferenceButterworth2:
+    """Butterworth-2 low-pass in controllable canonical form, Tustin with prewarped cutoff.
+
+    x1' = x2, x2' = -w^2 x1 - sqrt(2) w x2 + w^2 u,   y = x1, y_dot = x2,
+    (I - A dt/2) x[k+1] = (I + A dt/2) x[k] + (B dt/2)(u[k] + u[k+1]),   w = (2/dt) tan(wc dt/2).
+    Vectorised over ``channels`` independent channels with identical coefficients.
+    """
+
+    def __init__(self, cutoff_rad_s, rate_hz, channels=1):
+        dt = 1.0 / float(rate_hz)
+        self.dt = dt
+        self.channels = int(channels)
+        w = (2.0 / dt) * math.tan(float(cutoff_rad_s) * dt / 2.0)
+        self.omega_prewarped = w
+        A = np.array([[0.0, 1.0], [-w * w, -math.sqrt(2.0) * w]])
+        B = np.array([0.0, w * w])
+        M = np.eye(2) - A * dt / 2.0
+        self.Ad = np.linalg.solve(M, np.eye(2) + A * dt / 2.0)
+        self.Bd = np.linalg.solve(M, B * dt / 2.0)
+        self.reset()
+
+    def reset(self):
+        self.x = None  # (2, channels)
+        self.u_prev = None
+
+    def step(self, u):
+        u = np.asarray(u, float).reshape(self.channels)
+        if self.x is None:  # initialise at rest on the first sample
+            self.x = np.vstack([u, np.zeros(self.channels)])
+            self.u_prev = u.copy()
+        self.x = self.Ad @ self.x + np.outer(self.Bd, self.u_prev + u)
+        self.u_prev = u.copy()
+        return self.x[0].copy(), self.x[1].copy()
+
+
+# --------------------------------------------------------------------------------------------
+# Controller
+# --------------------------------------------------------------------------------------------
+class ReferenceController:
+    """Numpy re-implementation of ``indiquad.Controller`` (docs/controller-step.md)."""
+
+    def __init__(
+        self,
+        quad,
+        gains,
+        rate_hz=500.0,
+        filter_cutoff_rad_s=188.5,
+        gravity_m_s2=9.80665,
+        features=None,
+        max_invalid_steps=25,
+        newton_max_iter=8,
+        newton_tol=1e-10,
+        tau_min_m_s2=1.0,
+    ):
+        self.quad = quad
+        self.gains = gains
+        self.rate_hz = float(rate_hz)
+        self.dt = 1.0 / self.rate_hz
+        self.g = float(gravity_m_s2)
+        self.max_invalid_steps = int(max_invalid_steps)
+        self.newton_max_iter = int(newton_max_iter)
+        self.newton_tol = 1e-10 if newton_tol is None else float(newton_tol)
+        self.tau_min = float(tau_min_m_s2)
+
+        def feat(name):
+            return True if features is None else bool(getattr(features, name))
+
+        self.linear_indi = feat("linear_indi")
+        self.angular_indi = feat("angular_indi")
+        self.jerk_ff = feat("jerk_feedforward")
+        self.snap_ff = feat("snap_feedforward")
+        self.newton_inversion = feat("newton_inversion")
+
+        # Vehicle
+        self.m = float(quad.mass_kg)
+        self.J = np.asarray(quad.inertia_kg_m2, float).reshape(3, 3)
+        self.G1 = build_g1(quad)
+        self.G2 = build_g2(quad)
+        self.w_min = float(quad.omega_min_rad_s)
+        self.w_max = float(quad.omega_max_rad_s)
+        self.pwm_poly = np.asarray(quad.pwm_poly, float).reshape(3)
+        self.pwm_min = float(quad.pwm_min)
+        self.pwm_max = float(quad.pwm_max)
+        self.w_hover = hover_speed(quad, self.g)
+        # Newton residual scale s_i = sum_j |G1_ij| w_max^2
+        self.res_scale = np.abs(self.G1).sum(axis=1) * self.w_max**2
+
+        # Gains
+        self.k_x = _vec(gains.k_x, 3)
+        self.k_v = _vec(gains.k_v, 3)
+        self.k_a = _vec(gains.k_a, 3)
+        self.k_xi = _vec(gains.k_xi, 3)
+        self.k_xi_dot = _vec(gains.k_xi_dot, 3)
+        self.k_i_omega = float(gains.k_i_omega)
+
+        self.filter = ReferenceButterworth2(filter_cutoff_rad_s, rate_hz, channels=10)
+        self.reset()
+
+    # ----------------------------------------------------------------------------------------
+    def reset(self):
+        self.filter.reset()
+        self.integrator = np.zeros(4)
+        self.invalid_count = 0
+        # last valid values (defaults before any valid value)
+        self.last = {
+            "position": np.zeros(3),
+            "velocity": np.zeros(3),
+            "rotation": np.eye(3),
+            "gyro": np.zeros(3),
+            "accel": np.array([0.0, 0.0, -self.g]),
+            "motor_speeds": np.full(4, self.w_hover),
+            "reference": {
+                "position": np.zeros(3),
+                "velocity": np.zeros(3),
+                "acceleration": np.zeros(3),
+                "jerk": np.zeros(3),
+                "snap": np.zeros(3),
+                "yaw": 0.0,
+                "yaw_rate": 0.0,
+                "yaw_acc": 0.0,
+            },
+        }
+
+    def pwm_of(self, w):
+        c0, c1, c2 = self.pwm_poly
+        return c0 + c1 * w + c2 * w * w
+
+    # ----------------------------------------------------------------------------------------
+    def _validate(self, meas, ref):
+        """Input validation with hold-last-valid.  Returns (values dict, invalid mask)."""
+        mask = 0
+        vals = {}
+
+        def arr(x, shape):
+            return np.asarray(x, float).reshape(shape).copy()
+
+        checks = [
+            ("position", BIT_POSITION, (3,), lambda a: True),
+            ("velocity", BIT_VELOCITY, (3,), lambda a: True),
+            (
+                "rotation",
+                BIT_ROTATION,
+                (3, 3),
+                lambda a: np.max(np.abs(a.T @ a - np.eye(3))) <= 1e-2,
+            ),
+            ("gyro", BIT_GYRO, (3,), lambda a: np.linalg.norm(a) <= 100.0),
+            ("accel", BIT_ACCEL, (3,), lambda a: np.linalg.norm(a) <= 1000.0),
+            ("motor_speeds", BIT_MOTORS, (4,), lambda a: np.all(np.abs(a) <= 10.0 * self.w_max)),
+        ]
+        for name, bit, shape, ok in checks:
+            a = arr(getattr(meas, name), shape)
+            if np.all(np.isfinite(a)) and ok(a):
+                self.last[name] = a
+            else:
+                mask |= 1 << bit
+            vals[name] = self.last[name].copy()
+
+        r = {
+            "position": arr(ref.position, (3,)),
+            "velocity": arr(ref.velocity, (3,)),
+            "acceleration": arr(ref.acceleration, (3,)),
+            "jerk": arr(ref.jerk, (3,)),
+            "snap": arr(ref.snap, (3,)),
+            "yaw": float(ref.yaw),
+            "yaw_rate": float(ref.yaw_rate),
+            "yaw_acc": float(ref.yaw_acc),
+        }
+        if all(np.all(np.isfinite(v)) for v in r.values()):
+            self.last["reference"] = r
+        else:
+            mask |= 1 << BIT_REFERENCE
+        vals["reference"] = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.last["reference"].items()}
+        return vals, mask
+
+    # ----------------------------------------------------------------------------------------
+    def _newton(self, mu_c, T_c, w_f):
+        """Eq. (34) by projected Newton.  Returns (omega_c, iterations, residual)."""
+        dt = self.dt
+        target = np.concatenate([mu_c, [T_c]])
+
+        def F(w):
+            return self.G1 @ (w * w) + self.G2 @ (w - w_f) / dt - target
+
+        def resid(w):
+            return float(np.max(np.abs(F(w)) / self.res_scale))
+
+        w = np.clip(w_f, self.w_min, self.w_max)
+        max_iter = self.newton_max_iter if self.newton_inversion else 1
+        iters = 0
+        r = resid(w)
+        while True:
+            w_jac = np.maximum(w, 1e-3 * self.w_max)
+            jac = 2.0 * self.G1 * w_jac[None, :] + self.G2 / dt  # 2 G1 diag(w) + G2/dt
+            w = np.clip(w - np.linalg.solve(jac, F(w)), self.w_min, self.w_max)
+            iters += 1
+            r = resid(w)
+            if r < self.newton_tol or iters >= max_iter:
+                break
+        return w, iters, r
+
+    # ----------------------------------------------------------------------------------------
+    def step(self, measurement, reference) -> dict:
+        g = self.g
+        m, J = self.m, self.J
+        vals, mask = self._validate(measurement, reference)
+        if mask:
+            self.invalid_count += 1
+        else:
+            self.invalid_count = 0
+        failsafe = self.invalid_count >= self.max_invalid_steps
+
+        x, v, R = vals["position"], vals["velocity"], vals["rotation"]
+        w_meas = vals["motor_speeds"]
+        ref = vals["reference"]
+
+        # 1. Filter update (10 channels: accel 3, gyro 3, motors 4), then use the outputs.
+        y, ydot = self.filter.step(np.concatenate([vals["accel"], vals["gyro"], w_meas]))
+        a_fb = y[0:3]
+        om_f, om_f_dot = y[3:6], ydot[3:6]
+        w_f, w_f_dot = y[6:10], ydot[6:10]
+        xi = euler_from_rotation(R)
+        bz = R[:, 2]
+
+        # 2. Eq. (16)
+        a_f = R @ a_fb + g * E3
+
+        # 3. Eq. (17)
+        a_ref = ref["acceleration"]
+        a_c = (
+            self.k_x * (ref["position"] - x)
+            + self.k_v * (ref["velocity"] - v)
+            + self.k_a * (a_ref - a_f)
+            + a_ref
+        )
+
+        # 4. tau_f from row 4 of eq. (5) (row 4 of G2 is zero); eq. (18) diagnostic
+        tau_f = float(self.G1[3] @ (w_f * w_f)) / m
+        f_ext = m * (a_f - tau_f * bz - g * E3)
+
+        # 5. Eq. (20) (linear INDI) or model-based thrust vector
+        if self.linear_indi:
+            t_c = tau_f * bz + a_c - a_f
+        else:
+            t_c = a_c - g * E3
+
+        # 6. Eq. (21)
+        T_c = -m * float(np.linalg.norm(t_c))
+
+        # 7. Eqs. (22), (23) with n = -t_c/||t_c|| (or b_z if ||t_c|| < 1e-6)
+        psi_ref = float(ref["yaw"])
+        phi_c, theta_c = attitude_from_thrust_vector(t_c, psi_ref, bz)
+        xi_c = np.array([phi_c, theta_c, psi_ref])
+
+        # 8. Flatness feed-forward on the reference state, eqs. (10), (13)-(15)
+        ff = flatness_feedforward(
+            a_ref, ref["jerk"], ref["snap"], psi_ref, ref["yaw_rate"], ref["yaw_acc"], g, self.tau_min
+        )
+        xi_ref_dot = ff["xi_ref_dot"] if self.jerk_ff else np.array([0.0, 0.0, ref["yaw_rate"]])
+        xi_ref_ddot = ff["xi_ref_ddot"] if self.snap_ff else np.array([0.0, 0.0, ref["yaw_acc"]])
+
+        # 9. Eq. (28)
+        S = s_matrix(xi[0], xi[1])
+        xi_dot_f = S @ om_f
+        e_xi = np.array([wrap_angle(d) for d in (xi_c - xi)])
+        u = self.k_xi * e_xi + self.k_xi_dot * (xi_ref_dot - xi_dot_f)
+
+        # 10. Eq. (29)
+        xi_ddot_c = u + xi_ref_ddot
+
+        # 11. Eq. (30), L_f^2 h = S_dot Omega
+        sdot = s_dot(xi[0], xi[1], xi_dot_f[0], xi_dot_f[1])
+        om_dot_c = s_inverse(xi[0], xi[1]) @ (xi_ddot_c - sdot @ om_f)
+
+        # 12. Eq. (31) (mu_f from eq. (5) with filtered motor speeds)
+        mu_f = (self.G1 @ (w_f * w_f) + self.G2 @ w_f_dot)[0:3]
+        gyro_term = np.cross(om_f, J @ om_f)
+        mu_ext = J @ om_f_dot - mu_f + gyro_term
+
+        # 13. Eq. (33) (angular INDI) or NDI moment
+        if self.angular_indi:
+            mu_c = mu_f + J @ (om_dot_c - om_f_dot)
+        else:
+            mu_c = J @ om_dot_c + gyro_term
+
+        out = {
+            "thrust_cmd": T_c,
+            "moment_cmd": mu_c,
+            "accel_cmd": a_c,
+            "thrust_vector_cmd": t_c,
+            "attitude_cmd": xi_c,
+            "xi_ref_dot": xi_ref_dot,
+            "xi_ref_ddot": xi_ref_ddot,
+            "angular_accel_cmd": om_dot_c,
+            "f_ext_est": f_ext,
+            "mu_ext_est": mu_ext,
+            "invalid_inputs": mask,
+            "invalid_count": self.invalid_count,
+            "failsafe": failsafe,
+        }
+
+        if failsafe:
+            # Failsafe command: all motors at hover speed, eq. (35) integrators frozen.
+            w_c = np.full(4, self.w_hover)
+            out.update(newton_iterations=0, newton_residual=0.0, newton_converged=False)
+        else:
+            # 14. Eq. (34), projected Newton
+            w_c, iters, r = self._newton(mu_c, T_c, w_f)
+            out.update(newton_iterations=iters, newton_residual=r, newton_converged=bool(r < self.newton_tol))
+
+            # 15. Eq. (35) with conditional integration; omega is the unfiltered measurement
+            e_w = w_c - w_meas
+            zeta_u = self.pwm_of(w_c) + self.integrator
+            blocked = ((zeta_u >= self.pwm_max) & (e_w > 0)) | ((zeta_u <= self.pwm_min) & (e_w < 0))
+            i_new = np.where(blocked, self.integrator, self.integrator + self.k_i_omega * e_w * self.dt)
+            span = self.pwm_max - self.pwm_min
+            self.integrator = np.clip(i_new, -span, span)
+
+        sat = 0
+        for i in range(4):
+            if w_c[i] <= self.w_min or w_c[i] >= self.w_max:
+                sat |= 1 << i
+        raw = self.pwm_of(w_c) + self.integrator
+        pwm = np.clip(raw, self.pwm_min, self.pwm_max)
+        pwm_sat = 0
+        for i in range(4):
+            if raw[i] < self.pwm_min or raw[i] > self.pwm_max:
+                pwm_sat |= 1 << i
+
+        out.update(
+            motor_speed_cmd=w_c,
+            pwm=pwm,
+            saturated_motors=sat,
+            pwm_saturated=pwm_sat,
+        )
+        return out
+
+
+# --------------------------------------------------------------------------------------------
+# Eq. (36) test trajectory
+# --------------------------------------------------------------------------------------------
+def eq36_derivative(t, k, order, r_xy=1.5, r_z=0.5):
+    """order-th time derivative of the position of eq. (36).
+
+    Uses d^n/dt^n sin(w t) = w^n sin(w t + n pi/2) and d^n/dt^n cos(w t) = w^n cos(w t + n pi/2).
+    """
+    n = int(order)
+
+    def s(w):
+        return w**n * math.sin(w * t + n * math.pi / 2.0)
+
+    def c(w):
+        return w**n * math.cos(w * t + n * math.pi / 2.0)
+
+    one = 1.0 if n == 0 else 0.0
+    return np.array(
+        [
+            r_xy * (s(k) + c(k) - c(2.0 * k)),
+            r_xy * (c(k) - c(2.0 * k) + c(2.0 * k / 3.0) - one),
+            r_z * (c(2.0 * k) + s(k) - one),
+        ]
+    )
+
+
+def eq36_flat_output(t, k, yaw_rate, r_xy=1.5, r_z=0.5):
+    """Flat outputs of eq. (36) at time t as a dict (FlatOutput field names)."""
+    d = [eq36_derivative(t, k, n, r_xy, r_z) for n in range(5)]
+    return {
+        "position": d[0],
+        "velocity": d[1],
+        "acceleration": d[2],
+        "jerk": d[3],
+        "snap": d[4],
+        "yaw": yaw_rate * t,
+        "yaw_rate": float(yaw_rate),
+        "yaw_acc": 0.0,
+    }

@@ -1,0 +1,297 @@
+"""The Rust controller (``indiquad.Controller``) against the independent numpy reference.
+
+Both are driven with the same seeded sequence of random-but-plausible inputs and every output
+of every step is compared.  Tolerance: 1e-9 relative / absolute (integers and flags exactly).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+import pytest
+
+from reference.indi_reference import (
+    ReferenceController,
+    eq36_flat_output,
+    hover_speed,
+    rotation_from_euler,
+)
+
+indiquad = pytest.importorskip("indiquad")
+
+RTOL = 1e-9
+ATOL = 1e-9
+
+FLOAT_OUTPUTS = [
+    "pwm",
+    "motor_speed_cmd",
+    "thrust_cmd",
+    "moment_cmd",
+    "accel_cmd",
+    "thrust_vector_cmd",
+    "attitude_cmd",
+    "xi_ref_dot",
+    "xi_ref_ddot",
+    "angular_accel_cmd",
+    "f_ext_est",
+    "mu_ext_est",
+]
+EXACT_OUTPUTS = [
+    "saturated_motors",
+    "pwm_saturated",
+    "newton_iterations",
+    "newton_converged",
+    "invalid_inputs",
+    "invalid_count",
+    "failsafe",
+]
+# The doc fixes only the actuator command in failsafe (motor speeds at hover, eq. (35)
+# integrators frozen, flags); these are not specified there and are not compared in failsafe.
+UNSPECIFIED_IN_FAILSAFE = {
+    "thrust_cmd",
+    "moment_cmd",
+    "newton_iterations",
+    "newton_converged",
+    "newton_residual",
+    "saturated_motors",
+}
+
+FEATURES = ["linear_indi", "angular_indi", "jerk_feedforward", "snap_feedforward", "newton_inversion"]
+
+MEASUREMENT_CHANNELS = ["position", "velocity", "rotation", "gyro", "accel", "motor_speeds"]
+REFERENCE_FIELDS = ["position", "velocity", "acceleration", "jerk", "snap", "yaw", "yaw_rate", "yaw_acc"]
+
+
+# --------------------------------------------------------------------------------------------
+# Input generation
+# --------------------------------------------------------------------------------------------
+def random_rotation(rng, max_tilt_rad):
+    """Random yaw and a tilt of at most max_tilt_rad about a random horizontal axis."""
+    tilt = rng.uniform(0.0, max_tilt_rad)
+    az = rng.uniform(-math.pi, math.pi)
+    axis = np.array([math.cos(az), math.sin(az), 0.0])
+    K = np.array([[0.0, -axis[2], axis[1]], [axis[2], 0.0, -axis[0]], [-axis[1], axis[0], 0.0]])
+    R_tilt = np.eye(3) + math.sin(tilt) * K + (1.0 - math.cos(tilt)) * K @ K  # Rodrigues
+    return rotation_from_euler(0.0, 0.0, rng.uniform(-math.pi, math.pi)) @ R_tilt
+
+
+def make_sequence(rng, quad, n_steps, dt, *, k=0.9, yaw_rate=math.pi, g=9.80665,
+                  nan_steps=(), invalid_runs=()):
+    """List of (measurement dict, reference dict) for n_steps steps.
+
+    nan_steps: step indices where one random channel gets a NaN.
+    invalid_runs: (start, length) ranges where a channel is invalid on every step (failsafe).
+    """
+    w_min, w_max = float(quad.omega_min_rad_s), float(quad.omega_max_rad_s)
+    w_hover = hover_speed(quad, g)
+    seq = []
+    # motor speeds: slowly varying around hover plus noise, sometimes anywhere in the range
+    w = np.full(4, w_hover)
+    nan_steps = set(nan_steps)
+    invalid_steps = {s for start, length in invalid_runs for s in range(start, start + length)}
+    for i in range(n_steps):
+        t = i * dt
+        ref = eq36_flat_output(t, k, yaw_rate)
+        ref = {
+            "position": ref["position"] + rng.normal(0.0, 0.01, 3),
+            "velocity": ref["velocity"] + rng.normal(0.0, 0.02, 3),
+            "acceleration": ref["acceleration"] + rng.normal(0.0, 0.1, 3),
+            "jerk": ref["jerk"] + rng.normal(0.0, 0.2, 3),
+            "snap": ref["snap"] + rng.normal(0.0, 0.5, 3),
+            "yaw": ref["yaw"] + rng.normal(0.0, 0.01),
+            "yaw_rate": ref["yaw_rate"] + rng.normal(0.0, 0.05),
+            "yaw_acc": rng.normal(0.0, 0.5),
+        }
+        if rng.uniform() < 0.1:
+            w = rng.uniform(w_min, w_max, 4)
+        else:
+            w = np.clip(w + rng.normal(0.0, 0.02 * (w_max - w_min), 4), w_min, w_max)
+        meas = {
+            "position": ref["position"] + rng.normal(0.0, 0.2, 3),
+            "velocity": ref["velocity"] + rng.normal(0.0, 0.5, 3),
+            "rotation": random_rotation(rng, math.radians(60.0)),
+            "gyro": rng.uniform(-3.0, 3.0, 3),
+            "accel": np.array([0.0, 0.0, -g]) + rng.normal(0.0, 3.0, 3),
+            "motor_speeds": w.copy(),
+        }
+        if i in nan_steps or i in invalid_steps:
+            ch = rng.integers(len(MEASUREMENT_CHANNELS) + 1)
+            if ch == len(MEASUREMENT_CHANNELS):
+                f = REFERENCE_FIELDS[rng.integers(len(REFERENCE_FIELDS))]
+                if np.ndim(ref[f]) == 0:
+                    ref[f] = float("nan")
+                else:
+                    ref[f] = ref[f].copy()
+                    ref[f][rng.integers(3)] = float("nan")
+            else:
+                name = MEASUREMENT_CHANNELS[ch]
+                a = np.array(meas[name], dtype=float)
+                a.flat[rng.integers(a.size)] = rng.choice([np.nan, np.inf, -np.inf])
+                meas[name] = a
+        seq.append((meas, ref))
+    return seq
+
+
+def to_indiquad(meas, ref):
+    return indiquad.Measurement(**meas), indiquad.FlatOutput(**ref)
+
+
+# --------------------------------------------------------------------------------------------
+# Comparison
+# --------------------------------------------------------------------------------------------
+def compare_runs(ctrl, refc, seq, label=""):
+    """Step both controllers through seq; return list of mismatch descriptions."""
+    problems = []
+    n_failsafe = 0
+    for i, (meas, ref) in enumerate(seq):
+        m, r = to_indiquad(meas, ref)
+        out = ctrl.step(m, r)
+        exp = refc.step(m, r)
+        fs = bool(exp["failsafe"])
+        n_failsafe += fs
+        for name in FLOAT_OUTPUTS + ["newton_residual"]:
+            if fs and name in UNSPECIFIED_IN_FAILSAFE:
+                continue
+            got = np.asarray(getattr(out, name), dtype=float)
+            want = np.asarray(exp[name], dtype=float)
+            if name == "newton_residual":
+                # residual is only meaningful down to rounding: compare relative to the tol scale
+                ok = np.allclose(got, want, rtol=1e-6, atol=1e-12)
+            else:
+                ok = got.shape == want.shape and np.allclose(got, want, rtol=RTOL, atol=ATOL)
+            if not ok:
+                problems.append(f"{label} step {i} {name}: rust={got!r} ref={want!r}")
+        for name in EXACT_OUTPUTS:
+            if fs and name in UNSPECIFIED_IN_FAILSAFE:
+                continue
+            got, want = getattr(out, name), exp[name]
+            if int(got) != int(want):
+                problems.append(f"{label} step {i} {name}: rust={got!r} ref={want!r}")
+    return problems, n_failsafe
+
+
+def assert_no_problems(problems):
+    if problems:
+        head = "\n".join(problems[:25])
+        pytest.fail(f"{len(problems)} mismatches between Rust and reference:\n{head}")
+
+
+def make_pair(quad, gains, features=None, **kw):
+    ctrl = indiquad.Controller(quad, gains, kw.get("rate_hz", 500.0),
+                               filter_cutoff_rad_s=kw.get("filter_cutoff_rad_s", 188.5),
+                               features=features,
+                               gravity_m_s2=kw.get("gravity_m_s2", 9.80665),
+                               max_invalid_steps=kw.get("max_invalid_steps", 25),
+                               newton_max_iter=kw.get("newton_max_iter", 8),
+                               newton_tol=kw.get("newton_tol", None),
+                               tau_min_m_s2=kw.get("tau_min_m_s2", 1.0))
+    refc = ReferenceController(quad, gains, features=features, **kw)
+    return ctrl, refc
+
+
+# --------------------------------------------------------------------------------------------
+# Tests
+# --------------------------------------------------------------------------------------------
+@pytest.mark.parametrize("disabled", [None] + FEATURES)
+def test_agreement_random_sequence(disabled):
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    features = indiquad.Features()
+    if disabled is not None:
+        features = dataclasses.replace(features, **{disabled: False})
+    ctrl, refc = make_pair(quad, gains, features)
+    rng = np.random.default_rng(20180 + FEATURES.index(disabled) + 1 if disabled else 20180)
+    seq = make_sequence(rng, quad, 300, 1.0 / 500.0, nan_steps=(40, 41, 97, 150, 151, 152, 260),
+                        invalid_runs=((180, 32),))
+    problems, n_failsafe = compare_runs(ctrl, refc, seq, label=f"[{disabled} off]")
+    assert n_failsafe == 32 - 25 + 1, n_failsafe  # failsafe from the 25th invalid step on
+    assert_no_problems(problems)
+
+
+def test_agreement_after_reset():
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains)
+    rng = np.random.default_rng(7)
+    seq = make_sequence(rng, quad, 80, 1.0 / 500.0, nan_steps=(10,))
+    problems, _ = compare_runs(ctrl, refc, seq, label="[before reset]")
+    ctrl.reset()
+    refc.reset()
+    seq = make_sequence(rng, quad, 80, 1.0 / 500.0, nan_steps=(0, 1))
+    more, _ = compare_runs(ctrl, refc, seq, label="[after reset]")
+    assert_no_problems(problems + more)
+
+
+def test_agreement_nondefault_vehicle_and_gains():
+    q0 = indiquad.Quadrotor.default()
+    quad = dataclasses.replace(
+        q0,
+        mass_kg=1.37 * q0.mass_kg,
+        inertia_kg_m2=np.array(q0.inertia_kg_m2) * 1.3
+        + np.array([[0.0, 1e-4, -5e-5], [1e-4, 0.0, 2e-5], [-5e-5, 2e-5, 0.0]]),
+        l_x_m=0.9 * q0.l_x_m,
+        l_y_m=1.2 * q0.l_y_m,
+        k_tau=1.1 * q0.k_tau,
+        k_mu_z=0.8 * q0.k_mu_z,
+        j_rz_kg_m2=2.0 * q0.j_rz_kg_m2,
+        pwm_poly=np.array(q0.pwm_poly) * np.array([0.5, 1.1, 0.9]),
+        pwm_min=0.05,
+        pwm_max=0.95,
+    )
+    gains = indiquad.Gains(
+        k_x=np.array([9.0, 11.0, 15.0]),
+        k_v=np.array([5.0, 6.0, 9.0]),
+        k_a=np.array([0.3, 0.4, 0.8]),
+        k_xi=np.array([150.0, 170.0, 60.0]),
+        k_xi_dot=np.array([25.0, 28.0, 12.0]),
+        k_i_omega=3.0 * float(indiquad.Gains.default().k_i_omega) + 1e-4,
+    )
+    kw = dict(rate_hz=400.0, filter_cutoff_rad_s=120.0, gravity_m_s2=9.81, max_invalid_steps=10,
+              newton_max_iter=5, newton_tol=1e-8, tau_min_m_s2=2.0)
+    ctrl, refc = make_pair(quad, gains, **kw)
+    rng = np.random.default_rng(12345)
+    seq = make_sequence(rng, quad, 300, 1.0 / 400.0, k=1.125, yaw_rate=math.pi / 2, g=9.81,
+                        nan_steps=(5, 77, 78), invalid_runs=((200, 14),))
+    problems, n_failsafe = compare_runs(ctrl, refc, seq, label="[non-default]")
+    assert n_failsafe == 14 - 10 + 1
+    assert_no_problems(problems)
+
+
+def test_agreement_free_fall_reference_and_degenerate_thrust():
+    """Reference with a_ref = g i_z (free fall: tau_min guard, n = i_z) and a zero thrust vector."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains)
+    g = 9.80665
+    rng = np.random.default_rng(99)
+    seq = make_sequence(rng, quad, 40, 1.0 / 500.0)
+    for meas, ref in seq[10:25]:
+        ref["acceleration"] = np.array([0.0, 0.0, g]) + rng.normal(0.0, 1e-3, 3) * (rng.uniform() < 0.5)
+    problems, _ = compare_runs(ctrl, refc, seq, label="[free fall]")
+    assert_no_problems(problems)
+
+
+@pytest.mark.parametrize(
+    "channel,value",
+    [
+        ("accel", np.array([700.0, 750.0, 0.0])),  # norm > 1000, every element < 1000
+        ("gyro", np.array([70.0, 75.0, 0.0])),  # norm > 100, every element < 100
+        ("rotation", np.diag([1.0, 1.0, 1.006])),  # max|R^T R - I| = 0.012 > 1e-2
+        ("rotation", np.diag([1.0, 1.0, 1.004])),  # 0.008 < 1e-2: valid
+        ("motor_speeds", None),  # > 10 omega_max
+        ("motor_speeds", "negative"),  # finite, within 10 omega_max: valid
+    ],
+)
+def test_agreement_validation_thresholds(channel, value):
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains)
+    rng = np.random.default_rng(3)
+    seq = make_sequence(rng, quad, 12, 1.0 / 500.0)
+    w_max = float(quad.omega_max_rad_s)
+    if value is None:
+        value = np.array([100.0, 100.0, 10.5 * w_max, 100.0])
+    elif isinstance(value, str):
+        value = np.array([-50.0, 300.0, 300.0, 300.0])
+    for meas, _ in seq[4:8]:
+        meas[channel] = value
+    problems, _ = compare_runs(ctrl, refc, seq, label=f"[{channel} threshold]")
+    assert_no_problems(problems)
