@@ -79,7 +79,7 @@ def test_invert_wrench_round_trip():
         w_f = np.clip(w + rng.normal(0.0, 0.02 * (hi - lo), 4), lo, hi)
         wrench = G1 @ (w * w) + G2 @ (w - w_f) / dt  # eq. (34) (= eq. (5) with w_dot by FD)
         res = iq.invert_wrench(quad, wrench[:3], float(wrench[3]), w_f, dt)
-        w_c = np.asarray(res[0] if isinstance(res, tuple) else getattr(res, "omega", res), float)
+        w_c = np.asarray(res[0] if isinstance(res, tuple) else getattr(res, "omega_c", res), float)
         np.testing.assert_allclose(w_c, w, rtol=1e-8)
 
 
@@ -89,7 +89,6 @@ def test_round_trip_through_controller_step():
     iq = _indiquad()
     quad = iq.Quadrotor.default()
     G1, G2 = build_g1(quad), build_g2(quad)
-    dt = 1.0 / 500.0
     ctrl = iq.Controller(quad, iq.Gains.default(), 500.0)
     rng = np.random.default_rng(11)
     w_h = math.sqrt(quad.mass_kg * G / (4.0 * quad.k_tau))
@@ -339,11 +338,16 @@ def test_nan_channel_is_held_and_flagged(channel):
     meas_kw = {k: np.array(getattr(good_meas, k), float) for k in CHANNEL_BITS}
     ref_kw = dict(REF_OK)
     if channel == "reference":
+        # The Python FlatOutput refuses non-finite values at construction (its documented
+        # contract), so the core's reference-channel validation (bit 6) is unreachable from
+        # Python: a NaN reference is a ParameterError naming the field.
         ref_kw["jerk"] = np.array([0.0, np.nan, 0.0])
-        bit = 6
-    else:
-        meas_kw[channel].flat[1] = np.nan
-        bit = CHANNEL_BITS[channel]
+        with pytest.raises(iq.ParameterError) as ei:
+            iq.FlatOutput(**ref_kw)
+        assert "jerk" in str(ei.value)
+        return
+    meas_kw[channel].flat[1] = np.nan
+    bit = CHANNEL_BITS[channel]
     meas = iq.Measurement(**meas_kw)  # must not raise
     ref = iq.FlatOutput(**ref_kw)
     for i in range(5):

@@ -157,3 +157,37 @@ def test_controller_flatness_fd(k, yaw_rate):
         return np.asarray(out.xi_ref_dot, float), np.asarray(out.xi_ref_ddot, float)
 
     check_against_fd(ff, k, yaw_rate)
+
+
+@pytest.mark.parametrize("switch", ["jerk_feedforward", "snap_feedforward"])
+def test_controller_feedforward_switches_are_independent(switch):
+    """Turning one feed-forward off replaces only that output by its yaw part
+    (doc step 8): the other one is still the exact derivative of xi_ref(t)."""
+    import dataclasses
+
+    indiquad = pytest.importorskip("indiquad")
+    k, yaw_rate = 0.9, math.pi / 2
+    quad = indiquad.Quadrotor.default()
+    features = dataclasses.replace(indiquad.Features(), **{switch: False})
+    ctrl = indiquad.Controller(quad, indiquad.Gains.default(), 500.0, features=features)
+    w_h = math.sqrt(quad.mass_kg * G / (4.0 * quad.k_tau))
+    meas = indiquad.Measurement(
+        position=np.zeros(3), velocity=np.zeros(3), rotation=np.eye(3), gyro=np.zeros(3),
+        accel=np.array([0.0, 0.0, -G]), motor_speeds=np.full(4, w_h))
+    f = lambda t: reference_attitude(t, k, yaw_rate)  # noqa: E731
+    for t in sample_times(k, 13):
+        d = eq36(t, k)
+        ref = indiquad.FlatOutput(position=d[0], velocity=d[1], acceleration=d[2], jerk=d[3],
+                                  snap=d[4], yaw=yaw_rate * t, yaw_rate=yaw_rate, yaw_acc=0.0)
+        out = ctrl.step(meas, ref)
+        xi_dot, xi_ddot = np.asarray(out.xi_ref_dot, float), np.asarray(out.xi_ref_ddot, float)
+        if switch == "jerk_feedforward":
+            np.testing.assert_array_equal(xi_dot, [0.0, 0.0, yaw_rate])
+            rich = (4.0 * fd_second(f, t, H2) - fd_second(f, t, 2 * H2)) / 3.0
+            np.testing.assert_allclose(xi_ddot, rich, rtol=0, atol=1e-6,
+                                       err_msg=f"xi_ref_ddot at t={t:.4f} with {switch} off")
+        else:
+            np.testing.assert_array_equal(xi_ddot, [0.0, 0.0, 0.0])
+            rich = (4.0 * fd_first(f, t, H1) - fd_first(f, t, 2 * H1)) / 3.0
+            np.testing.assert_allclose(xi_dot, rich, rtol=0, atol=1e-8,
+                                       err_msg=f"xi_ref_dot at t={t:.4f} with {switch} off")

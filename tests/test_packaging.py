@@ -20,24 +20,23 @@ def test_py_typed_and_stub_shipped() -> None:
     assert (pkg / "_core.pyi").is_file()
 
 
-def test_stubs_match_native_module() -> None:
+def test_stubs_match_native_module(tmp_path: pathlib.Path) -> None:
     """mypy's stubtest compares _core.pyi with the compiled module at run time."""
     r = subprocess.run(
         [sys.executable, "-m", "mypy.stubtest", "indiquad._core", "--ignore-missing-stub"],
         capture_output=True,
         text=True,
-        cwd=pathlib.Path(indiquad.__file__).parent.parent.parent,
+        cwd=tmp_path,
     )
     assert r.returncode == 0, r.stdout + r.stderr
 
 
-def test_package_type_checks_strict() -> None:
+def test_package_type_checks_strict(tmp_path: pathlib.Path) -> None:
     """The installed package passes mypy --strict (stubs included)."""
-    pkg = pathlib.Path(indiquad.__file__).parent
     r = subprocess.run(
         [sys.executable, "-m", "mypy", "--strict", "--no-incremental", "-p", "indiquad"],
         capture_output=True,
         text=True,
-        cwd=pkg.parent,
+        cwd=tmp_path,
     )
     assert r.returncode == 0, r.stdout + r.stderr

@@ -15,6 +15,7 @@ import pytest
 from reference.indi_reference import (
     ReferenceController,
     eq36_flat_output,
+    flatness_feedforward,
     hover_speed,
     rotation_from_euler,
 )
@@ -48,10 +49,10 @@ EXACT_OUTPUTS = [
     "failsafe",
 ]
 # The doc fixes only the actuator command in failsafe (motor speeds at hover, eq. (35)
-# integrators frozen, flags); these are not specified there and are not compared in failsafe.
+# integrators frozen, flags); the Newton diagnostics are not specified there and are not
+# compared in failsafe steps (the Rust core still runs eq. (34) and reports its iterations,
+# residual and saturation mask although the output speeds are the hover speeds).
 UNSPECIFIED_IN_FAILSAFE = {
-    "thrust_cmd",
-    "moment_cmd",
     "newton_iterations",
     "newton_converged",
     "newton_residual",
@@ -61,6 +62,18 @@ UNSPECIFIED_IN_FAILSAFE = {
 FEATURES = ["linear_indi", "angular_indi", "jerk_feedforward", "snap_feedforward", "newton_inversion"]
 
 MEASUREMENT_CHANNELS = ["position", "velocity", "rotation", "gyro", "accel", "motor_speeds"]
+
+def _flat_output_accepts_nan():
+    # indiquad.FlatOutput refuses non-finite values at construction (ParameterError), so a NaN
+    # reference cannot reach the controller from Python; corrupt the reference only if it can.
+    try:
+        indiquad.FlatOutput(position=np.array([np.nan, 0.0, 0.0]))
+    except indiquad.IndiquadError:
+        return False
+    return True
+
+
+FLAT_OUTPUT_ACCEPTS_NAN = _flat_output_accepts_nan()
 REFERENCE_FIELDS = ["position", "velocity", "acceleration", "jerk", "snap", "yaw", "yaw_rate", "yaw_acc"]
 
 
@@ -78,16 +91,21 @@ def random_rotation(rng, max_tilt_rad):
 
 
 def make_sequence(rng, quad, n_steps, dt, *, k=0.9, yaw_rate=math.pi, g=9.80665,
-                  nan_steps=(), invalid_runs=()):
+                  nan_steps=(), invalid_runs=(), p_near=0.6):
     """List of (measurement dict, reference dict) for n_steps steps.
 
-    nan_steps: step indices where one random channel gets a NaN.
+    The steps come in blocks of ~40.  With probability p_near a block is "near the reference":
+    attitude within a few degrees of the flatness attitude of the reference (which itself tilts
+    up to ~55 deg along eq. (36)), rates near Omega_ref, motors near the speed for tau_ref, so
+    that the Newton inversion is mostly unsaturated.  Otherwise the block is "wild": random
+    attitude up to 60 deg tilt and any yaw, rates up to 3 rad/s, accelerometer noise 3 m/s^2.
+    Motor speeds follow a random walk within the bounds with occasional jumps.
+    nan_steps: step indices where one random channel gets a NaN/inf.
     invalid_runs: (start, length) ranges where a channel is invalid on every step (failsafe).
     """
     w_min, w_max = float(quad.omega_min_rad_s), float(quad.omega_max_rad_s)
     w_hover = hover_speed(quad, g)
     seq = []
-    # motor speeds: slowly varying around hover plus noise, sometimes anywhere in the range
     w = np.full(4, w_hover)
     nan_steps = set(nan_steps)
     invalid_steps = {s for start, length in invalid_runs for s in range(start, start + length)}
@@ -104,20 +122,36 @@ def make_sequence(rng, quad, n_steps, dt, *, k=0.9, yaw_rate=math.pi, g=9.80665,
             "yaw_rate": ref["yaw_rate"] + rng.normal(0.0, 0.05),
             "yaw_acc": rng.normal(0.0, 0.5),
         }
-        if rng.uniform() < 0.1:
-            w = rng.uniform(w_min, w_max, 4)
+        if i == 0 or rng.uniform() < 1.0 / 40.0:  # modes come in blocks of ~40 steps
+            near = rng.uniform() < p_near
+        if near:
+            ff = flatness_feedforward(ref["acceleration"], ref["jerk"], ref["snap"], ref["yaw"],
+                                      ref["yaw_rate"], ref["yaw_acc"], g)
+            xi = ff["xi_ref"] + rng.normal(0.0, [0.03, 0.03, 0.005])
+            R = rotation_from_euler(*xi)
+            gyro = ff["omega_ref"] + rng.normal(0.0, 0.02, 3)
+            accel = R.T @ (ref["acceleration"] - g * np.array([0.0, 0.0, 1.0])) + rng.normal(0.0, 0.2, 3)
+            w_trim = w_hover * math.sqrt(-ff["tau_ref"] / g)
+            w = np.clip(0.8 * w + 0.2 * w_trim + rng.normal(0.0, 5.0, 4), w_min, w_max)
         else:
-            w = np.clip(w + rng.normal(0.0, 0.02 * (w_max - w_min), 4), w_min, w_max)
+            R = random_rotation(rng, math.radians(60.0))
+            gyro = rng.uniform(-3.0, 3.0, 3)
+            accel = np.array([0.0, 0.0, -g]) + rng.normal(0.0, 3.0, 3)
+            if rng.uniform() < 0.1:
+                w = rng.uniform(w_min, w_max, 4)
+            else:
+                w = np.clip(w + rng.normal(0.0, 0.02 * (w_max - w_min), 4), w_min, w_max)
+        pos_sd, vel_sd = (0.02, 0.05) if near else (0.2, 0.5)
         meas = {
-            "position": ref["position"] + rng.normal(0.0, 0.2, 3),
-            "velocity": ref["velocity"] + rng.normal(0.0, 0.5, 3),
-            "rotation": random_rotation(rng, math.radians(60.0)),
-            "gyro": rng.uniform(-3.0, 3.0, 3),
-            "accel": np.array([0.0, 0.0, -g]) + rng.normal(0.0, 3.0, 3),
+            "position": ref["position"] + rng.normal(0.0, pos_sd, 3),
+            "velocity": ref["velocity"] + rng.normal(0.0, vel_sd, 3),
+            "rotation": R,
+            "gyro": gyro,
+            "accel": accel,
             "motor_speeds": w.copy(),
         }
         if i in nan_steps or i in invalid_steps:
-            ch = rng.integers(len(MEASUREMENT_CHANNELS) + 1)
+            ch = rng.integers(len(MEASUREMENT_CHANNELS) + int(FLAT_OUTPUT_ACCEPTS_NAN))
             if ch == len(MEASUREMENT_CHANNELS):
                 f = REFERENCE_FIELDS[rng.integers(len(REFERENCE_FIELDS))]
                 if np.ndim(ref[f]) == 0:
@@ -157,8 +191,8 @@ def compare_runs(ctrl, refc, seq, label=""):
             got = np.asarray(getattr(out, name), dtype=float)
             want = np.asarray(exp[name], dtype=float)
             if name == "newton_residual":
-                # residual is only meaningful down to rounding: compare relative to the tol scale
-                ok = np.allclose(got, want, rtol=1e-6, atol=1e-12)
+                # a converged residual (< 1e-10) is rounding noise: absolute 1e-12 there
+                ok = np.allclose(got, want, rtol=RTOL, atol=1e-12)
             else:
                 ok = got.shape == want.shape and np.allclose(got, want, rtol=RTOL, atol=ATOL)
             if not ok:
@@ -273,15 +307,18 @@ def test_agreement_free_fall_reference_and_degenerate_thrust():
 @pytest.mark.parametrize(
     "channel,value",
     [
-        ("accel", np.array([700.0, 750.0, 0.0])),  # norm > 1000, every element < 1000
-        ("gyro", np.array([70.0, 75.0, 0.0])),  # norm > 100, every element < 100
-        ("rotation", np.diag([1.0, 1.0, 1.006])),  # max|R^T R - I| = 0.012 > 1e-2
-        ("rotation", np.diag([1.0, 1.0, 1.004])),  # 0.008 < 1e-2: valid
+        # the doc's "|a| > 1000", "|Omega| > 100" are read element-wise (norms are written ||.||)
+        ("accel", np.array([700.0, 750.0, 0.0])),  # norm > 1000, every element < 1000: valid
+        ("accel", np.array([0.0, -1000.5, 0.0])),  # one element > 1000: invalid
+        ("gyro", np.array([70.0, 75.0, 0.0])),  # norm > 100, every element < 100: valid
+        ("gyro", np.array([0.0, 0.0, 100.5])),  # one element > 100: invalid
+        ("rotation", rotation_from_euler(0.1, -0.2, 0.3) * (1.0 + 2e-6)),  # valid, not exact
         ("motor_speeds", None),  # > 10 omega_max
         ("motor_speeds", "negative"),  # finite, within 10 omega_max: valid
     ],
 )
 def test_agreement_validation_thresholds(channel, value):
+    """Edges of the validation rules of the doc (norm vs. element-wise, 10 omega_max, ...)."""
     quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
     ctrl, refc = make_pair(quad, gains)
     rng = np.random.default_rng(3)
@@ -295,3 +332,87 @@ def test_agreement_validation_thresholds(channel, value):
         meas[channel] = value
     problems, _ = compare_runs(ctrl, refc, seq, label=f"[{channel} threshold]")
     assert_no_problems(problems)
+
+
+def test_rotation_orthonormality_is_checked_at_construction():
+    """The core flags rotations with max|R^T R - I| > 1e-2 (doc); indiquad.Measurement is
+    stricter (1e-5, documented there) and raises, so the core's rotation-orthonormality check is
+    reachable from Python only through non-finite values."""
+    for R in (np.diag([1.0, 1.0, 1.004]), np.diag([1.0, 1.0, 1.006]), np.diag([1.0, 1.0, -1.0])):
+        with pytest.raises(indiquad.IndiquadError) as ei:
+            indiquad.Measurement(position=np.zeros(3), velocity=np.zeros(3), rotation=R,
+                                 gyro=np.zeros(3), accel=np.zeros(3), motor_speeds=np.zeros(4))
+        assert "rotation" in str(ei.value)
+
+
+def test_agreement_integrator_limits():
+    """Large K_I_omega and a PWM map that is negative at low speed, so that the eq. (35)
+    integrators hit both the conditional-integration rule and the +-(zeta_max - zeta_min) clamp."""
+    q0 = indiquad.Quadrotor.default()
+    quad = dataclasses.replace(q0, pwm_poly=np.array(q0.pwm_poly) + np.array([-0.6, 0.0, 0.0]))
+    gains = dataclasses.replace(indiquad.Gains.default(quad), k_i_omega=0.2)
+    ctrl, refc = make_pair(quad, gains)
+    rng = np.random.default_rng(2718)
+    seq = make_sequence(rng, quad, 300, 1.0 / 500.0, p_near=0.3)
+    clamp_hits = 0
+    problems = []
+    for i, (meas, ref) in enumerate(seq):
+        p, more = compare_runs(ctrl, refc, [(meas, ref)], label=f"[integrator] step {i}:")
+        problems += p
+        clamp_hits += int(np.any(np.abs(refc.integrator) >= refc.pwm_max - refc.pwm_min))
+        np.testing.assert_allclose(np.asarray(ctrl.motor_integrals, float), refc.integrator,
+                                   rtol=RTOL, atol=ATOL)
+    assert clamp_hits > 0
+    assert_no_problems(problems)
+
+
+def test_agreement_near_measured_pitch_singularity():
+    """Measured pitch at / near +-90 deg: the guarded cos(theta) in S and S_dot (eqs. 28, 30)."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains)
+    rng = np.random.default_rng(4242)
+    seq = make_sequence(rng, quad, 60, 1.0 / 500.0, p_near=0.0)
+    pitches = [math.pi / 2, math.pi / 2 - 1e-4, -math.pi / 2 + 1e-5, math.pi / 2 - 2e-3, -math.pi / 2]
+    for j, (meas, _) in enumerate(seq[5:55]):
+        theta = pitches[j % len(pitches)]
+        meas["rotation"] = rotation_from_euler(rng.uniform(-3, 3), theta, rng.uniform(-3, 3))
+    problems, _ = compare_runs(ctrl, refc, seq, label="[pitch singular]")
+    assert_no_problems(problems)
+
+
+def test_sideways_reference_thrust_is_finite_and_conditioned():
+    """Reference thrust nearly horizontal (phi_ref -> +-90 deg, |cos phi_ref| < 1e-3: guarded
+    1/cos(phi) in (10), (13)).  C of eq. (14) then has condition number ~1/|cos phi|, and the
+    feed-forward scales like 1/cos^2: the two implementations can only agree to rounding times
+    cond(C)^2, which is the tolerance used for every output downstream of xi_ref_ddot.  At
+    exactly 90 deg (cond ~1e16) only finiteness and the PWM limits are checked."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains)
+    rng = np.random.default_rng(77)
+    g = 9.80665
+    seq = make_sequence(rng, quad, 40, 1.0 / 500.0, p_near=1.0)
+    for j, (meas, ref) in enumerate(seq):
+        if j >= 5 and j % 2:
+            side = rng.choice([-1.0, 1.0]) * rng.uniform(5.0, 20.0)
+            psi = ref["yaw"]
+            dz = [-1e-3, -5e-4, 0.0, 1e-9][(j // 2) % 4]
+            ref["acceleration"] = np.array([side * math.cos(psi + math.pi / 2),
+                                            side * math.sin(psi + math.pi / 2), g + dz])
+    downstream = {"xi_ref_ddot", "angular_accel_cmd", "moment_cmd", "pwm", "motor_speed_cmd",
+                  "newton_residual"}
+    for meas, ref in seq:
+        m, r = to_indiquad(meas, ref)
+        out, exp = ctrl.step(m, r), refc.step(m, r)
+        ff = flatness_feedforward(r.acceleration, r.jerk, r.snap, r.yaw, r.yaw_rate, r.yaw_acc, g)
+        cond = float(np.linalg.cond(ff["C"]))
+        for name in FLOAT_OUTPUTS:
+            got = np.asarray(getattr(out, name), float)
+            assert np.all(np.isfinite(got)), name
+        pwm = np.asarray(out.pwm)
+        assert np.all(pwm >= quad.pwm_min) and np.all(pwm <= quad.pwm_max)
+        if cond > 1e6:
+            continue
+        for name in FLOAT_OUTPUTS:
+            rtol = max(RTOL, 1e-15 * cond**2) if name in downstream else RTOL
+            np.testing.assert_allclose(np.asarray(getattr(out, name), float), exp[name],
+                                       rtol=rtol, atol=ATOL, err_msg=f"{name} (cond(C)={cond:.3g})")

@@ -213,14 +213,16 @@ def flatness_feedforward(acc, jerk, snap, yaw, yaw_rate, yaw_acc, gravity=9.8066
         ]
     )
 
-    # Eq. (13)
+    # Eq. (13). Where the cos(phi) guard is inactive, the printed form with C^-1 e (solved here
+    # with a 3x3 solve, independently of the core's row form). Where it is active
+    # (|cos phi| < 1e-3, phi_ref near +-90 deg), docs/controller-step.md prescribes the rows of
+    # eq. (10)'s left factor with the guarded cos phi instead.
     xi_ddot = np.array([-by @ snap, (bx @ snap) / cp, 0.0]) / tau + yaw_acc * yaw_dir
-    try:
+    if cp == cp_raw:
         cinv_e = np.linalg.solve(C, e)
-        if np.all(np.isfinite(cinv_e)):
-            xi_ddot = xi_ddot - np.array([1.0, 1.0, 0.0]) * cinv_e
-    except np.linalg.LinAlgError:  # C singular: the C^-1 e term is dropped
-        pass
+    else:
+        cinv_e = np.array([-by @ e, (bx @ e) / cp, 0.0]) / tau
+    xi_ddot = xi_ddot - np.array([1.0, 1.0, 0.0]) * cinv_e
 
     return {
         "xi_ref": np.array([phi, theta, psi]),
@@ -383,8 +385,9 @@ class ReferenceController:
                 (3, 3),
                 lambda a: np.max(np.abs(a.T @ a - np.eye(3))) <= 1e-2,
             ),
-            ("gyro", BIT_GYRO, (3,), lambda a: np.linalg.norm(a) <= 100.0),
-            ("accel", BIT_ACCEL, (3,), lambda a: np.linalg.norm(a) <= 1000.0),
+            # |.| is read element-wise, as for the motor speeds (the doc writes norms as ||.||)
+            ("gyro", BIT_GYRO, (3,), lambda a: np.all(np.abs(a) <= 100.0)),
+            ("accel", BIT_ACCEL, (3,), lambda a: np.all(np.abs(a) <= 1000.0)),
             ("motor_speeds", BIT_MOTORS, (4,), lambda a: np.all(np.abs(a) <= 10.0 * self.w_max)),
         ]
         for name, bit, shape, ok in checks:
@@ -409,7 +412,9 @@ class ReferenceController:
             self.last["reference"] = r
         else:
             mask |= 1 << BIT_REFERENCE
-        vals["reference"] = {k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.last["reference"].items()}
+        vals["reference"] = {
+            k: (v.copy() if isinstance(v, np.ndarray) else v) for k, v in self.last["reference"].items()
+        }
         return vals, mask
 
     # ----------------------------------------------------------------------------------------

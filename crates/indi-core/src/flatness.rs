@@ -75,7 +75,8 @@ pub struct FlatnessReference<T> {
     pub xi_ref_ddot: Vector3<T>,
     /// Ω_ref = S⁻¹ ξ̇_ref [rad/s], body frame.
     pub omega_ref: Vector3<T>,
-    /// `true` if τ_ref was raised to `tau_min` (near free fall) or C of eq. (14) was singular.
+    /// `true` if τ_ref was raised to `tau_min` (near free fall) or |cos φ_ref| hit its guard
+    /// (C of eq. (14) singular).
     pub degenerate: bool,
 }
 
@@ -92,7 +93,9 @@ fn yaw_column<T: Real>(xi: &Vector3<T>, cos_phi: T) -> Vector3<T> {
     Vector3::new(st, -ct * xi[0].sin() / cos_phi, T::one())
 }
 
-/// Eq. (14): C(φ, θ, ψ, τ) = [τ ∂b_z/∂φ, τ ∂b_z/∂θ, b_z].
+/// Eq. (14): C(φ, θ, ψ, τ) = [τ ∂b_z/∂φ, τ ∂b_z/∂θ, b_z], the Jacobian of τ b_z with respect
+/// to (φ, θ, τ). Used to state eq. (13); the step evaluates `diag(1,1,0) C⁻¹ e` through the
+/// equivalent rows of eq. (10) (see [`reference`]).
 pub fn c_matrix<T: Real>(xi: &Vector3<T>, tau: T) -> Matrix3<T> {
     let (sf, cf) = xi[0].sin_cos();
     let (st, ct) = xi[1].sin_cos();
@@ -135,38 +138,28 @@ pub fn reference<T: Real>(r: &FlatOutput<T>, g_m_s2: T, tau_min_m_s2: T, jerk_ff
     let psi_dot = r.yaw_rate_rad_s;
     let psi_ddot = r.yaw_acc_rad_s2;
 
-    // Eq. (10).
-    let xi_dot = if jerk_ff {
-        tilt_rates_from(&rot, tau, cos_phi, &r.jerk_m_s3) + w * psi_dot
-    } else {
-        Vector3::new(T::zero(), T::zero(), psi_dot)
-    };
+    // Eq. (10). The true ξ̇_ref is always computed (Ω_ref and e of eq. (15) need it); the
+    // switches only decide what is fed forward.
+    let xi_dot = tilt_rates_from(&rot, tau, cos_phi, &r.jerk_m_s3) + w * psi_dot;
     let tau_dot = rot.column(2).dot(&r.jerk_m_s3);
     let omega = s_inv(&xi) * xi_dot;
 
-    // Eqs. (13)–(15).
-    let xi_ddot = if snap_ff {
-        let e = e_vector(&rot, &xi, &xi_dot, &omega, tau, tau_dot);
-        let corr = match c_matrix(&xi, tau).try_inverse() {
-            Some(ci) => {
-                let v = ci * e;
-                Vector3::new(v[0], v[1], T::zero())
-            }
-            None => {
-                degenerate = true;
-                Vector3::zeros()
-            }
-        };
-        tilt_rates_from(&rot, tau, cos_phi, &r.snap_m_s4) + w * psi_ddot - corr
-    } else {
-        Vector3::new(T::zero(), T::zero(), psi_ddot)
-    };
+    // Eqs. (13)–(15). The rows of diag(1,1,0) C⁻¹ equal the left factor of eq. (10)
+    // (`c_inverse_rows_equal_eq10_factor` checks it), so C⁻¹e is evaluated as
+    // (1/τ)[−b_yᵀe, b_xᵀe/cos φ, 0] with the guarded cos φ: identical to the printed form
+    // wherever C is invertible, and without the cond(C)² rounding of a 3×3 inverse near φ = ±90°.
+    let e = e_vector(&rot, &xi, &xi_dot, &omega, tau, tau_dot);
+    let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
+    degenerate |= phi.cos().abs() < c::<T>(crate::kinematics::MIN_COS);
+
+    let xi_dot_ff = if jerk_ff { xi_dot } else { Vector3::new(T::zero(), T::zero(), psi_dot) };
+    let xi_ddot_ff = if snap_ff { xi_ddot } else { Vector3::new(T::zero(), T::zero(), psi_ddot) };
     FlatnessReference {
         tau_ref: tau,
         tau_ref_dot: tau_dot,
         xi_ref: xi,
-        xi_ref_dot: xi_dot,
-        xi_ref_ddot: xi_ddot,
+        xi_ref_dot: xi_dot_ff,
+        xi_ref_ddot: xi_ddot_ff,
         omega_ref: omega,
         degenerate,
     }
@@ -231,6 +224,29 @@ mod tests {
         assert!((c.column(0) - d_phi).norm() < 1e-7);
         assert!((c.column(1) - d_theta).norm() < 1e-7);
         assert!((c.column(2) - d_tau).norm() < 1e-7);
+    }
+
+    #[test]
+    fn c_inverse_rows_equal_eq10_factor() {
+        // The first two rows of C⁻¹ v equal (1/τ)[−b_yᵀ v, b_xᵀ v / cos φ] for any v.
+        let xi = Vector3::new(0.4_f64, -0.6, 2.1);
+        let tau = -13.0;
+        let rot = rotation_from_euler(&xi);
+        let ci = c_matrix(&xi, tau).try_inverse().unwrap();
+        for v in [Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.3, -2.0, 5.0), Vector3::new(0.0, 0.0, 1.0)] {
+            let a = ci * v;
+            let b = tilt_rates_from(&rot, tau, xi[0].cos(), &v);
+            assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12, "{a} vs {b}");
+        }
+    }
+
+    #[test]
+    fn snap_feedforward_does_not_depend_on_the_jerk_switch() {
+        let r = lissajous(1.3, 0.9, core::f64::consts::PI);
+        let both = reference(&r, 9.80665, 1.0, true, true);
+        let snap_only = reference(&r, 9.80665, 1.0, false, true);
+        assert_eq!(both.xi_ref_ddot, snap_only.xi_ref_ddot);
+        assert_eq!(snap_only.xi_ref_dot, Vector3::new(0.0, 0.0, core::f64::consts::PI));
     }
 
     #[test]

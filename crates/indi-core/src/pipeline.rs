@@ -343,10 +343,23 @@ impl<T: Real> Controller<T> {
             tol: self.config.newton_tol,
             full_newton: feat.newton_inversion,
         };
-        let mut inv = allocation::invert(q, &mu_c, thrust_c, &omega_f, dt, &settings);
-        if failsafe || !crate::all_finite(&inv.omega_c) {
-            inv.omega_c = Vector4::repeat(self.hover_speed_rad_s);
-        }
+        let hover = allocation::Inversion {
+            omega_c: Vector4::repeat(self.hover_speed_rad_s),
+            iterations: 0,
+            residual: T::zero(),
+            converged: false,
+            saturated: 0,
+        };
+        let inv = if failsafe {
+            hover
+        } else {
+            let inv = allocation::invert(q, &mu_c, thrust_c, &omega_f, dt, &settings);
+            if crate::all_finite(&inv.omega_c) {
+                inv
+            } else {
+                hover
+            }
+        };
 
         // Eq. (35).
         let integrate = !failsafe;
