@@ -10,7 +10,7 @@ angles; rotation matrices map body to inertial; thrust negative (along −b_z).
 
 from __future__ import annotations
 
-from . import errors
+from . import errors, trajectories
 from ._core import Butterworth2, ControlOutput
 from ._core import __version__ as _native_version
 from ._model import STANDARD_GRAVITY_M_S2, Features, FlatOutput, Gains, Measurement, Quadrotor
@@ -31,7 +31,8 @@ from .errors import (
     ParameterError,
     ShapeError,
 )
-from .inversion import invert_wrench
+from .inversion import Inversion, invert_wrench
+from .simulation import Disturbance, Flight, Metrics, Plant, simulate
 
 __version__ = _native_version
 
@@ -61,4 +62,11 @@ __all__ = [
     "ShapeError",
     "errors",
     "invert_wrench",
+    "Inversion",
+    "Disturbance",
+    "Flight",
+    "Metrics",
+    "Plant",
+    "simulate",
+    "trajectories",
 ]

@@ -39,6 +39,7 @@ class Quadrotor:
         omega_min_rad_s, omega_max_rad_s: motor speed bounds [rad/s].
         pwm_poly: (3,) coefficients [c0, c1, c2] of p(ω) = c0 + c1 ω + c2 ω² (eq. 35).
         pwm_min, pwm_max: PWM command limits (normalised duty).
+        motor_time_constant_s: first-order motor time constant τ_m [s]; the default Δt of eq. (34).
 
     Raises a :class:`indiquad.ParameterError` subclass naming the field on bad values.
     """
@@ -55,6 +56,7 @@ class Quadrotor:
     pwm_poly: np.ndarray
     pwm_min: float = 0.0
     pwm_max: float = 1.0
+    motor_time_constant_s: float = 0.030
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -145,7 +147,8 @@ class Features:
     Turning one off substitutes the conventional alternative: linear_indi → model-based
     thrust vector a_c − g i_z; angular_indi → model-based moment JΩ̇_c + Ω×JΩ;
     jerk_feedforward / snap_feedforward → only the yaw derivatives; newton_inversion → one
-    linearised step.
+    linearised step; saturation_priority → Newton iterates only clamped to the speed bounds
+    (instead of yaw, then thrust, then roll/pitch giving way).
     """
 
     linear_indi: bool = True
@@ -153,6 +156,7 @@ class Features:
     jerk_feedforward: bool = True
     snap_feedforward: bool = True
     newton_inversion: bool = True
+    saturation_priority: bool = True
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

@@ -23,6 +23,13 @@ __all__ = [
     "OutOfRangeError",
     "NotOrthonormalError",
     "ArgumentTypeError",
+    "RateMismatchError",
+    "MissingDurationError",
+    "TrajectoryError",
+    "InfeasibleTrajectoryError",
+    "NonFiniteTrajectoryError",
+    "DiscontinuousTrajectoryError",
+    "FlightDivergedError",
 ]
 
 
@@ -83,3 +90,42 @@ class NotOrthonormalError(ParameterError):
 
 class ArgumentTypeError(IndiquadError, TypeError):
     """An argument has the wrong type (e.g. a dict where a ``Quadrotor`` is expected)."""
+
+
+class RateMismatchError(ParameterError):
+    """A rate is not an integer multiple of another, or a sensor is faster than the plant."""
+
+
+class MissingDurationError(ParameterError):
+    """``duration_s`` is required for a trajectory without a lap time."""
+
+
+class TrajectoryError(IndiquadError, ValueError):
+    """The trajectory cannot be flown (attributes ``field``/``quantity``, ``t_s``)."""
+
+    field: str | None = None
+    quantity: str | None = None
+    t_s: float | None = None
+
+
+class InfeasibleTrajectoryError(TrajectoryError):
+    """The trajectory asks more of the vehicle than it can give (``quantity``, ``peak``, ``limit``)."""
+
+    peak: float | None = None
+    limit: float | None = None
+
+
+class NonFiniteTrajectoryError(TrajectoryError):
+    """The trajectory returned a non-finite value."""
+
+
+class DiscontinuousTrajectoryError(TrajectoryError):
+    """The trajectory's derivatives do not match its values: it is not C⁴."""
+
+
+class FlightDivergedError(IndiquadError, RuntimeError):
+    """The simulated flight diverged; ``log`` holds the flight up to that point."""
+
+    log: object = None
+    position_error_m: float | None = None
+    t_s: float | None = None

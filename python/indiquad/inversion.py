@@ -22,6 +22,7 @@ class Inversion:
         residual: final scaled residual max_i |F_i| / s_i (dimensionless).
         converged: residual below ``tol``.
         saturated_motors: bit i set if motor i+1 ended on a speed bound.
+        allocation_priority: what the saturation priority gave up (1 yaw, 2 thrust, 4 roll/pitch).
     """
 
     omega_c: np.ndarray
@@ -29,6 +30,7 @@ class Inversion:
     residual: float
     converged: bool
     saturated_motors: int
+    allocation_priority: int
 
 
 def invert_wrench(
@@ -41,6 +43,7 @@ def invert_wrench(
     newton: bool = True,
     max_iter: int = 8,
     tol: float = 1e-10,
+    prioritize: bool = True,
 ) -> Inversion:
     """Solves eq. (34), ``[μ; T] = G1 ω°² + Δt⁻¹ G2 (ω − ω_f)``, for ω by projected Newton.
 
@@ -53,11 +56,12 @@ def invert_wrench(
         newton: ``False`` performs exactly one linearised step.
         max_iter: iteration limit (1..255).
         tol: tolerance on the scaled residual.
+        prioritize: on saturation, give up yaw, then thrust, then roll/pitch (see docs).
     """
     require_type("quad", quad, Quadrotor)
     mu = as_array("moment", moment, (3,), finite=True)
     wf = as_array("omega_f", omega_f, (4,), finite=True)
-    w, it, res, conv, sat = _core.invert_wrench(
+    w, it, res, conv, sat, prio = _core.invert_wrench(
         quad,
         mu,
         as_float("thrust", thrust, finite=True),
@@ -66,5 +70,6 @@ def invert_wrench(
         newton=bool(newton),
         max_iter=as_int("max_iter", max_iter, 1, 255),
         tol=as_float("tol", tol),
+        prioritize=bool(prioritize),
     )
-    return Inversion(np.asarray(w), int(it), float(res), bool(conv), int(sat))
+    return Inversion(np.asarray(w), int(it), float(res), bool(conv), int(sat), int(prio))

@@ -293,11 +293,14 @@ class ReferenceController:
         newton_max_iter=8,
         newton_tol=1e-10,
         tau_min_m_s2=1.0,
+        inversion_dt_s=None,
     ):
         self.quad = quad
         self.gains = gains
         self.rate_hz = float(rate_hz)
         self.dt = 1.0 / self.rate_hz
+        # Delta t of eq. (34): the motor time constant unless overridden (docs, "Δt of eq. 34").
+        self.dt_inv = float(quad.motor_time_constant_s if inversion_dt_s is None else inversion_dt_s)
         self.g = float(gravity_m_s2)
         self.max_invalid_steps = int(max_invalid_steps)
         self.newton_max_iter = int(newton_max_iter)
@@ -420,7 +423,7 @@ class ReferenceController:
     # ----------------------------------------------------------------------------------------
     def _newton(self, mu_c, T_c, w_f):
         """Eq. (34) by projected Newton.  Returns (omega_c, iterations, residual)."""
-        dt = self.dt
+        dt = self.dt_inv
         target = np.concatenate([mu_c, [T_c]])
 
         def F(w):

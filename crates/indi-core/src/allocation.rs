@@ -6,6 +6,18 @@
 //! step. Convergence is judged on the scaled residual `maxᵢ |Fᵢ| / sᵢ` with
 //! `sᵢ = Σⱼ |G1ᵢⱼ| ω_max²` (each row's largest possible magnitude), so moments and thrust are
 //! weighed alike.
+//!
+//! ## Saturation priority
+//! When the Newton solution of the full command ends on a speed bound, [`prioritize`] checks
+//! the requested wrench against the bounds in the steady-state sense (ω°² = G1⁻¹[μ; T] within
+//! [ω_min², ω_max²], the G2 transient left out — linear constraints,
+//! so the largest feasible command is found in closed form by interval intersection), and, if it
+//! is out of reach, gives up in this order, as weighted-least-squares allocators with axis
+//! priorities do (Paparazzi, INDIflight): (1) the yaw moment is replaced by the feasible one closest to the request;
+//! (2) if no yaw moment makes it feasible, the thrust is moved toward the feasible range (roll and
+//! pitch kept), then as much yaw as fits is restored; (3) if roll/pitch alone are out of reach at
+//! that thrust, the roll/pitch moment is scaled down. The Newton solve then inverts the reduced
+//! wrench (with the G2 term), clamping any remaining transient excess.
 use nalgebra::{Vector3, Vector4};
 
 use crate::{c, Quadrotor, Real};
@@ -20,6 +32,86 @@ pub struct NewtonSettings<T> {
     /// `false`: exactly one iteration from ω_f, i.e. the linearised inversion of
     /// state-of-the-art INDI.
     pub full_newton: bool,
+    /// Apply the saturation priority of [`prioritize`] first (`false`: clamp only).
+    pub prioritize: bool,
+}
+
+/// Bits of [`Inversion::priority`]: which parts of the command [`prioritize`] gave up.
+pub mod priority {
+    /// The yaw moment was reduced.
+    pub const YAW: u8 = 1;
+    /// The thrust was changed.
+    pub const THRUST: u8 = 2;
+    /// The roll/pitch moment was scaled down.
+    pub const ROLL_PITCH: u8 = 4;
+}
+
+/// The interval of s for which `lo ≤ base + s·dir ≤ hi` holds component-wise, if non-empty.
+fn feasible_interval<T: Real>(base: &Vector4<T>, dir: &Vector4<T>, lo: T, hi: T) -> Option<(T, T)> {
+    let big = T::max_value().unwrap_or(c::<T>(1e30));
+    let (mut a, mut b) = (-big, big);
+    for i in 0..4 {
+        let d = dir[i];
+        if d.abs() <= T::default_epsilon() * (T::one() + base[i].abs()) {
+            if base[i] < lo || base[i] > hi {
+                return None;
+            }
+            continue;
+        }
+        let (s1, s2) = ((lo - base[i]) / d, (hi - base[i]) / d);
+        let (smin, smax) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
+        a = a.max(smin);
+        b = b.min(smax);
+    }
+    if a <= b && a.is_finite() && b.is_finite() {
+        Some((a, b))
+    } else {
+        None
+    }
+}
+
+/// Saturation priority (module docs): returns the reduced `(μ, T)` and the [`priority`] bits.
+pub fn prioritize<T: Real>(
+    quad: &Quadrotor<T>,
+    mu_c: &Vector3<T>,
+    thrust_c: T,
+) -> (Vector3<T>, T, u8) {
+    let (w_min, w_max) = quad.omega_bounds();
+    let (lo, hi) = (w_min * w_min, w_max * w_max);
+    let gi = quad.g1_inv();
+    let z = T::zero();
+    let u = |mx: T, my: T, mz: T, t: T| gi * Vector4::new(mx, my, mz, t);
+    let within = |v: &Vector4<T>| v.iter().all(|&x| x >= lo && x <= hi);
+    let (mx, my, mz, t) = (mu_c[0], mu_c[1], mu_c[2], thrust_c);
+    if within(&u(mx, my, mz, t)) {
+        return (*mu_c, t, 0);
+    }
+    let yaw_dir = gi.column(2).into_owned();
+    let thrust_dir = gi.column(3).into_owned();
+    // (1) Yaw: the μz closest to the request that fits.
+    if let Some((a, b)) = feasible_interval(&u(mx, my, z, t), &yaw_dir, lo, hi) {
+        return (Vector3::new(mx, my, mz.clamp(a, b)), t, priority::YAW);
+    }
+    // (2) Thrust, with μz = 0: the T closest to the request that fits roll/pitch.
+    if let Some((a, b)) = feasible_interval(&u(mx, my, z, z), &thrust_dir, lo, hi) {
+        let t2 = t.clamp(a, b);
+        let mz2 = feasible_interval(&u(mx, my, z, t2), &yaw_dir, lo, hi)
+            .map_or(z, |(a, b)| mz.clamp(a, b));
+        let bits = priority::THRUST | if mz2 == mz { 0 } else { priority::YAW };
+        return (Vector3::new(mx, my, mz2), t2, bits);
+    }
+    // (3) Roll/pitch: at the thrust closest to the request within [T(ω_max), T(ω_min)], the
+    // largest scale γ ∈ [0, 1] of (μx, μy) that fits (γ = 0 always fits there).
+    let t_lo = -quad.params().k_tau_n_s2_rad2 * c::<T>(4.0) * hi;
+    let t_hi = -quad.params().k_tau_n_s2_rad2 * c::<T>(4.0) * lo;
+    let t3 = t.clamp(t_lo, t_hi);
+    let gamma = feasible_interval(&u(z, z, z, t3), &u(mx, my, z, z), lo, hi)
+        .map_or(z, |(_, b)| b.clamp(z, T::one()));
+    (
+        Vector3::new(mx * gamma, my * gamma, z),
+        t3,
+        priority::YAW | priority::THRUST | priority::ROLL_PITCH,
+    )
 }
 
 /// Result of the inversion.
@@ -35,6 +127,12 @@ pub struct Inversion<T> {
     pub converged: bool,
     /// Bit i set if motor i+1 ended on a speed bound.
     pub saturated: u8,
+    /// What [`prioritize`] gave up ([`priority`] bits; 0: the full command was feasible).
+    pub priority: u8,
+    /// The moment actually inverted (after prioritisation) [N·m].
+    pub moment_nm: Vector3<T>,
+    /// The thrust actually inverted (after prioritisation) [N].
+    pub thrust_n: T,
 }
 
 /// Scaled residual `maxᵢ |Fᵢ| / sᵢ`.
@@ -43,7 +141,7 @@ fn scaled_residual<T: Real>(f: &Vector4<T>, scale: &Vector4<T>) -> T {
     for i in 0..4 {
         let v = f[i].abs() / scale[i];
         // NaN-propagating max: a NaN residual is reported, never hidden.
-        if !(v <= r) {
+        if v.is_nan_value() || v > r {
             r = v;
         }
     }
@@ -52,8 +150,10 @@ fn scaled_residual<T: Real>(f: &Vector4<T>, scale: &Vector4<T>) -> T {
 
 /// Eq. (34): solves `[μ_c; T_c] = G1 ω_c°² + Δt⁻¹ G2 (ω_c − ω_f)` for ω_c.
 ///
-/// Never panics; with a singular Jacobian (impossible for ω > 0 unless G1 is singular, which
-/// [`Quadrotor::new`] excludes) it stops and reports the residual reached.
+/// The full command is tried first; only if its solution ends on a speed bound (or does not
+/// converge) and `settings.prioritize` is set is the command reduced by [`prioritize`] and
+/// solved again. Never panics; with a singular Jacobian (impossible for ω > 0 unless G1 is
+/// singular, which [`Quadrotor::new`] excludes) it stops and reports the residual reached.
 pub fn invert<T: Real>(
     quad: &Quadrotor<T>,
     mu_c: &Vector3<T>,
@@ -62,22 +162,57 @@ pub fn invert<T: Real>(
     dt_s: T,
     settings: &NewtonSettings<T>,
 ) -> Inversion<T> {
+    let first = newton(quad, mu_c, thrust_c, omega_f, dt_s, settings);
+    if !settings.prioritize || (first.saturated == 0 && first.converged) {
+        return first;
+    }
+    let (mu, thrust, prio) = prioritize(quad, mu_c, thrust_c);
+    if prio == 0 {
+        return first;
+    }
+    let mut second = newton(quad, &mu, thrust, omega_f, dt_s, settings);
+    second.priority = prio;
+    second
+}
+
+/// Projected Newton iteration for eq. (34) (no prioritisation).
+fn newton<T: Real>(
+    quad: &Quadrotor<T>,
+    mu: &Vector3<T>,
+    thrust: T,
+    omega_f: &Vector4<T>,
+    dt_s: T,
+    settings: &NewtonSettings<T>,
+) -> Inversion<T> {
     let (w_min, w_max) = quad.omega_bounds();
     let g1 = quad.g1();
     let g2_dt = quad.g2() / dt_s;
-    let target = Vector4::new(mu_c[0], mu_c[1], mu_c[2], thrust_c);
+    let target = Vector4::new(mu[0], mu[1], mu[2], thrust);
     let w_max2 = w_max * w_max;
     let scale = Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2);
     let w_floor = w_max * c::<T>(1e-3);
-    let clamp = |w: Vector4<T>| w.map(|x| if x.is_finite() { x.clamp(w_min, w_max) } else { w_min });
+    let clamp = |w: Vector4<T>| {
+        w.map(|x| {
+            if x.is_finite() {
+                x.clamp(w_min, w_max)
+            } else {
+                w_min
+            }
+        })
+    };
 
     let residual_at = |w: &Vector4<T>| g1 * w.component_mul(w) + g2_dt * (w - omega_f) - target;
     let mut w = clamp(*omega_f);
     let mut f = residual_at(&w);
     let mut r = scaled_residual(&f, &scale);
-    let max_iter = if settings.full_newton { settings.max_iter.max(1) } else { 1 };
+    let max_iter = if settings.full_newton {
+        settings.max_iter.max(1)
+    } else {
+        1
+    };
     let mut iterations = 0u8;
-    while iterations < max_iter && (!settings.full_newton || !(r < settings.tol)) {
+    let done = |r: T| r < settings.tol; // false for NaN: keep iterating
+    while iterations < max_iter && (!settings.full_newton || !done(r)) {
         let w_j = w.map(|x| x.max(w_floor));
         let jac = g1 * nalgebra::Matrix4::from_diagonal(&(w_j * c::<T>(2.0))) + g2_dt;
         let step = match jac.lu().solve(&f) {
@@ -95,7 +230,16 @@ pub fn invert<T: Real>(
             saturated |= 1 << i;
         }
     }
-    Inversion { omega_c: w, iterations, residual: r, converged: r < settings.tol, saturated }
+    Inversion {
+        omega_c: w,
+        iterations,
+        residual: r,
+        converged: r < settings.tol,
+        saturated,
+        priority: 0,
+        moment_nm: *mu,
+        thrust_n: thrust,
+    }
 }
 
 #[cfg(test)]
@@ -103,7 +247,12 @@ mod tests {
     use super::*;
 
     fn settings() -> NewtonSettings<f64> {
-        NewtonSettings { max_iter: 8, tol: 1e-12, full_newton: true }
+        NewtonSettings {
+            max_iter: 8,
+            tol: 1e-12,
+            full_newton: true,
+            prioritize: true,
+        }
     }
 
     #[test]
@@ -116,7 +265,11 @@ mod tests {
         let (mu, t) = q.wrench(&omega_true, &((omega_true - omega_f) / dt));
         let inv = invert(&q, &mu, t, &omega_f, dt, &settings());
         assert!(inv.converged, "{inv:?}");
-        assert!((inv.omega_c - omega_true).norm() < 1e-6, "{}", inv.omega_c - omega_true);
+        assert!(
+            (inv.omega_c - omega_true).norm() < 1e-6,
+            "{}",
+            inv.omega_c - omega_true
+        );
         assert!(inv.iterations <= 6);
         assert_eq!(inv.saturated, 0);
     }
@@ -128,7 +281,17 @@ mod tests {
         let omega_f = Vector4::repeat(1000.0);
         let omega_true = Vector4::new(1800.0, 1700.0, 1900.0, 1600.0);
         let (mu, t) = q.wrench(&omega_true, &((omega_true - omega_f) / dt));
-        let lin = invert(&q, &mu, t, &omega_f, dt, &NewtonSettings { full_newton: false, ..settings() });
+        let lin = invert(
+            &q,
+            &mu,
+            t,
+            &omega_f,
+            dt,
+            &NewtonSettings {
+                full_newton: false,
+                ..settings()
+            },
+        );
         let newton = invert(&q, &mu, t, &omega_f, dt, &settings());
         assert_eq!(lin.iterations, 1);
         assert!(lin.residual > 1e3 * newton.residual.max(1e-15));
@@ -137,16 +300,87 @@ mod tests {
     #[test]
     fn infeasible_request_is_clamped_and_flagged() {
         let q = Quadrotor::paper_default();
-        let inv = invert(&q, &Vector3::zeros(), -500.0, &Vector4::repeat(1400.0), 0.002, &settings());
+        let inv = invert(
+            &q,
+            &Vector3::zeros(),
+            -500.0,
+            &Vector4::repeat(1400.0),
+            0.002,
+            &NewtonSettings {
+                prioritize: false,
+                ..settings()
+            },
+        );
         assert_eq!(inv.saturated, 0b1111);
         assert!(!inv.converged);
         assert!(inv.omega_c.iter().all(|&w| w == 2400.0));
+        // With priority: thrust is brought into range and then met exactly.
+        let inv = invert(
+            &q,
+            &Vector3::zeros(),
+            -500.0,
+            &Vector4::repeat(1400.0),
+            0.030,
+            &settings(),
+        );
+        assert_eq!(inv.priority & priority::THRUST, priority::THRUST);
+        assert!((inv.thrust_n + 4.0 * 1.25e-6 * 2400.0f64.powi(2)).abs() < 1e-9);
+    }
+
+    fn steady_speeds_within(q: &Quadrotor<f64>, mu: &Vector3<f64>, t: f64) -> bool {
+        let u = q.g1_inv() * Vector4::new(mu[0], mu[1], mu[2], t);
+        u.iter().all(|&x| {
+            x >= 200.0f64.powi(2) * (1.0 - 1e-12) && x <= 2400.0f64.powi(2) * (1.0 + 1e-12)
+        })
+    }
+
+    #[test]
+    fn priority_gives_up_yaw_first_then_thrust_then_roll_pitch() {
+        let q = Quadrotor::paper_default();
+        let hover_t = -0.98 * 9.80665;
+        // Feasible: untouched.
+        let m = Vector3::new(0.1, -0.1, 0.02);
+        assert_eq!(prioritize(&q, &m, hover_t), (m, hover_t, 0));
+        // Too much yaw: only μz shrinks, as little as possible (on the boundary).
+        let m = Vector3::new(0.2, 0.1, 1.0);
+        let (m2, t2, bits) = prioritize(&q, &m, hover_t);
+        assert_eq!(bits, priority::YAW);
+        assert_eq!((m2[0], m2[1], t2), (0.2, 0.1, hover_t));
+        assert!(m2[2] > 0.0 && m2[2] < 1.0 && steady_speeds_within(&q, &m2, t2));
+        assert!(!steady_speeds_within(
+            &q,
+            &Vector3::new(0.2, 0.1, m2[2] * 1.001),
+            t2
+        ));
+        // Roll demand too big at full thrust: thrust gives way, roll kept.
+        let m = Vector3::new(1.2, 0.0, 0.0);
+        let (m2, t2, bits) = prioritize(&q, &m, -28.0);
+        assert_eq!(bits & priority::THRUST, priority::THRUST);
+        assert_eq!(bits & priority::ROLL_PITCH, 0);
+        assert_eq!(m2[0], 1.2);
+        assert!(t2 > -28.0 && steady_speeds_within(&q, &m2, t2));
+        // Roll demand beyond any thrust: scaled down, still on the boundary.
+        let m = Vector3::new(5.0, 5.0, 0.5);
+        let (m2, t2, bits) = prioritize(&q, &m, hover_t);
+        assert_eq!(
+            bits,
+            priority::YAW | priority::THRUST | priority::ROLL_PITCH
+        );
+        assert!(steady_speeds_within(&q, &m2, t2));
+        assert!((m2[0] / m2[1] - 1.0).abs() < 1e-12 && m2[0] < 5.0);
     }
 
     #[test]
     fn handles_zero_and_nan_start() {
         let q = Quadrotor::paper_default();
-        let inv = invert(&q, &Vector3::zeros(), -9.6, &Vector4::new(0.0, f64::NAN, 0.0, 0.0), 0.002, &settings());
+        let inv = invert(
+            &q,
+            &Vector3::zeros(),
+            -9.6,
+            &Vector4::new(0.0, f64::NAN, 0.0, 0.0),
+            0.002,
+            &settings(),
+        );
         assert!(inv.omega_c.iter().all(|w| w.is_finite()));
     }
 }

@@ -41,11 +41,17 @@ pub fn angular_accel_command<T: Real>(
     omega_f: &Vector3<T>,
 ) -> AttitudeCommand<T> {
     let xi_dot_f = s_matrix(xi) * omega_f;
-    let u = k_xi.component_mul(&attitude_error(xi_c, xi)) + k_xi_dot.component_mul(&(xi_ref_dot - xi_dot_f));
+    let u = k_xi.component_mul(&attitude_error(xi_c, xi))
+        + k_xi_dot.component_mul(&(xi_ref_dot - xi_dot_f));
     let xi_ddot_c = u + xi_ref_ddot;
     let l_f2_h = s_dot(xi, &xi_dot_f) * omega_f;
     let omega_dot_c = s_inv(xi) * (xi_ddot_c - l_f2_h);
-    AttitudeCommand { xi_dot_f, u, xi_ddot_c, omega_dot_c }
+    AttitudeCommand {
+        xi_dot_f,
+        u,
+        xi_ddot_c,
+        omega_dot_c,
+    }
 }
 
 #[cfg(test)]
@@ -59,17 +65,32 @@ mod tests {
         let xi = Vector3::new(0.3, -0.6, 2.0);
         let om = Vector3::new(0.8, -0.5, 1.4);
         let k = Vector3::new(10.0, 20.0, 5.0);
-        let cmd = angular_accel_command(&k, &k, &Vector3::new(0.2, 0.1, -3.0), &Vector3::zeros(), &Vector3::new(1.0, 2.0, 3.0), &xi, &om);
+        let cmd = angular_accel_command(
+            &k,
+            &k,
+            &Vector3::new(0.2, 0.1, -3.0),
+            &Vector3::zeros(),
+            &Vector3::new(1.0, 2.0, 3.0),
+            &xi,
+            &om,
+        );
         let h = 1e-6;
         let xid = s_matrix(&xi) * om;
         let rate = |s: f64| s_matrix(&(xi + xid * s)) * (om + cmd.omega_dot_c * s);
         let xi_ddot = (rate(h) - rate(-h)) / (2.0 * h);
-        assert!((xi_ddot - cmd.xi_ddot_c).norm() < 1e-6, "{xi_ddot} vs {}", cmd.xi_ddot_c);
+        assert!(
+            (xi_ddot - cmd.xi_ddot_c).norm() < 1e-6,
+            "{xi_ddot} vs {}",
+            cmd.xi_ddot_c
+        );
     }
 
     #[test]
     fn yaw_error_is_wrapped() {
-        let e = attitude_error(&Vector3::new(0.0, 0.0, 100.0 * core::f64::consts::PI + 0.1), &Vector3::zeros());
+        let e = attitude_error(
+            &Vector3::new(0.0, 0.0, 100.0 * core::f64::consts::PI + 0.1),
+            &Vector3::zeros(),
+        );
         assert!((e[2] - 0.1).abs() < 1e-9);
     }
 }

@@ -140,7 +140,10 @@ pub(crate) mod check {
         if x.is_finite() {
             Ok(x)
         } else {
-            Err(ConfigError::NonFinite { param, value: to_f64(x) })
+            Err(ConfigError::NonFinite {
+                param,
+                value: to_f64(x),
+            })
         }
     }
 
@@ -149,7 +152,10 @@ pub(crate) mod check {
         if x > T::zero() {
             Ok(x)
         } else {
-            Err(ConfigError::NonPositive { param, value: to_f64(x) })
+            Err(ConfigError::NonPositive {
+                param,
+                value: to_f64(x),
+            })
         }
     }
 
@@ -158,7 +164,10 @@ pub(crate) mod check {
         if x >= T::zero() {
             Ok(x)
         } else {
-            Err(ConfigError::Negative { param, value: to_f64(x) })
+            Err(ConfigError::Negative {
+                param,
+                value: to_f64(x),
+            })
         }
     }
 
@@ -168,7 +177,11 @@ pub(crate) mod check {
         if lo < hi {
             Ok(())
         } else {
-            Err(ConfigError::BoundsOrder { param, lower: to_f64(lo), upper: to_f64(hi) })
+            Err(ConfigError::BoundsOrder {
+                param,
+                lower: to_f64(lo),
+                upper: to_f64(hi),
+            })
         }
     }
 

@@ -69,7 +69,12 @@ impl<T: Real> Butterworth2Coeffs<T> {
         ];
         let b2 = wc * wc * h; // B h = [0, ω_c'² h]
         let bd = [i12 * b2, i22 * b2];
-        Ok(Butterworth2Coeffs { ad, bd, cutoff_rad_s, rate_hz })
+        Ok(Butterworth2Coeffs {
+            ad,
+            bd,
+            cutoff_rad_s,
+            rate_hz,
+        })
     }
 
     /// Cutoff ω_c [rad/s] (the design value; the digital −3 dB point).
@@ -101,8 +106,16 @@ pub struct FilterBank<T: Real, const N: usize> {
 impl<T: Real, const N: usize> FilterBank<T, N> {
     /// A bank of `N` channels; starts un-initialised (the first sample sets the state at rest).
     pub fn new(coeffs: Butterworth2Coeffs<T>) -> Self {
-        let z = ChannelState { y: T::zero(), y_dot: T::zero(), u_prev: T::zero() };
-        FilterBank { coeffs, state: [z; N], initialised: false }
+        let z = ChannelState {
+            y: T::zero(),
+            y_dot: T::zero(),
+            u_prev: T::zero(),
+        };
+        FilterBank {
+            coeffs,
+            state: [z; N],
+            initialised: false,
+        }
     }
 
     /// Forgets all state; the next sample re-initialises at rest.
@@ -113,7 +126,11 @@ impl<T: Real, const N: usize> FilterBank<T, N> {
     /// Sets every channel at rest on `u` (y = u, ẏ = 0).
     pub fn init_at_rest(&mut self, u: &SVector<T, N>) {
         for (s, &ui) in self.state.iter_mut().zip(u.iter()) {
-            *s = ChannelState { y: ui, y_dot: T::zero(), u_prev: ui };
+            *s = ChannelState {
+                y: ui,
+                y_dot: T::zero(),
+                u_prev: ui,
+            };
         }
         self.initialised = true;
     }
@@ -132,7 +149,11 @@ impl<T: Real, const N: usize> FilterBank<T, N> {
             let us = s.u_prev + u[i];
             let y1 = a[0][0] * s.y + a[0][1] * s.y_dot + b[0] * us;
             let y2 = a[1][0] * s.y + a[1][1] * s.y_dot + b[1] * us;
-            *s = ChannelState { y: y1, y_dot: y2, u_prev: u[i] };
+            *s = ChannelState {
+                y: y1,
+                y_dot: y2,
+                u_prev: u[i],
+            };
             y[i] = y1;
             yd[i] = y2;
         }
@@ -191,7 +212,10 @@ mod tests {
             let mag = 1.0 / (1.0 + x.powi(4)).sqrt();
             let ph = -(2f64.sqrt() * x).atan2(1.0 - x * x);
             let (g, p) = measured_response(wc, 5000.0, f_hz);
-            assert!((g - mag).abs() < 2e-3 && (p - ph).abs() < 5e-3, "{f_hz}: {g} {mag} {p} {ph}");
+            assert!(
+                (g - mag).abs() < 2e-3 && (p - ph).abs() < 5e-3,
+                "{f_hz}: {g} {mag} {p} {ph}"
+            );
         }
     }
 

@@ -110,7 +110,14 @@ pub fn c_matrix<T: Real>(xi: &Vector3<T>, tau: T) -> Matrix3<T> {
 }
 
 /// Eq. (15): `e = R((2τ̇ + τ[Ω]×)[i_z]×ᵀ Ω − τ [i_z]×ᵀ S⁻¹ Ṡ Ω)`.
-pub fn e_vector<T: Real>(rot: &Matrix3<T>, xi: &Vector3<T>, xi_dot: &Vector3<T>, omega: &Vector3<T>, tau: T, tau_dot: T) -> Vector3<T> {
+pub fn e_vector<T: Real>(
+    rot: &Matrix3<T>,
+    xi: &Vector3<T>,
+    xi_dot: &Vector3<T>,
+    omega: &Vector3<T>,
+    tau: T,
+    tau_dot: T,
+) -> Vector3<T> {
     let iz_x_t = skew(&Vector3::z()).transpose();
     let two = c::<T>(2.0);
     let first = (Matrix3::identity() * (two * tau_dot) + skew(omega) * tau) * (iz_x_t * omega);
@@ -123,11 +130,17 @@ pub fn e_vector<T: Real>(rot: &Matrix3<T>, xi: &Vector3<T>, xi_dot: &Vector3<T>,
 /// `tau_min_m_s2` (> 0) bounds |τ_ref| from below, so that the 1/τ of eqs. (10) and (13) stays
 /// finite when the reference asks for free fall; `jerk_ff`/`snap_ff` switch the feed-forward
 /// terms (off: only the yaw derivatives remain).
-pub fn reference<T: Real>(r: &FlatOutput<T>, g_m_s2: T, tau_min_m_s2: T, jerk_ff: bool, snap_ff: bool) -> FlatnessReference<T> {
+pub fn reference<T: Real>(
+    r: &FlatOutput<T>,
+    g_m_s2: T,
+    tau_min_m_s2: T,
+    jerk_ff: bool,
+    snap_ff: bool,
+) -> FlatnessReference<T> {
     let mut t_ref = r.acceleration_m_s2;
     t_ref[2] -= g_m_s2;
     let norm = t_ref.norm();
-    let mut degenerate = !(norm >= tau_min_m_s2);
+    let mut degenerate = norm.is_nan_value() || norm < tau_min_m_s2;
     let tau = -norm.max(tau_min_m_s2);
     let psi = r.yaw_rad;
     let (phi, theta) = tilt_from_thrust_vector(&t_ref, psi, &Vector3::z());
@@ -152,8 +165,16 @@ pub fn reference<T: Real>(r: &FlatOutput<T>, g_m_s2: T, tau_min_m_s2: T, jerk_ff
     let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
     degenerate |= phi.cos().abs() < c::<T>(crate::kinematics::MIN_COS);
 
-    let xi_dot_ff = if jerk_ff { xi_dot } else { Vector3::new(T::zero(), T::zero(), psi_dot) };
-    let xi_ddot_ff = if snap_ff { xi_ddot } else { Vector3::new(T::zero(), T::zero(), psi_ddot) };
+    let xi_dot_ff = if jerk_ff {
+        xi_dot
+    } else {
+        Vector3::new(T::zero(), T::zero(), psi_dot)
+    };
+    let xi_ddot_ff = if snap_ff {
+        xi_ddot
+    } else {
+        Vector3::new(T::zero(), T::zero(), psi_ddot)
+    };
     FlatnessReference {
         tau_ref: tau,
         tau_ref_dot: tau_dot,
@@ -173,11 +194,17 @@ mod tests {
     fn lissajous(t: f64, k: f64, yaw_rate: f64) -> FlatOutput<f64> {
         let (rxy, rz) = (1.5, 0.5);
         // d^n/dt^n of sin(a t), cos(a t)
-        let ds = |a: f64, n: u32| a.powi(n as i32) * (a * t + n as f64 * core::f64::consts::FRAC_PI_2).sin();
-        let dc = |a: f64, n: u32| a.powi(n as i32) * (a * t + n as f64 * core::f64::consts::FRAC_PI_2).cos();
+        let ds = |a: f64, n: u32| {
+            a.powi(n as i32) * (a * t + n as f64 * core::f64::consts::FRAC_PI_2).sin()
+        };
+        let dc = |a: f64, n: u32| {
+            a.powi(n as i32) * (a * t + n as f64 * core::f64::consts::FRAC_PI_2).cos()
+        };
         let p = |n: u32| {
             let x = rxy * (ds(k, n) + dc(k, n) - dc(2.0 * k, n));
-            let y = rxy * (dc(k, n) - dc(2.0 * k, n) + dc(2.0 * k / 3.0, n) - if n == 0 { 1.0 } else { 0.0 });
+            let y = rxy
+                * (dc(k, n) - dc(2.0 * k, n) + dc(2.0 * k / 3.0, n)
+                    - if n == 0 { 1.0 } else { 0.0 });
             let z = rz * (dc(2.0 * k, n) + ds(k, n) - if n == 0 { 1.0 } else { 0.0 });
             Vector3::new(x, y, z)
         };
@@ -196,7 +223,12 @@ mod tests {
     #[test]
     fn feedforward_matches_finite_differences_along_eq36() {
         let g = 9.80665;
-        for &(k, yr) in &[(0.9, 0.0), (1.125, 0.0), (0.9, core::f64::consts::FRAC_PI_2), (0.9, core::f64::consts::PI)] {
+        for &(k, yr) in &[
+            (0.9, 0.0),
+            (1.125, 0.0),
+            (0.9, core::f64::consts::FRAC_PI_2),
+            (0.9, core::f64::consts::PI),
+        ] {
             for i in 0..40 {
                 let t = 0.37 * i as f64;
                 let h = 1e-4;
@@ -204,8 +236,16 @@ mod tests {
                 let r0 = reference(&lissajous(t, k, yr), g, 1.0, true, true);
                 let d1 = (xi(t + h) - xi(t - h)) / (2.0 * h);
                 let d2 = (xi(t + h) - 2.0 * r0.xi_ref + xi(t - h)) / (h * h);
-                assert!((d1 - r0.xi_ref_dot).norm() < 1e-6, "k={k} t={t}: {d1} vs {}", r0.xi_ref_dot);
-                assert!((d2 - r0.xi_ref_ddot).norm() < 1e-3, "k={k} t={t}: {d2} vs {}", r0.xi_ref_ddot);
+                assert!(
+                    (d1 - r0.xi_ref_dot).norm() < 1e-6,
+                    "k={k} t={t}: {d1} vs {}",
+                    r0.xi_ref_dot
+                );
+                assert!(
+                    (d2 - r0.xi_ref_ddot).norm() < 1e-3,
+                    "k={k} t={t}: {d2} vs {}",
+                    r0.xi_ref_ddot
+                );
             }
         }
     }
@@ -233,10 +273,17 @@ mod tests {
         let tau = -13.0;
         let rot = rotation_from_euler(&xi);
         let ci = c_matrix(&xi, tau).try_inverse().unwrap();
-        for v in [Vector3::new(1.0, 0.0, 0.0), Vector3::new(0.3, -2.0, 5.0), Vector3::new(0.0, 0.0, 1.0)] {
+        for v in [
+            Vector3::new(1.0, 0.0, 0.0),
+            Vector3::new(0.3, -2.0, 5.0),
+            Vector3::new(0.0, 0.0, 1.0),
+        ] {
             let a = ci * v;
             let b = tilt_rates_from(&rot, tau, xi[0].cos(), &v);
-            assert!((a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12, "{a} vs {b}");
+            assert!(
+                (a[0] - b[0]).abs() < 1e-12 && (a[1] - b[1]).abs() < 1e-12,
+                "{a} vs {b}"
+            );
         }
     }
 
@@ -246,7 +293,10 @@ mod tests {
         let both = reference(&r, 9.80665, 1.0, true, true);
         let snap_only = reference(&r, 9.80665, 1.0, false, true);
         assert_eq!(both.xi_ref_ddot, snap_only.xi_ref_ddot);
-        assert_eq!(snap_only.xi_ref_dot, Vector3::new(0.0, 0.0, core::f64::consts::PI));
+        assert_eq!(
+            snap_only.xi_ref_dot,
+            Vector3::new(0.0, 0.0, core::f64::consts::PI)
+        );
     }
 
     #[test]
@@ -257,7 +307,11 @@ mod tests {
         r.snap_m_s4 = Vector3::new(-50.0, 30.0, 10.0);
         let f = reference(&r, 9.80665, 1.0, true, true);
         assert!(f.degenerate);
-        assert!(f.xi_ref_dot.iter().chain(f.xi_ref_ddot.iter()).all(|x: &f64| x.is_finite()));
+        assert!(f
+            .xi_ref_dot
+            .iter()
+            .chain(f.xi_ref_ddot.iter())
+            .all(|x: &f64| x.is_finite()));
     }
 
     #[test]

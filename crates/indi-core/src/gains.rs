@@ -82,8 +82,14 @@ impl<T: Real> Gains<T> {
             f("position_zeta", d.position_zeta)?,
             f("k_a", d.k_a)?,
         );
-        let (wt, zt) = (f("tilt_omega_rad_s", d.tilt_omega_rad_s)?, f("tilt_zeta", d.tilt_zeta)?);
-        let (wy, zy) = (f("yaw_omega_rad_s", d.yaw_omega_rad_s)?, f("yaw_zeta", d.yaw_zeta)?);
+        let (wt, zt) = (
+            f("tilt_omega_rad_s", d.tilt_omega_rad_s)?,
+            f("tilt_zeta", d.tilt_zeta)?,
+        );
+        let (wy, zy) = (
+            f("yaw_omega_rad_s", d.yaw_omega_rad_s)?,
+            f("yaw_zeta", d.yaw_zeta)?,
+        );
         let wi = f("motor_integral_omega_rad_s", d.motor_integral_omega_rad_s)?;
         let two = c::<T>(2.0);
         let one_ka = T::one() + ka;
@@ -129,15 +135,19 @@ impl Gains<f64> {
     /// [`PoleDesign::paper_default`] applied to [`Quadrotor::paper_default`] with g = 9.80665.
     pub fn paper_default() -> Self {
         let q = Quadrotor::paper_default();
-        Gains::from_poles(&PoleDesign::paper_default(), &q, crate::STANDARD_GRAVITY_M_S2)
-            .unwrap_or(Gains {
-                k_x: Vector3::zeros(),
-                k_v: Vector3::zeros(),
-                k_a: Vector3::zeros(),
-                k_xi: Vector3::zeros(),
-                k_xi_dot: Vector3::zeros(),
-                k_i_omega: 0.0,
-            })
+        Gains::from_poles(
+            &PoleDesign::paper_default(),
+            &q,
+            crate::STANDARD_GRAVITY_M_S2,
+        )
+        .unwrap_or(Gains {
+            k_x: Vector3::zeros(),
+            k_v: Vector3::zeros(),
+            k_a: Vector3::zeros(),
+            k_xi: Vector3::zeros(),
+            k_xi_dot: Vector3::zeros(),
+            k_i_omega: 0.0,
+        })
     }
 }
 
@@ -155,6 +165,9 @@ pub struct Features {
     pub snap_feedforward: bool,
     /// Eq. (34) solved by Newton's method; off: one linearised step (state-of-the-art INDI).
     pub newton_inversion: bool,
+    /// Saturation priority before eq. (34) (yaw, then thrust, then roll/pitch give way);
+    /// off: the Newton iterates are only clamped to the speed bounds.
+    pub saturation_priority: bool,
 }
 
 impl Default for Features {
@@ -165,6 +178,7 @@ impl Default for Features {
             jerk_feedforward: true,
             snap_feedforward: true,
             newton_inversion: true,
+            saturation_priority: true,
         }
     }
 }

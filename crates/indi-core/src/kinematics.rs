@@ -61,7 +61,11 @@ pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 /// ZYX Euler angles of a rotation matrix: φ = atan2(R₃₂, R₃₃), θ = −asin(R₃₁), ψ = atan2(R₂₁, R₁₁).
 pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     let s31 = r[(2, 0)].clamp(-T::one(), T::one());
-    Vector3::new(r[(2, 1)].atan2(r[(2, 2)]), -s31.asin(), r[(1, 0)].atan2(r[(0, 0)]))
+    Vector3::new(
+        r[(2, 1)].atan2(r[(2, 2)]),
+        -s31.asin(),
+        r[(1, 0)].atan2(r[(0, 0)]),
+    )
 }
 
 /// Eq. (3): S(ξ) with ξ̇ = S Ω (cos θ guarded).

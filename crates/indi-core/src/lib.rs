@@ -51,16 +51,21 @@ pub mod vehicle;
 
 pub use error::ConfigError;
 pub use gains::{Features, Gains};
-pub use pipeline::{
-    ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement, Status,
-};
+pub use pipeline::{ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement, Status};
 pub use vehicle::{Quadrotor, QuadrotorParams};
 
 /// Floating-point scalar the controller is generic over (`f32` or `f64`).
 ///
 /// Every transcendental function goes through [`nalgebra::RealField`], which uses `libm`
 /// in `no_std` builds.
-pub trait Real: nalgebra::RealField + Copy {}
+pub trait Real: nalgebra::RealField + Copy {
+    /// `true` for NaN (nalgebra's `RealField` has `is_finite` but no `is_nan`).
+    #[inline(always)]
+    #[allow(clippy::eq_op)]
+    fn is_nan_value(self) -> bool {
+        self != self
+    }
+}
 impl<T: nalgebra::RealField + Copy> Real for T {}
 
 /// Converts an `f64` literal to the scalar type `T`.

@@ -8,7 +8,13 @@ pub const MIN_THRUST_VECTOR_M_S2: f64 = 1e-6;
 
 /// Eq. (18): external force estimate `f_ext = m (a_f − τ_f b_z − g i_z)` [N].
 #[inline]
-pub fn external_force<T: Real>(mass_kg: T, a_f: &Vector3<T>, tau_f: T, b_z: &Vector3<T>, g_m_s2: T) -> Vector3<T> {
+pub fn external_force<T: Real>(
+    mass_kg: T,
+    a_f: &Vector3<T>,
+    tau_f: T,
+    b_z: &Vector3<T>,
+    g_m_s2: T,
+) -> Vector3<T> {
     let mut f = a_f - b_z * tau_f;
     f[2] -= g_m_s2;
     f * mass_kg
@@ -16,7 +22,12 @@ pub fn external_force<T: Real>(mass_kg: T, a_f: &Vector3<T>, tau_f: T, b_z: &Vec
 
 /// Eq. (20): incremental specific-thrust-vector command `(τ b_z)_c = τ_f b_z + a_c − a_f`.
 #[inline]
-pub fn thrust_vector_incremental<T: Real>(tau_f: T, b_z: &Vector3<T>, a_c: &Vector3<T>, a_f: &Vector3<T>) -> Vector3<T> {
+pub fn thrust_vector_incremental<T: Real>(
+    tau_f: T,
+    b_z: &Vector3<T>,
+    a_c: &Vector3<T>,
+    a_f: &Vector3<T>,
+) -> Vector3<T> {
     b_z * tau_f + a_c - a_f
 }
 
@@ -43,7 +54,11 @@ pub fn thrust_command<T: Real>(mass_kg: T, thrust_vector: &Vector3<T>) -> T {
 /// (see docs/controller-step.md); (23) is a ratio and unaffected, and atan2 extends it past
 /// 90° tilt. If the thrust vector is shorter than [`MIN_THRUST_VECTOR_M_S2`], `fallback_b_z`
 /// is used as n. Returns `(φ, θ)` [rad].
-pub fn tilt_from_thrust_vector<T: Real>(thrust_vector: &Vector3<T>, psi: T, fallback_b_z: &Vector3<T>) -> (T, T) {
+pub fn tilt_from_thrust_vector<T: Real>(
+    thrust_vector: &Vector3<T>,
+    psi: T,
+    fallback_b_z: &Vector3<T>,
+) -> (T, T) {
     let norm = thrust_vector.norm();
     let n = if norm > c::<T>(MIN_THRUST_VECTOR_M_S2) && norm.is_finite() {
         -thrust_vector / norm
@@ -70,12 +85,20 @@ mod tests {
 
     #[test]
     fn tilt_inverts_b_z() {
-        for &(f, t, p) in &[(0.3_f64, -0.4_f64, 2.0_f64), (-0.9, 0.7, -3.0), (0.0, 1.2, 0.5), (0.5, 0.0, 0.0)] {
+        for &(f, t, p) in &[
+            (0.3_f64, -0.4_f64, 2.0_f64),
+            (-0.9, 0.7, -3.0),
+            (0.0, 1.2, 0.5),
+            (0.5, 0.0, 0.0),
+        ] {
             let xi = Vector3::new(f, t, p);
             let bz = rotation_from_euler(&xi).column(2).into_owned();
             let tau = -12.0;
             let (phi, theta) = tilt_from_thrust_vector(&(bz * tau), p, &Vector3::z());
-            assert!((phi - f).abs() < 1e-12 && (theta - t).abs() < 1e-12, "{phi} {theta} vs {f} {t}");
+            assert!(
+                (phi - f).abs() < 1e-12 && (theta - t).abs() < 1e-12,
+                "{phi} {theta} vs {f} {t}"
+            );
         }
     }
 

@@ -21,7 +21,9 @@ pub struct PwmCommand<T> {
 
 impl<T: Real> Default for MotorSpeedControl<T> {
     fn default() -> Self {
-        MotorSpeedControl { integral: Vector4::zeros() }
+        MotorSpeedControl {
+            integral: Vector4::zeros(),
+        }
     }
 }
 

@@ -47,6 +47,11 @@ pub struct ControllerConfig<T> {
     pub newton_tol: T,
     /// Feature switches (all on by default).
     pub features: Features,
+    /// The finite-difference interval Δt of eq. (34) [s]: the time over which the motors are
+    /// assumed to go from ω_f to ω_c. `None`: the vehicle's motor time constant τ_m. The
+    /// literal reading of the paper, the control period, is `Some(1/rate_hz)`; it is unstable
+    /// in yaw when τ_m ≫ 1/rate (see `docs/controller-step.md`, "Δt of eq. 34").
+    pub inversion_dt_s: Option<T>,
 }
 
 impl<T: Real> ControllerConfig<T> {
@@ -54,7 +59,11 @@ impl<T: Real> ControllerConfig<T> {
     /// 25 invalid steps, 8 Newton iterations, tolerance 1e-10 (f64) or 1e-5 (f32).
     pub fn default_for_rate(rate_hz: T) -> Self {
         let eps = T::default_epsilon();
-        let tol = if eps < c::<T>(1e-10) { c::<T>(1e-10) } else { c::<T>(1e-5) };
+        let tol = if eps < c::<T>(1e-10) {
+            c::<T>(1e-10)
+        } else {
+            c::<T>(1e-5)
+        };
         ControllerConfig {
             rate_hz,
             filter_cutoff_rad_s: c::<T>(188.5),
@@ -64,6 +73,7 @@ impl<T: Real> ControllerConfig<T> {
             newton_max_iter: 8,
             newton_tol: tol,
             features: Features::default(),
+            inversion_dt_s: None,
         }
     }
 
@@ -72,11 +82,20 @@ impl<T: Real> ControllerConfig<T> {
         check::positive("gravity_m_s2", self.gravity_m_s2)?;
         check::positive("tau_min_m_s2", self.tau_min_m_s2)?;
         check::positive("newton_tol", self.newton_tol)?;
+        if let Some(dt) = self.inversion_dt_s {
+            check::positive("inversion_dt_s", dt)?;
+        }
         if self.newton_max_iter == 0 {
-            return Err(ConfigError::OutOfRange { param: "newton_max_iter", value: 0.0 });
+            return Err(ConfigError::OutOfRange {
+                param: "newton_max_iter",
+                value: 0.0,
+            });
         }
         if self.max_invalid_steps == 0 {
-            return Err(ConfigError::OutOfRange { param: "max_invalid_steps", value: 0.0 });
+            return Err(ConfigError::OutOfRange {
+                param: "max_invalid_steps",
+                value: 0.0,
+            });
         }
         Ok(())
     }
@@ -121,6 +140,9 @@ pub struct Status<T> {
     pub failsafe: bool,
     /// Flatness feed-forward hit a guard (near free-fall reference or singular C).
     pub flatness_degenerate: bool,
+    /// What the saturation priority of eq. (34) gave up (bits of
+    /// [`crate::allocation::priority`]: 1 yaw, 2 thrust, 4 roll/pitch).
+    pub allocation_priority: u8,
 }
 
 /// Everything one step computes (commands, intermediate commands, estimates, status).
@@ -168,6 +190,7 @@ pub struct Controller<T: Real> {
     gains: Gains<T>,
     config: ControllerConfig<T>,
     dt_s: T,
+    inversion_dt_s: T,
     hover_speed_rad_s: T,
     imu_filter: FilterBank<T, 6>,
     motor_filter: FilterBank<T, 4>,
@@ -183,7 +206,11 @@ fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
 impl<T: Real> Controller<T> {
     /// Validates gains and configuration (the vehicle is validated by [`Quadrotor::new`]),
     /// designs the filter (cutoff below Nyquist) and starts in the reset state.
-    pub fn new(quad: Quadrotor<T>, gains: Gains<T>, config: ControllerConfig<T>) -> Result<Self, ConfigError> {
+    pub fn new(
+        quad: Quadrotor<T>,
+        gains: Gains<T>,
+        config: ControllerConfig<T>,
+    ) -> Result<Self, ConfigError> {
         gains.validate()?;
         config.validate()?;
         let coeffs = Butterworth2Coeffs::new(config.filter_cutoff_rad_s, config.rate_hz)?;
@@ -206,6 +233,9 @@ impl<T: Real> Controller<T> {
             gains,
             config,
             dt_s: T::one() / config.rate_hz,
+            inversion_dt_s: config
+                .inversion_dt_s
+                .unwrap_or(quad.params().motor_time_constant_s),
             hover_speed_rad_s: w_h,
             imu_filter: FilterBank::new(coeffs),
             motor_filter: FilterBank::new(coeffs),
@@ -249,7 +279,10 @@ impl<T: Real> Controller<T> {
         let ok_pos = all_finite(&m.position_m);
         let ok_vel = all_finite(&m.velocity_m_s);
         let ok_rot = all_finite(&m.rotation)
-            && (m.rotation.transpose() * m.rotation - Matrix3::identity()).abs().max() <= c::<T>(1e-2);
+            && (m.rotation.transpose() * m.rotation - Matrix3::identity())
+                .abs()
+                .max()
+                <= c::<T>(1e-2);
         let ok_gyro = all_finite(&m.gyro_rad_s) && m.gyro_rad_s.abs().max() <= c::<T>(100.0);
         let ok_acc = all_finite(&m.accel_m_s2) && m.accel_m_s2.abs().max() <= c::<T>(1000.0);
         let ok_mot = all_finite(&m.motor_speeds_rad_s) && m.motor_speeds_rad_s.abs().max() <= w_lim;
@@ -264,20 +297,38 @@ impl<T: Real> Controller<T> {
             };
         }
         take!(ok_pos, channel::POSITION, h.meas.position_m, m.position_m);
-        take!(ok_vel, channel::VELOCITY, h.meas.velocity_m_s, m.velocity_m_s);
+        take!(
+            ok_vel,
+            channel::VELOCITY,
+            h.meas.velocity_m_s,
+            m.velocity_m_s
+        );
         take!(ok_rot, channel::ROTATION, h.meas.rotation, m.rotation);
         take!(ok_gyro, channel::GYRO, h.meas.gyro_rad_s, m.gyro_rad_s);
         take!(ok_acc, channel::ACCEL, h.meas.accel_m_s2, m.accel_m_s2);
-        take!(ok_mot, channel::MOTORS, h.meas.motor_speeds_rad_s, m.motor_speeds_rad_s);
+        take!(
+            ok_mot,
+            channel::MOTORS,
+            h.meas.motor_speeds_rad_s,
+            m.motor_speeds_rad_s
+        );
         take!(ok_ref, channel::REFERENCE, h.reference, *r);
         bad
     }
 
     /// One control step: Table I top to bottom. Never panics; every output is finite and
     /// ζ ∈ [ζ_min, ζ_max]. See `docs/controller-step.md`.
-    pub fn step(&mut self, measurement: &Measurement<T>, reference: &FlatOutput<T>) -> ControlOutput<T> {
+    pub fn step(
+        &mut self,
+        measurement: &Measurement<T>,
+        reference: &FlatOutput<T>,
+    ) -> ControlOutput<T> {
         let invalid = self.validate_inputs(measurement, reference);
-        self.invalid_count = if invalid == 0 { 0 } else { self.invalid_count.saturating_add(1) };
+        self.invalid_count = if invalid == 0 {
+            0
+        } else {
+            self.invalid_count.saturating_add(1)
+        };
         let failsafe = self.invalid_count >= self.config.max_invalid_steps;
         let m = self.held.meas;
         let r = self.held.reference;
@@ -287,7 +338,13 @@ impl<T: Real> Controller<T> {
         let dt = self.dt_s;
 
         // LPF: accelerometer, gyro and motor speeds through identical filters.
-        let imu_in = SVector::<T, 6>::from_fn(|i, _| if i < 3 { m.accel_m_s2[i] } else { m.gyro_rad_s[i - 3] });
+        let imu_in = SVector::<T, 6>::from_fn(|i, _| {
+            if i < 3 {
+                m.accel_m_s2[i]
+            } else {
+                m.gyro_rad_s[i - 3]
+            }
+        });
         let (imu_y, imu_yd) = self.imu_filter.step(&imu_in);
         let (omega_f, omega_dot_f) = self.motor_filter.step(&m.motor_speeds_rad_s);
         let a_f_body = imu_y.fixed_rows::<3>(0).into_owned();
@@ -302,9 +359,15 @@ impl<T: Real> Controller<T> {
         let a_f = position::accel_inertial(&rot, &a_f_body, g);
         let gn = &self.gains;
         let a_c = position::accel_command(
-            &gn.k_x, &gn.k_v, &gn.k_a,
-            &r.position_m, &r.velocity_m_s, &r.acceleration_m_s2,
-            &m.position_m, &m.velocity_m_s, &a_f,
+            &gn.k_x,
+            &gn.k_v,
+            &gn.k_a,
+            &r.position_m,
+            &r.velocity_m_s,
+            &r.acceleration_m_s2,
+            &m.position_m,
+            &m.velocity_m_s,
+            &a_f,
         );
 
         // Eqs. (5), (18)–(23).
@@ -321,11 +384,23 @@ impl<T: Real> Controller<T> {
         let xi_c = Vector3::new(phi_c, theta_c, r.yaw_rad);
 
         // Eqs. (10), (13)–(15).
-        let ff = flatness::reference(&r, g, self.config.tau_min_m_s2, feat.jerk_feedforward, feat.snap_feedforward);
+        let ff = flatness::reference(
+            &r,
+            g,
+            self.config.tau_min_m_s2,
+            feat.jerk_feedforward,
+            feat.snap_feedforward,
+        );
 
         // Eqs. (28)–(30).
         let att = attitude::angular_accel_command(
-            &gn.k_xi, &gn.k_xi_dot, &xi_c, &ff.xi_ref_dot, &ff.xi_ref_ddot, &xi, &gyro_f,
+            &gn.k_xi,
+            &gn.k_xi_dot,
+            &xi_c,
+            &ff.xi_ref_dot,
+            &ff.xi_ref_ddot,
+            &xi,
+            &gyro_f,
         );
 
         // Eqs. (31)–(33).
@@ -342,6 +417,7 @@ impl<T: Real> Controller<T> {
             max_iter: self.config.newton_max_iter,
             tol: self.config.newton_tol,
             full_newton: feat.newton_inversion,
+            prioritize: feat.saturation_priority,
         };
         let hover = allocation::Inversion {
             omega_c: Vector4::repeat(self.hover_speed_rad_s),
@@ -349,11 +425,15 @@ impl<T: Real> Controller<T> {
             residual: T::zero(),
             converged: false,
             saturated: 0,
+            priority: 0,
+            moment_nm: Vector3::zeros(),
+            thrust_n: -q.mass_kg() * g,
         };
         let inv = if failsafe {
             hover
         } else {
-            let inv = allocation::invert(q, &mu_c, thrust_c, &omega_f, dt, &settings);
+            let inv =
+                allocation::invert(q, &mu_c, thrust_c, &omega_f, self.inversion_dt_s, &settings);
             if crate::all_finite(&inv.omega_c) {
                 inv
             } else {
@@ -363,12 +443,23 @@ impl<T: Real> Controller<T> {
 
         // Eq. (35).
         let integrate = !failsafe;
-        let pwm = self.motor_ctrl.step(q, gn.k_i_omega, &inv.omega_c, &m.motor_speeds_rad_s, dt, integrate);
+        let pwm = self.motor_ctrl.step(
+            q,
+            gn.k_i_omega,
+            &inv.omega_c,
+            &m.motor_speeds_rad_s,
+            dt,
+            integrate,
+        );
 
         ControlOutput {
             pwm: pwm.pwm,
             motor_speed_cmd_rad_s: inv.omega_c,
-            thrust_cmd_n: if thrust_c.is_finite() { thrust_c } else { T::zero() },
+            thrust_cmd_n: if thrust_c.is_finite() {
+                thrust_c
+            } else {
+                T::zero()
+            },
             moment_cmd_nm: sanitize3(mu_c),
             accel_cmd_m_s2: sanitize3(a_c),
             thrust_vector_cmd_m_s2: sanitize3(t_c),
@@ -382,12 +473,17 @@ impl<T: Real> Controller<T> {
                 saturated_motors: inv.saturated,
                 pwm_saturated: pwm.saturated,
                 newton_iterations: inv.iterations,
-                newton_residual: if inv.residual.is_finite() { inv.residual } else { T::max_value().unwrap_or(T::one()) },
+                newton_residual: if inv.residual.is_finite() {
+                    inv.residual
+                } else {
+                    T::max_value().unwrap_or(T::one())
+                },
                 newton_converged: inv.converged,
                 invalid_inputs: invalid,
                 invalid_count: self.invalid_count,
                 failsafe,
                 flatness_degenerate: ff.degenerate,
+                allocation_priority: inv.priority,
             },
         }
     }

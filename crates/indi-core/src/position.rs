@@ -6,7 +6,11 @@ use crate::Real;
 /// Eq. (16): gravity-corrected filtered acceleration in the inertial frame,
 /// `a_f = R a_f^b + g i_z`, from the filtered accelerometer (specific force) a_f^b.
 #[inline]
-pub fn accel_inertial<T: Real>(rotation: &Matrix3<T>, a_f_body: &Vector3<T>, g_m_s2: T) -> Vector3<T> {
+pub fn accel_inertial<T: Real>(
+    rotation: &Matrix3<T>,
+    a_f_body: &Vector3<T>,
+    g_m_s2: T,
+) -> Vector3<T> {
     let mut a = rotation * a_f_body;
     a[2] += g_m_s2;
     a
@@ -27,7 +31,10 @@ pub fn accel_command<T: Real>(
     v: &Vector3<T>,
     a_f: &Vector3<T>,
 ) -> Vector3<T> {
-    k_x.component_mul(&(x_ref - x)) + k_v.component_mul(&(v_ref - v)) + k_a.component_mul(&(a_ref - a_f)) + a_ref
+    k_x.component_mul(&(x_ref - x))
+        + k_v.component_mul(&(v_ref - v))
+        + k_a.component_mul(&(a_ref - a_f))
+        + a_ref
 }
 
 #[cfg(test)]

@@ -49,6 +49,10 @@ pub struct QuadrotorParams<T> {
     pub pwm_min: T,
     /// Highest PWM command ζ_max (normalised duty).
     pub pwm_max: T,
+    /// First-order time constant τ_m of the motors' speed response [s]. Used as the
+    /// finite-difference interval Δt of eq. (34) unless the controller configuration overrides
+    /// it (see `docs/controller-step.md`, "Δt of eq. 34").
+    pub motor_time_constant_s: T,
 }
 
 impl QuadrotorParams<f64> {
@@ -65,6 +69,7 @@ impl QuadrotorParams<f64> {
     /// | ω_min, ω_max | 200, 2400 rad/s | idle speed; 2300 KV motor on 4S under load |
     /// | p(ω) | 0.04 + 2.5·10⁻⁴ ω + 5·10⁻⁸ ω² | a plausible static-test regression; p(ω_hover ≈ 1386) ≈ 0.48, p(ω_max) ≈ 0.93 leaves ≈ 7 % for battery sag |
     /// | ζ range | [0, 1] | normalised duty |
+    /// | τ_m | 0.030 s | 1 kg-class motors: 20–40 ms (INDIflight 25–40 ms, UZH agile_flight 33 ms) |
     ///
     /// Thrust-to-weight at ω_max: 4·7.2 N / (0.98·9.81 N) ≈ 3.0, i.e. ≈ 29 m/s² of specific
     /// thrust, against the 19 m/s² the k = 1.125 flight of Table II needs: ≥ 2 g plus a third
@@ -83,6 +88,7 @@ impl QuadrotorParams<f64> {
             pwm_poly: [0.04, 2.5e-4, 5.0e-8],
             pwm_min: 0.0,
             pwm_max: 1.0,
+            motor_time_constant_s: 0.030,
         }
     }
 }
@@ -104,6 +110,7 @@ impl<T: Real> QuadrotorParams<T> {
             pwm_poly: self.pwm_poly.map(cv),
             pwm_min: cv(self.pwm_min),
             pwm_max: cv(self.pwm_max),
+            motor_time_constant_s: cv(self.motor_time_constant_s),
         }
     }
 }
@@ -114,13 +121,14 @@ pub struct Quadrotor<T> {
     params: QuadrotorParams<T>,
     inertia_inv: Matrix3<T>,
     g1: Matrix4<T>,
+    g1_inv: Matrix4<T>,
     g2: Matrix4<T>,
 }
 
 impl<T: Real> Quadrotor<T> {
     /// Validates the parameters: m, l_x, l_y, k_τ, k_μz > 0; J_rz ≥ 0; J finite, symmetric and
-    /// positive definite; 0 ≤ ω_min < ω_max; ζ_min < ζ_max; p(ω) finite and increasing on
-    /// [ω_min, ω_max].
+    /// positive definite; 0 ≤ ω_min < ω_max; ζ_min < ζ_max; τ_m > 0; p(ω) finite and increasing
+    /// on [ω_min, ω_max].
     pub fn new(p: QuadrotorParams<T>) -> Result<Self, ConfigError> {
         check::positive("mass_kg", p.mass_kg)?;
         for x in p.inertia_kg_m2.iter() {
@@ -136,7 +144,9 @@ impl<T: Real> Quadrotor<T> {
         }
         let sym = (p.inertia_kg_m2 + p.inertia_kg_m2.transpose()) * c::<T>(0.5);
         if sym.cholesky().is_none() {
-            return Err(ConfigError::NotPositiveDefinite { param: "inertia_kg_m2" });
+            return Err(ConfigError::NotPositiveDefinite {
+                param: "inertia_kg_m2",
+            });
         }
         check::positive("l_x_m", p.l_x_m)?;
         check::positive("l_y_m", p.l_y_m)?;
@@ -144,15 +154,23 @@ impl<T: Real> Quadrotor<T> {
         check::positive("k_mu_z_nm_s2_rad2", p.k_mu_z_nm_s2_rad2)?;
         check::non_negative("j_rz_kg_m2", p.j_rz_kg_m2)?;
         check::non_negative("omega_min_rad_s", p.omega_min_rad_s)?;
-        check::ordered("omega_min_rad_s/omega_max_rad_s", p.omega_min_rad_s, p.omega_max_rad_s)?;
+        check::ordered(
+            "omega_min_rad_s/omega_max_rad_s",
+            p.omega_min_rad_s,
+            p.omega_max_rad_s,
+        )?;
         check::ordered("pwm_min/pwm_max", p.pwm_min, p.pwm_max)?;
+        check::positive("motor_time_constant_s", p.motor_time_constant_s)?;
         for x in p.pwm_poly {
             check::finite("pwm_poly", x)?;
         }
         // dp/dω = c1 + 2 c2 ω is affine: positive on the interval iff positive at both ends.
         for w in [p.omega_min_rad_s, p.omega_max_rad_s] {
             if p.pwm_poly[1] + c::<T>(2.0) * p.pwm_poly[2] * w <= T::zero() {
-                return Err(ConfigError::NotMonotonic { param: "pwm_poly", at: check::to_f64(w) });
+                return Err(ConfigError::NotMonotonic {
+                    param: "pwm_poly",
+                    at: check::to_f64(w),
+                });
             }
         }
         let mut params = p;
@@ -163,7 +181,10 @@ impl<T: Real> Quadrotor<T> {
     /// Precomputes J⁻¹, G1, G2 from parameters already validated.
     fn build(params: QuadrotorParams<T>) -> Self {
         let p = params;
-        let inertia_inv = p.inertia_kg_m2.try_inverse().unwrap_or_else(Matrix3::identity);
+        let inertia_inv = p
+            .inertia_kg_m2
+            .try_inverse()
+            .unwrap_or_else(Matrix3::identity);
         let (lx, ly, kt, km, jr) = (
             p.l_x_m,
             p.l_y_m,
@@ -186,7 +207,15 @@ impl<T: Real> Quadrotor<T> {
             -jr, jr, -jr, jr,
             z,   z,  z,   z,
         );
-        Quadrotor { params, inertia_inv, g1, g2 }
+        // G1 is invertible whenever l_x, l_y, k_τ, k_μz > 0 (its rows are orthogonal).
+        let g1_inv = g1.try_inverse().unwrap_or_else(Matrix4::zeros);
+        Quadrotor {
+            params,
+            inertia_inv,
+            g1,
+            g1_inv,
+            g2,
+        }
     }
 
     /// The validated parameters (inertia symmetrised).
@@ -209,6 +238,10 @@ impl<T: Real> Quadrotor<T> {
     pub fn g1(&self) -> &Matrix4<T> {
         &self.g1
     }
+    /// G1⁻¹, mapping [μ; T] to the squared speeds ω°² of a steady state.
+    pub fn g1_inv(&self) -> &Matrix4<T> {
+        &self.g1_inv
+    }
     /// Eq. (7): G2, mapping ω̇ to [μ; T] (rotor spin-up reaction on yaw).
     pub fn g2(&self) -> &Matrix4<T> {
         &self.g2
@@ -219,7 +252,11 @@ impl<T: Real> Quadrotor<T> {
     }
 
     /// Eq. (5): `[μ; T] = G1 ω°² + G2 ω̇`. Returns (μ [N·m], T [N], negative upward).
-    pub fn wrench(&self, omega_rad_s: &Vector4<T>, omega_dot_rad_s2: &Vector4<T>) -> (Vector3<T>, T) {
+    pub fn wrench(
+        &self,
+        omega_rad_s: &Vector4<T>,
+        omega_dot_rad_s2: &Vector4<T>,
+    ) -> (Vector3<T>, T) {
         let w = self.g1 * omega_rad_s.component_mul(omega_rad_s) + self.g2 * omega_dot_rad_s2;
         (Vector3::new(w[0], w[1], w[2]), w[3])
     }
@@ -280,18 +317,33 @@ mod tests {
         assert_eq!(Quadrotor::new(p).unwrap_err().param(), "mass_kg");
         let mut p = QuadrotorParams::paper_default();
         p.inertia_kg_m2[(0, 1)] = 1e-3;
-        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NotSymmetric { .. })));
+        assert!(matches!(
+            Quadrotor::new(p),
+            Err(ConfigError::NotSymmetric { .. })
+        ));
         let mut p = QuadrotorParams::paper_default();
         p.inertia_kg_m2[(2, 2)] = -1e-3;
-        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NotPositiveDefinite { .. })));
+        assert!(matches!(
+            Quadrotor::new(p),
+            Err(ConfigError::NotPositiveDefinite { .. })
+        ));
         let mut p = QuadrotorParams::paper_default();
         p.omega_min_rad_s = 3000.0;
-        assert!(matches!(Quadrotor::new(p), Err(ConfigError::BoundsOrder { .. })));
+        assert!(matches!(
+            Quadrotor::new(p),
+            Err(ConfigError::BoundsOrder { .. })
+        ));
         let mut p = QuadrotorParams::paper_default();
         p.pwm_poly = [0.0, -1.0, 0.0];
-        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NotMonotonic { .. })));
+        assert!(matches!(
+            Quadrotor::new(p),
+            Err(ConfigError::NotMonotonic { .. })
+        ));
         let mut p = QuadrotorParams::paper_default();
         p.k_tau_n_s2_rad2 = f64::NAN;
-        assert!(matches!(Quadrotor::new(p), Err(ConfigError::NonFinite { .. })));
+        assert!(matches!(
+            Quadrotor::new(p),
+            Err(ConfigError::NonFinite { .. })
+        ));
     }
 }

@@ -1,6 +1,8 @@
 //! Whole-step tests of the controller: hover equilibrium, f32 vs f64, bad input.
 use indi_core::pipeline::channel;
-use indi_core::{Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor, QuadrotorParams};
+use indi_core::{
+    Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor, QuadrotorParams,
+};
 use nalgebra::{Matrix3, Vector3, Vector4};
 use proptest::prelude::*;
 
@@ -18,7 +20,12 @@ fn hover_measurement(q: &Quadrotor<f64>) -> Measurement<f64> {
 }
 
 fn controller_f64() -> Controller<f64> {
-    Controller::new(Quadrotor::paper_default(), Gains::paper_default(), ControllerConfig::default_for_rate(500.0)).unwrap()
+    Controller::new(
+        Quadrotor::paper_default(),
+        Gains::paper_default(),
+        ControllerConfig::default_for_rate(500.0),
+    )
+    .unwrap()
 }
 
 #[test]
@@ -29,7 +36,11 @@ fn hover_with_zero_error_gives_weight_and_no_moment() {
     let r = FlatOutput::hover(m.position_m, 0.0);
     for _ in 0..50 {
         let out = c.step(&m, &r);
-        assert!((out.thrust_cmd_n + q.mass_kg() * G).abs() < 1e-9, "{}", out.thrust_cmd_n);
+        assert!(
+            (out.thrust_cmd_n + q.mass_kg() * G).abs() < 1e-9,
+            "{}",
+            out.thrust_cmd_n
+        );
         assert!(out.moment_cmd_nm.norm() < 1e-12);
         let w_h = q.hover_speed_rad_s(G);
         assert!((out.motor_speed_cmd_rad_s - Vector4::repeat(w_h)).norm() < 1e-6);
@@ -57,7 +68,9 @@ fn reset_restores_the_initial_state() {
 
 /// A deterministic pseudo-random sequence of plausible inputs (no external RNG needed).
 fn lcg(state: &mut u64) -> f64 {
-    *state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+    *state = state
+        .wrapping_mul(6364136223846793005)
+        .wrapping_add(1442695040888963407);
     ((*state >> 11) as f64) / ((1u64 << 53) as f64) * 2.0 - 1.0
 }
 
@@ -65,30 +78,62 @@ fn random_inputs(s: &mut u64, q: &Quadrotor<f64>) -> (Measurement<f64>, FlatOutp
     let mut v = |a: f64| Vector3::new(a * lcg(s), a * lcg(s), a * lcg(s));
     let xi = v(0.6);
     let rot = indi_core::kinematics::rotation_from_euler(&xi);
-    let (p, vel, gyro, acc) = (v(2.0), v(3.0), v(2.0), v(3.0) + rot.transpose() * Vector3::new(0.0, 0.0, -G));
+    let (p, vel, gyro, acc) = (
+        v(2.0),
+        v(3.0),
+        v(2.0),
+        v(3.0) + rot.transpose() * Vector3::new(0.0, 0.0, -G),
+    );
     let (rp, rv, ra, rj, rs) = (v(2.0), v(3.0), v(5.0), v(10.0), v(30.0));
     let w_h = q.hover_speed_rad_s(G);
-    let w = Vector4::new(w_h + 300.0 * lcg(s), w_h + 300.0 * lcg(s), w_h + 300.0 * lcg(s), w_h + 300.0 * lcg(s));
-    let m = Measurement { position_m: p, velocity_m_s: vel, rotation: rot, gyro_rad_s: gyro, accel_m_s2: acc, motor_speeds_rad_s: w };
+    let w = Vector4::new(
+        w_h + 300.0 * lcg(s),
+        w_h + 300.0 * lcg(s),
+        w_h + 300.0 * lcg(s),
+        w_h + 300.0 * lcg(s),
+    );
+    let m = Measurement {
+        position_m: p,
+        velocity_m_s: vel,
+        rotation: rot,
+        gyro_rad_s: gyro,
+        accel_m_s2: acc,
+        motor_speeds_rad_s: w,
+    };
     let r = FlatOutput {
-        position_m: rp, velocity_m_s: rv, acceleration_m_s2: ra, jerk_m_s3: rj, snap_m_s4: rs,
-        yaw_rad: 3.0 * lcg(s), yaw_rate_rad_s: lcg(s), yaw_acc_rad_s2: lcg(s),
+        position_m: rp,
+        velocity_m_s: rv,
+        acceleration_m_s2: ra,
+        jerk_m_s3: rj,
+        snap_m_s4: rs,
+        yaw_rad: 3.0 * lcg(s),
+        yaw_rate_rad_s: lcg(s),
+        yaw_acc_rad_s2: lcg(s),
     };
     (m, r)
 }
 
 fn cast_m(m: &Measurement<f64>) -> Measurement<f32> {
     Measurement {
-        position_m: m.position_m.cast(), velocity_m_s: m.velocity_m_s.cast(), rotation: m.rotation.cast(),
-        gyro_rad_s: m.gyro_rad_s.cast(), accel_m_s2: m.accel_m_s2.cast(), motor_speeds_rad_s: m.motor_speeds_rad_s.cast(),
+        position_m: m.position_m.cast(),
+        velocity_m_s: m.velocity_m_s.cast(),
+        rotation: m.rotation.cast(),
+        gyro_rad_s: m.gyro_rad_s.cast(),
+        accel_m_s2: m.accel_m_s2.cast(),
+        motor_speeds_rad_s: m.motor_speeds_rad_s.cast(),
     }
 }
 
 fn cast_r(r: &FlatOutput<f64>) -> FlatOutput<f32> {
     FlatOutput {
-        position_m: r.position_m.cast(), velocity_m_s: r.velocity_m_s.cast(), acceleration_m_s2: r.acceleration_m_s2.cast(),
-        jerk_m_s3: r.jerk_m_s3.cast(), snap_m_s4: r.snap_m_s4.cast(),
-        yaw_rad: r.yaw_rad as f32, yaw_rate_rad_s: r.yaw_rate_rad_s as f32, yaw_acc_rad_s2: r.yaw_acc_rad_s2 as f32,
+        position_m: r.position_m.cast(),
+        velocity_m_s: r.velocity_m_s.cast(),
+        acceleration_m_s2: r.acceleration_m_s2.cast(),
+        jerk_m_s3: r.jerk_m_s3.cast(),
+        snap_m_s4: r.snap_m_s4.cast(),
+        yaw_rad: r.yaw_rad as f32,
+        yaw_rate_rad_s: r.yaw_rate_rad_s as f32,
+        yaw_acc_rad_s2: r.yaw_acc_rad_s2 as f32,
     }
 }
 
@@ -99,21 +144,36 @@ fn f32_and_f64_agree() {
     let q64 = Quadrotor::paper_default();
     let q32 = Quadrotor::<f32>::new(QuadrotorParams::paper_default().cast()).unwrap();
     let mut c64 = controller_f64();
-    let mut c32 = Controller::<f32>::new(q32, Gains::paper_default().cast(), ControllerConfig::default_for_rate(500.0)).unwrap();
+    let mut c32 = Controller::<f32>::new(
+        q32,
+        Gains::paper_default().cast(),
+        ControllerConfig::default_for_rate(500.0),
+    )
+    .unwrap();
     let mut s = 7u64;
     let (mut worst_w, mut worst_pwm) = (0.0f64, 0.0f64);
     for _ in 0..300 {
         let (m, r) = random_inputs(&mut s, &q64);
         let o64 = c64.step(&m, &r);
         let o32 = c32.step(&cast_m(&m), &cast_r(&r));
-        let dw = (o64.motor_speed_cmd_rad_s - o32.motor_speed_cmd_rad_s.cast::<f64>()).amax() / 2400.0;
+        let dw =
+            (o64.motor_speed_cmd_rad_s - o32.motor_speed_cmd_rad_s.cast::<f64>()).amax() / 2400.0;
         let dp = (o64.pwm - o32.pwm.cast::<f64>()).amax();
         worst_w = worst_w.max(dw);
         worst_pwm = worst_pwm.max(dp);
-        assert!((o64.thrust_cmd_n - o32.thrust_cmd_n as f64).abs() < 1e-3 * (1.0 + o64.thrust_cmd_n.abs()));
-        assert!((o64.moment_cmd_nm - o32.moment_cmd_nm.cast::<f64>()).amax() < 1e-3 * (1.0 + o64.moment_cmd_nm.amax()));
+        assert!(
+            (o64.thrust_cmd_n - o32.thrust_cmd_n as f64).abs()
+                < 1e-3 * (1.0 + o64.thrust_cmd_n.abs())
+        );
+        assert!(
+            (o64.moment_cmd_nm - o32.moment_cmd_nm.cast::<f64>()).amax()
+                < 1e-3 * (1.0 + o64.moment_cmd_nm.amax())
+        );
     }
-    assert!(worst_w < 1e-3 && worst_pwm < 1e-3, "worst relative speed {worst_w}, pwm {worst_pwm}");
+    assert!(
+        worst_w < 1e-3 && worst_pwm < 1e-3,
+        "worst relative speed {worst_w}, pwm {worst_pwm}"
+    );
 }
 
 #[test]
@@ -138,10 +198,17 @@ fn nan_channel_is_held_and_failsafe_follows() {
 }
 
 fn finite_and_bounded(o: &indi_core::ControlOutput<f64>) -> bool {
-    o.pwm.iter().all(|p| p.is_finite() && (0.0..=1.0).contains(p))
-        && o.motor_speed_cmd_rad_s.iter().all(|w| w.is_finite() && (200.0..=2400.0).contains(w))
+    o.pwm
+        .iter()
+        .all(|p| p.is_finite() && (0.0..=1.0).contains(p))
+        && o.motor_speed_cmd_rad_s
+            .iter()
+            .all(|w| w.is_finite() && (200.0..=2400.0).contains(w))
         && o.thrust_cmd_n.is_finite()
-        && o.moment_cmd_nm.iter().chain(o.angular_accel_cmd_rad_s2.iter()).all(|x| x.is_finite())
+        && o.moment_cmd_nm
+            .iter()
+            .chain(o.angular_accel_cmd_rad_s2.iter())
+            .all(|x| x.is_finite())
 }
 
 fn any_f64() -> impl Strategy<Value = f64> {

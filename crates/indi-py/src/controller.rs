@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::convert::{attr_f64, attr_vector, matrix3, to_py1};
-use crate::errors::config_error;
+use crate::errors::{config_error, shape_error};
 use crate::model::{features_from_py, gains_from_py, quad_from_py};
 
 /// Reads an `indiquad.Measurement`. Shapes are checked; values may be non-finite (the
@@ -37,34 +37,63 @@ pub fn flat_output_from_py(py: Python<'_>, r: &Bound<'_, PyAny>) -> PyResult<Fla
     })
 }
 
-/// Builds a core controller configuration from the Python keyword arguments.
-#[allow(clippy::too_many_arguments)]
+/// Builds a core controller configuration: `rate_hz` plus an options mapping with any of
+/// `filter_cutoff_rad_s`, `features`, `gravity_m_s2`, `max_invalid_steps`, `newton_max_iter`,
+/// `newton_tol`, `tau_min_m_s2`, `inversion_dt_s` (missing or `None`: the default).
 pub fn config_from_py(
     py: Python<'_>,
     rate_hz: f64,
-    filter_cutoff_rad_s: f64,
-    features: Option<&Bound<'_, PyAny>>,
-    gravity_m_s2: f64,
-    max_invalid_steps: u32,
-    newton_max_iter: u8,
-    newton_tol: Option<f64>,
-    tau_min_m_s2: f64,
+    options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<ControllerConfig<f64>> {
     let mut c = ControllerConfig::default_for_rate(rate_hz);
-    c.filter_cutoff_rad_s = filter_cutoff_rad_s;
-    c.gravity_m_s2 = gravity_m_s2;
-    c.max_invalid_steps = max_invalid_steps;
-    c.newton_max_iter = newton_max_iter;
-    if let Some(t) = newton_tol {
-        c.newton_tol = t;
+    let Some(o) = options else { return Ok(c) };
+    let get = |k: &str| -> PyResult<Option<Bound<'_, PyAny>>> {
+        Ok(o.get_item(k)?.filter(|v| !v.is_none()))
+    };
+    let num = |k: &str, v: &Bound<'_, PyAny>| -> PyResult<f64> {
+        v.extract::<f64>()
+            .map_err(|_| shape_error(py, k, "expected a real number".into()))
+    };
+    let int = |k: &str, v: &Bound<'_, PyAny>| -> PyResult<i64> {
+        v.extract::<i64>()
+            .map_err(|_| shape_error(py, k, "expected an integer".into()))
+    };
+    if let Some(v) = get("filter_cutoff_rad_s")? {
+        c.filter_cutoff_rad_s = num("filter_cutoff_rad_s", &v)?;
     }
-    c.tau_min_m_s2 = tau_min_m_s2;
-    if let Some(f) = features {
-        if !f.is_none() {
-            c.features = features_from_py(f)?;
-        }
+    if let Some(v) = get("gravity_m_s2")? {
+        c.gravity_m_s2 = num("gravity_m_s2", &v)?;
     }
-    let _ = py;
+    if let Some(v) = get("tau_min_m_s2")? {
+        c.tau_min_m_s2 = num("tau_min_m_s2", &v)?;
+    }
+    if let Some(v) = get("newton_tol")? {
+        c.newton_tol = num("newton_tol", &v)?;
+    }
+    if let Some(v) = get("inversion_dt_s")? {
+        c.inversion_dt_s = Some(num("inversion_dt_s", &v)?);
+    }
+    let out_of_range = |k: &'static str, x: i64| {
+        config_error(
+            py,
+            "",
+            indi_core::ConfigError::OutOfRange {
+                param: k,
+                value: x as f64,
+            },
+        )
+    };
+    if let Some(v) = get("max_invalid_steps")? {
+        let x = int("max_invalid_steps", &v)?;
+        c.max_invalid_steps = u32::try_from(x).map_err(|_| out_of_range("max_invalid_steps", x))?;
+    }
+    if let Some(v) = get("newton_max_iter")? {
+        let x = int("newton_max_iter", &v)?;
+        c.newton_max_iter = u8::try_from(x).map_err(|_| out_of_range("newton_max_iter", x))?;
+    }
+    if let Some(v) = get("features")? {
+        c.features = features_from_py(&v)?;
+    }
     Ok(c)
 }
 
@@ -77,35 +106,28 @@ pub struct Controller {
 #[pymethods]
 impl Controller {
     #[new]
-    #[pyo3(signature = (quad, gains, rate_hz = 500.0, *, filter_cutoff_rad_s = 188.5, features = None,
-                        gravity_m_s2 = indi_core::STANDARD_GRAVITY_M_S2, max_invalid_steps = 25,
-                        newton_max_iter = 8, newton_tol = None, tau_min_m_s2 = 1.0))]
-    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (quad, gains, rate_hz = 500.0, options = None))]
     fn new(
         py: Python<'_>,
         quad: &Bound<'_, PyAny>,
         gains: &Bound<'_, PyAny>,
         rate_hz: f64,
-        filter_cutoff_rad_s: f64,
-        features: Option<&Bound<'_, PyAny>>,
-        gravity_m_s2: f64,
-        max_invalid_steps: u32,
-        newton_max_iter: u8,
-        newton_tol: Option<f64>,
-        tau_min_m_s2: f64,
+        options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
         let q = quad_from_py(py, quad)?;
         let g: Gains<f64> = gains_from_py(py, gains)?;
-        let c = config_from_py(
-            py, rate_hz, filter_cutoff_rad_s, features, gravity_m_s2, max_invalid_steps,
-            newton_max_iter, newton_tol, tau_min_m_s2,
-        )?;
+        let c = config_from_py(py, rate_hz, options)?;
         let inner = indi_core::Controller::new(q, g, c).map_err(|e| config_error(py, "", e))?;
         Ok(Controller { inner })
     }
 
     /// One control step; see `indiquad.Controller.step`.
-    fn step(&mut self, py: Python<'_>, measurement: &Bound<'_, PyAny>, reference: &Bound<'_, PyAny>) -> PyResult<ControlOutput> {
+    fn step(
+        &mut self,
+        py: Python<'_>,
+        measurement: &Bound<'_, PyAny>,
+        reference: &Bound<'_, PyAny>,
+    ) -> PyResult<ControlOutput> {
         let m = measurement_from_py(py, measurement)?;
         let r = flat_output_from_py(py, reference)?;
         Ok(ControlOutput::from(self.inner.step(&m, &r)))
@@ -159,10 +181,28 @@ fn v4<'py>(py: Python<'py>, v: &Vector4<f64>) -> Bound<'py, PyAny> {
 
 /// Field names exposed by `ControlOutput` (also the keys of `to_dict()`).
 const FIELDS: &[&str] = &[
-    "pwm", "motor_speed_cmd", "thrust_cmd", "moment_cmd", "accel_cmd", "thrust_vector_cmd",
-    "attitude_cmd", "xi_ref_dot", "xi_ref_ddot", "angular_accel_cmd", "f_ext_est", "mu_ext_est",
-    "saturated_motors", "pwm_saturated", "newton_iterations", "newton_residual", "newton_converged",
-    "invalid_inputs", "invalid_count", "failsafe", "flatness_degenerate",
+    "pwm",
+    "motor_speed_cmd",
+    "thrust_cmd",
+    "moment_cmd",
+    "accel_cmd",
+    "thrust_vector_cmd",
+    "attitude_cmd",
+    "xi_ref_dot",
+    "xi_ref_ddot",
+    "angular_accel_cmd",
+    "f_ext_est",
+    "mu_ext_est",
+    "saturated_motors",
+    "pwm_saturated",
+    "newton_iterations",
+    "newton_residual",
+    "newton_converged",
+    "invalid_inputs",
+    "invalid_count",
+    "failsafe",
+    "flatness_degenerate",
+    "allocation_priority",
 ];
 
 #[pymethods]
@@ -282,6 +322,12 @@ impl ControlOutput {
     #[getter]
     fn flatness_degenerate(&self) -> bool {
         self.inner.status.flatness_degenerate
+    }
+
+    /// What the saturation priority gave up before eq. (34): bit 1 yaw, 2 thrust, 4 roll/pitch.
+    #[getter]
+    fn allocation_priority(&self) -> u8 {
+        self.inner.status.allocation_priority
     }
 
     /// All fields as a dict.

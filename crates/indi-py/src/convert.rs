@@ -6,20 +6,31 @@ use pyo3::prelude::*;
 use crate::errors::shape_error;
 
 /// Reads a float64 array of exactly `shape` from `obj` (numpy array or nested sequence).
-fn read_array(py: Python<'_>, name: &str, obj: &Bound<'_, PyAny>, shape: &[usize], out: &mut [f64]) -> PyResult<()> {
+fn read_array(
+    py: Python<'_>,
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+    shape: &[usize],
+    out: &mut [f64],
+) -> PyResult<()> {
     let arr: PyReadonlyArrayDyn<'_, f64> = match obj.extract() {
         Ok(a) => a,
         Err(_) => {
             // Not a float64 ndarray: let numpy convert (lists, ints), then retry.
             let np = py.import("numpy")?;
-            let conv = np
-                .call_method1("asarray", (obj, "float64"))
-                .map_err(|e| shape_error(py, name, format!("cannot convert to a float64 array ({e})")))?;
-            conv.extract().map_err(|_| shape_error(py, name, "not convertible to float64".into()))?
+            let conv = np.call_method1("asarray", (obj, "float64")).map_err(|e| {
+                shape_error(py, name, format!("cannot convert to a float64 array ({e})"))
+            })?;
+            conv.extract()
+                .map_err(|_| shape_error(py, name, "not convertible to float64".into()))?
         }
     };
     if arr.shape() != shape {
-        return Err(shape_error(py, name, format!("expected shape {shape:?}, got {:?}", arr.shape())));
+        return Err(shape_error(
+            py,
+            name,
+            format!("expected shape {shape:?}, got {:?}", arr.shape()),
+        ));
     }
     let view = arr.as_array();
     for (o, v) in out.iter_mut().zip(view.iter()) {
@@ -29,7 +40,11 @@ fn read_array(py: Python<'_>, name: &str, obj: &Bound<'_, PyAny>, shape: &[usize
 }
 
 /// A length-N vector (row-major order of the array).
-pub fn vector<const N: usize>(py: Python<'_>, name: &str, obj: &Bound<'_, PyAny>) -> PyResult<SVector<f64, N>> {
+pub fn vector<const N: usize>(
+    py: Python<'_>,
+    name: &str,
+    obj: &Bound<'_, PyAny>,
+) -> PyResult<SVector<f64, N>> {
     let mut buf = [0.0; N];
     read_array(py, name, obj, &[N], &mut buf)?;
     Ok(SVector::from_column_slice(&buf))
@@ -43,15 +58,24 @@ pub fn matrix3(py: Python<'_>, name: &str, obj: &Bound<'_, PyAny>) -> PyResult<M
 }
 
 /// Attribute `attr` of `obj` as a vector, errors naming `owner.attr`.
-pub fn attr_vector<const N: usize>(py: Python<'_>, owner: &str, obj: &Bound<'_, PyAny>, attr: &str) -> PyResult<SVector<f64, N>> {
+pub fn attr_vector<const N: usize>(
+    py: Python<'_>,
+    owner: &str,
+    obj: &Bound<'_, PyAny>,
+    attr: &str,
+) -> PyResult<SVector<f64, N>> {
     vector::<N>(py, &format!("{owner}.{attr}"), &obj.getattr(attr)?)
 }
 
 /// Attribute as f64.
 pub fn attr_f64(py: Python<'_>, owner: &str, obj: &Bound<'_, PyAny>, attr: &str) -> PyResult<f64> {
-    obj.getattr(attr)?
-        .extract::<f64>()
-        .map_err(|_| shape_error(py, &format!("{owner}.{attr}"), "expected a real number".into()))
+    obj.getattr(attr)?.extract::<f64>().map_err(|_| {
+        shape_error(
+            py,
+            &format!("{owner}.{attr}"),
+            "expected a real number".into(),
+        )
+    })
 }
 
 /// A numpy 1-D array from a slice.
@@ -61,12 +85,16 @@ pub fn to_py1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
 
 /// A numpy 2-D array from a 4×4 matrix.
 pub fn to_py4x4<'py>(py: Python<'py>, m: &Matrix4<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = (0..4).map(|i| (0..4).map(|j| m[(i, j)]).collect()).collect();
+    let rows: Vec<Vec<f64>> = (0..4)
+        .map(|i| (0..4).map(|j| m[(i, j)]).collect())
+        .collect();
     Ok(PyArray2::from_vec2(py, &rows)?)
 }
 
 /// A numpy 2-D array from a 3×3 matrix.
 pub fn to_py3x3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = (0..3).map(|i| (0..3).map(|j| m[(i, j)]).collect()).collect();
+    let rows: Vec<Vec<f64>> = (0..3)
+        .map(|i| (0..3).map(|j| m[(i, j)]).collect())
+        .collect();
     Ok(PyArray2::from_vec2(py, &rows)?)
 }

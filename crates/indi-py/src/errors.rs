@@ -4,7 +4,12 @@ use indi_core::ConfigError;
 use pyo3::prelude::*;
 
 /// Builds `indiquad.errors.<class_name>(message)` with attributes set from `attrs`.
-pub fn raise(py: Python<'_>, class_name: &str, message: String, attrs: &[(&str, Py<PyAny>)]) -> PyErr {
+pub fn raise(
+    py: Python<'_>,
+    class_name: &str,
+    message: String,
+    attrs: &[(&str, Py<PyAny>)],
+) -> PyErr {
     let build = || -> PyResult<PyErr> {
         let module = py.import("indiquad.errors")?;
         let cls = module.getattr(class_name)?;
@@ -43,18 +48,145 @@ pub fn config_error(py: Python<'_>, prefix: &str, e: ConfigError) -> PyErr {
         ConfigError::AboveNyquist { cutoff_rad_s, .. } => Some(cutoff_rad_s),
         _ => None,
     };
-    let param = if prefix.is_empty() { e.param().to_string() } else { format!("{prefix}.{}", e.param()) };
-    let msg = if prefix.is_empty() { e.to_string() } else { format!("{prefix}: {e}") };
+    let param = if prefix.is_empty() {
+        e.param().to_string()
+    } else {
+        format!("{prefix}.{}", e.param())
+    };
+    let msg = if prefix.is_empty() {
+        e.to_string()
+    } else {
+        format!("{prefix}: {e}")
+    };
     let value_obj: Py<PyAny> = match value {
-        Some(v) => v.into_pyobject(py).map(|b| b.into_any().unbind()).unwrap_or_else(|_| py.None()),
+        Some(v) => v
+            .into_pyobject(py)
+            .map(|b| b.into_any().unbind())
+            .unwrap_or_else(|_| py.None()),
         None => py.None(),
     };
-    let param_obj: Py<PyAny> = param.into_pyobject(py).map(|b| b.into_any().unbind()).unwrap_or_else(|_| py.None());
-    raise(py, class_of(&e), msg, &[("param", param_obj), ("value", value_obj)])
+    let param_obj: Py<PyAny> = param
+        .into_pyobject(py)
+        .map(|b| b.into_any().unbind())
+        .unwrap_or_else(|_| py.None());
+    raise(
+        py,
+        class_of(&e),
+        msg,
+        &[("param", param_obj), ("value", value_obj)],
+    )
 }
 
 /// A shape/type problem with argument `name`.
 pub fn shape_error(py: Python<'_>, name: &str, detail: String) -> PyErr {
-    let n: Py<PyAny> = name.into_pyobject(py).map(|b| b.into_any().unbind()).unwrap_or_else(|_| py.None());
-    raise(py, "ShapeError", format!("{name}: {detail}"), &[("param", n)])
+    let n: Py<PyAny> = name
+        .into_pyobject(py)
+        .map(|b| b.into_any().unbind())
+        .unwrap_or_else(|_| py.None());
+    raise(
+        py,
+        "ShapeError",
+        format!("{name}: {detail}"),
+        &[("param", n)],
+    )
+}
+
+fn obj<'py, T: pyo3::IntoPyObject<'py>>(py: Python<'py>, v: T) -> Py<PyAny> {
+    use pyo3::IntoPyObjectExt;
+    v.into_py_any(py).unwrap_or_else(|_| py.None())
+}
+
+/// `indi_sim::SimError` → its Python exception (see `indiquad/errors.py`).
+pub fn sim_error(py: Python<'_>, e: indi_sim::SimError) -> PyErr {
+    use indi_sim::SimError as E;
+    let msg = e.to_string();
+    match e {
+        E::InvalidArgument { name, value } => raise(
+            py,
+            "OutOfRangeError",
+            msg,
+            &[("param", obj(py, name)), ("value", obj(py, value))],
+        ),
+        E::RateMismatch {
+            name,
+            fast_hz,
+            slow_hz,
+        } => raise(
+            py,
+            "RateMismatchError",
+            msg,
+            &[
+                ("param", obj(py, name)),
+                ("value", obj(py, (fast_hz, slow_hz))),
+            ],
+        ),
+        E::Infeasible {
+            quantity,
+            peak,
+            limit,
+            t_s,
+        } => raise(
+            py,
+            "InfeasibleTrajectoryError",
+            msg,
+            &[
+                ("param", obj(py, "trajectory")),
+                ("quantity", obj(py, quantity)),
+                ("peak", obj(py, peak)),
+                ("limit", obj(py, limit)),
+                ("t_s", obj(py, t_s)),
+            ],
+        ),
+        E::NonFiniteTrajectory { field, t_s } => raise(
+            py,
+            "NonFiniteTrajectoryError",
+            msg,
+            &[
+                ("param", obj(py, "trajectory")),
+                ("field", obj(py, field)),
+                ("t_s", obj(py, t_s)),
+            ],
+        ),
+        E::Discontinuous {
+            field,
+            t_s,
+            mismatch,
+        } => raise(
+            py,
+            "DiscontinuousTrajectoryError",
+            msg,
+            &[
+                ("param", obj(py, "trajectory")),
+                ("field", obj(py, field)),
+                ("t_s", obj(py, t_s)),
+                ("value", obj(py, mismatch)),
+            ],
+        ),
+        E::MissingDuration => raise(
+            py,
+            "MissingDurationError",
+            msg,
+            &[("param", obj(py, "duration_s"))],
+        ),
+        E::Config(c) => config_error(py, "", c),
+        E::Diverged {
+            t_s,
+            position_error_m,
+            flight,
+        } => {
+            let log = crate::sim::flight_to_dict(py, &flight)
+                .map(|d| d.into_any().unbind())
+                .unwrap_or_else(|_| py.None());
+            raise(
+                py,
+                "FlightDivergedError",
+                msg,
+                &[
+                    ("t_s", obj(py, t_s)),
+                    ("position_error_m", obj(py, position_error_m)),
+                    ("log", log),
+                ],
+            )
+        }
+    }
 }

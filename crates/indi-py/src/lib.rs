@@ -7,12 +7,19 @@ mod controller;
 mod convert;
 mod errors;
 mod model;
+mod plant;
+mod sim;
+mod trajectory;
 
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::Controller>()?;
     m.add_class::<controller::ControlOutput>()?;
     m.add_class::<model::Butterworth2>()?;
+    m.add_class::<trajectory::Lissajous>()?;
+    m.add_function(wrap_pyfunction!(plant::default_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
+    m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_quadrotor, m)?)?;

@@ -27,6 +27,7 @@ pub fn quad_from_py(py: Python<'_>, q: &Bound<'_, PyAny>) -> PyResult<Quadrotor<
         pwm_poly: attr_vector::<3>(py, o, q, "pwm_poly")?.into(),
         pwm_min: f("pwm_min")?,
         pwm_max: f("pwm_max")?,
+        motor_time_constant_s: f("motor_time_constant_s")?,
     };
     Quadrotor::new(p).map_err(|e| config_error(py, o, python_name(e)))
 }
@@ -77,6 +78,7 @@ pub fn features_from_py(f: &Bound<'_, PyAny>) -> PyResult<Features> {
         jerk_feedforward: b("jerk_feedforward")?,
         snap_feedforward: b("snap_feedforward")?,
         newton_inversion: b("newton_inversion")?,
+        saturation_priority: b("saturation_priority")?,
     })
 }
 
@@ -97,15 +99,21 @@ pub fn default_quadrotor(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("pwm_poly", to_py1(py, &p.pwm_poly))?;
     d.set_item("pwm_min", p.pwm_min)?;
     d.set_item("pwm_max", p.pwm_max)?;
+    d.set_item("motor_time_constant_s", p.motor_time_constant_s)?;
     Ok(d)
 }
 
 /// Default gains (pole placement of `PoleDesign::paper_default`) for `quad` as a dict.
 #[pyfunction]
 #[pyo3(signature = (quad, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
-pub fn default_gains<'py>(py: Python<'py>, quad: &Bound<'py, PyAny>, gravity_m_s2: f64) -> PyResult<Bound<'py, PyDict>> {
+pub fn default_gains<'py>(
+    py: Python<'py>,
+    quad: &Bound<'py, PyAny>,
+    gravity_m_s2: f64,
+) -> PyResult<Bound<'py, PyDict>> {
     let q = quad_from_py(py, quad)?;
-    let g = Gains::from_poles(&PoleDesign::paper_default(), &q, gravity_m_s2).map_err(|e| config_error(py, "gains", e))?;
+    let g = Gains::from_poles(&PoleDesign::paper_default(), &q, gravity_m_s2)
+        .map_err(|e| config_error(py, "gains", e))?;
     let d = PyDict::new(py);
     d.set_item("k_x", to_py1(py, g.k_x.as_slice()))?;
     d.set_item("k_v", to_py1(py, g.k_v.as_slice()))?;
@@ -130,14 +138,21 @@ pub fn check_gains(py: Python<'_>, gains: &Bound<'_, PyAny>) -> PyResult<()> {
 
 /// `(G1, G2)` of eqs. (6), (7) as 4×4 arrays.
 #[pyfunction]
-pub fn effectiveness<'py>(py: Python<'py>, quad: &Bound<'py, PyAny>) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+pub fn effectiveness<'py>(
+    py: Python<'py>,
+    quad: &Bound<'py, PyAny>,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let q = quad_from_py(py, quad)?;
-    Ok((to_py4x4(py, q.g1())?.into_any(), to_py4x4(py, q.g2())?.into_any()))
+    Ok((
+        to_py4x4(py, q.g1())?.into_any(),
+        to_py4x4(py, q.g2())?.into_any(),
+    ))
 }
 
-/// Eq. (34) by Newton's method: returns `(omega_c, iterations, residual, converged, saturated_mask)`.
+/// Eq. (34) by Newton's method: returns `(omega_c, iterations, residual, converged,
+/// saturated_mask, priority_mask)`.
 #[pyfunction]
-#[pyo3(signature = (quad, moment, thrust, omega_f, dt_s, *, newton=true, max_iter=8, tol=1e-10))]
+#[pyo3(signature = (quad, moment, thrust, omega_f, dt_s, *, newton=true, max_iter=8, tol=1e-10, prioritize=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn invert_wrench<'py>(
     py: Python<'py>,
@@ -149,13 +164,21 @@ pub fn invert_wrench<'py>(
     newton: bool,
     max_iter: u8,
     tol: f64,
-) -> PyResult<(Bound<'py, PyAny>, u8, f64, bool, u8)> {
+    prioritize: bool,
+) -> PyResult<(Bound<'py, PyAny>, u8, f64, bool, u8, u8)> {
     let q = quad_from_py(py, quad)?;
     let mu = vector::<3>(py, "moment", moment)?;
     let wf = vector::<4>(py, "omega_f", omega_f)?;
     let chk = |name: &'static str, x: f64, pos: bool| {
         if !x.is_finite() || (pos && x <= 0.0) {
-            Err(config_error(py, "", indi_core::ConfigError::NonPositive { param: name, value: x }))
+            Err(config_error(
+                py,
+                "",
+                indi_core::ConfigError::NonPositive {
+                    param: name,
+                    value: x,
+                },
+            ))
         } else {
             Ok(())
         }
@@ -163,12 +186,31 @@ pub fn invert_wrench<'py>(
     chk("dt_s", dt_s, true)?;
     chk("thrust", thrust, false)?;
     if max_iter == 0 {
-        return Err(config_error(py, "", indi_core::ConfigError::OutOfRange { param: "max_iter", value: 0.0 }));
+        return Err(config_error(
+            py,
+            "",
+            indi_core::ConfigError::OutOfRange {
+                param: "max_iter",
+                value: 0.0,
+            },
+        ));
     }
     chk("tol", tol, true)?;
-    let s = NewtonSettings { max_iter, tol, full_newton: newton };
+    let s = NewtonSettings {
+        max_iter,
+        tol,
+        full_newton: newton,
+        prioritize,
+    };
     let inv = allocation::invert(&q, &mu, thrust, &wf, dt_s, &s);
-    Ok((to_py1(py, inv.omega_c.as_slice()).into_any(), inv.iterations, inv.residual, inv.converged, inv.saturated))
+    Ok((
+        to_py1(py, inv.omega_c.as_slice()).into_any(),
+        inv.iterations,
+        inv.residual,
+        inv.converged,
+        inv.saturated,
+        inv.priority,
+    ))
 }
 
 /// Second-order Butterworth low-pass filter with derivative output (Tustin, prewarped),
@@ -183,8 +225,11 @@ impl Butterworth2 {
     #[new]
     #[pyo3(signature = (cutoff_rad_s = 188.5, rate_hz = 500.0))]
     fn new(py: Python<'_>, cutoff_rad_s: f64, rate_hz: f64) -> PyResult<Self> {
-        let c = Butterworth2Coeffs::new(cutoff_rad_s, rate_hz).map_err(|e| config_error(py, "", e))?;
-        Ok(Butterworth2 { inner: FilterBank::new(c) })
+        let c =
+            Butterworth2Coeffs::new(cutoff_rad_s, rate_hz).map_err(|e| config_error(py, "", e))?;
+        Ok(Butterworth2 {
+            inner: FilterBank::new(c),
+        })
     }
 
     /// Feeds one sample; returns `(y, y_dot)`. The first sample after construction/reset
@@ -192,7 +237,14 @@ impl Butterworth2 {
     /// `NonFiniteParameterError` and leaves the state unchanged.
     fn step(&mut self, py: Python<'_>, u: f64) -> PyResult<(f64, f64)> {
         if !u.is_finite() {
-            return Err(config_error(py, "", indi_core::ConfigError::NonFinite { param: "u", value: u }));
+            return Err(config_error(
+                py,
+                "",
+                indi_core::ConfigError::NonFinite {
+                    param: "u",
+                    value: u,
+                },
+            ));
         }
         let (y, yd) = self.inner.step(&Vector1::new(u));
         Ok((y[0], yd[0]))

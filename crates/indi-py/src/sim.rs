@@ -1,0 +1,168 @@
+//! `indiquad.simulate`: the closed loop of `indi-sim` with the GIL released for native
+//! trajectories.
+use std::cell::RefCell;
+
+use indi_sim::{Flight, Metrics};
+use numpy::{PyArray1, PyArrayMethods};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::controller::config_from_py;
+use crate::errors::sim_error;
+use crate::model::{gains_from_py, quad_from_py};
+use crate::plant::plant_from_py;
+use crate::trajectory::{Lissajous, PyTrajectory};
+
+fn rows<'py, const N: usize>(py: Python<'py>, v: &[[f64; N]]) -> PyResult<Bound<'py, PyAny>> {
+    let flat: Vec<f64> = v.iter().flat_map(|r| r.iter().copied()).collect();
+    Ok(PyArray1::from_vec(py, flat)
+        .reshape([v.len(), N])?
+        .into_any())
+}
+
+fn col<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyAny> {
+    PyArray1::from_slice(py, v).into_any()
+}
+
+fn col_int<'py, T: Copy + Into<i64>>(py: Python<'py>, v: &[T]) -> Bound<'py, PyAny> {
+    let x: Vec<i64> = v.iter().map(|&a| a.into()).collect();
+    PyArray1::from_vec(py, x).into_any()
+}
+
+fn col_bool<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyAny> {
+    PyArray1::from_slice(py, v).into_any()
+}
+
+/// The Table II metrics as a dict.
+pub fn metrics_to_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("rms_pos_err_m", m.rms_pos_err_m)?;
+    d.set_item("max_pos_err_m", m.max_pos_err_m)?;
+    d.set_item("rms_yaw_err_deg", m.rms_yaw_err_deg)?;
+    d.set_item("max_yaw_err_deg", m.max_yaw_err_deg)?;
+    d.set_item("rms_speed_m_s", m.rms_speed_m_s)?;
+    d.set_item("max_speed_m_s", m.max_speed_m_s)?;
+    d.set_item("rms_thrust_acc_m_s2", m.rms_thrust_acc_m_s2)?;
+    d.set_item("max_thrust_acc_m_s2", m.max_thrust_acc_m_s2)?;
+    Ok(d)
+}
+
+/// The whole log as a dict of numpy arrays (one row per controller step) plus `metrics`.
+pub fn flight_to_dict<'py>(py: Python<'py>, f: &Flight) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("controller_rate_hz", f.controller_rate_hz)?;
+    d.set_item("plant_rate_hz", f.plant_rate_hz)?;
+    d.set_item("duration_s", f.duration_s)?;
+    d.set_item("seed", f.seed)?;
+    d.set_item("time_s", col(py, &f.time_s))?;
+    d.set_item("ref_position_m", rows(py, &f.ref_position_m)?)?;
+    d.set_item("ref_velocity_m_s", rows(py, &f.ref_velocity_m_s)?)?;
+    d.set_item("ref_acceleration_m_s2", rows(py, &f.ref_acceleration_m_s2)?)?;
+    d.set_item("ref_yaw_rad", col(py, &f.ref_yaw_rad))?;
+    d.set_item("position_m", rows(py, &f.position_m)?)?;
+    d.set_item("velocity_m_s", rows(py, &f.velocity_m_s)?)?;
+    d.set_item("quaternion_wxyz", rows(py, &f.quaternion_wxyz)?)?;
+    d.set_item("euler_rad", rows(py, &f.euler_rad)?)?;
+    d.set_item("body_rate_rad_s", rows(py, &f.body_rate_rad_s)?)?;
+    d.set_item("acceleration_m_s2", rows(py, &f.acceleration_m_s2)?)?;
+    d.set_item("motor_speed_rad_s", rows(py, &f.motor_speed_rad_s)?)?;
+    d.set_item("battery_voltage_v", col(py, &f.battery_voltage_v))?;
+    d.set_item("wind_m_s", rows(py, &f.wind_m_s)?)?;
+    d.set_item("meas_position_m", rows(py, &f.meas_position_m)?)?;
+    d.set_item("meas_velocity_m_s", rows(py, &f.meas_velocity_m_s)?)?;
+    d.set_item("meas_euler_rad", rows(py, &f.meas_euler_rad)?)?;
+    d.set_item("meas_gyro_rad_s", rows(py, &f.meas_gyro_rad_s)?)?;
+    d.set_item("meas_accel_m_s2", rows(py, &f.meas_accel_m_s2)?)?;
+    d.set_item(
+        "meas_motor_speed_rad_s",
+        rows(py, &f.meas_motor_speed_rad_s)?,
+    )?;
+    d.set_item("cmd_pwm", rows(py, &f.cmd_pwm)?)?;
+    d.set_item("cmd_motor_speed_rad_s", rows(py, &f.cmd_motor_speed_rad_s)?)?;
+    d.set_item("cmd_thrust_n", col(py, &f.cmd_thrust_n))?;
+    d.set_item("cmd_moment_nm", rows(py, &f.cmd_moment_nm)?)?;
+    d.set_item("cmd_accel_m_s2", rows(py, &f.cmd_accel_m_s2)?)?;
+    d.set_item("cmd_attitude_rad", rows(py, &f.cmd_attitude_rad)?)?;
+    d.set_item(
+        "cmd_angular_accel_rad_s2",
+        rows(py, &f.cmd_angular_accel_rad_s2)?,
+    )?;
+    d.set_item("f_ext_est_n", rows(py, &f.f_ext_est_n)?)?;
+    d.set_item(
+        "status_saturated_motors",
+        col_int(py, &f.status_saturated_motors),
+    )?;
+    d.set_item("status_pwm_saturated", col_int(py, &f.status_pwm_saturated))?;
+    d.set_item(
+        "status_newton_iterations",
+        col_int(py, &f.status_newton_iterations),
+    )?;
+    d.set_item(
+        "status_newton_converged",
+        col_bool(py, &f.status_newton_converged),
+    )?;
+    d.set_item(
+        "status_invalid_inputs",
+        col_int(py, &f.status_invalid_inputs),
+    )?;
+    d.set_item("status_failsafe", col_bool(py, &f.status_failsafe))?;
+    d.set_item(
+        "status_flatness_degenerate",
+        col_bool(py, &f.status_flatness_degenerate),
+    )?;
+    d.set_item("metrics", metrics_to_dict(py, &f.metrics)?)?;
+    Ok(d)
+}
+
+/// Flies `trajectory` (a native `Lissajous` — GIL released — or any object with
+/// `flat_output(t)`) and returns the log as a dict (see `indiquad.simulate`).
+#[pyfunction]
+#[pyo3(signature = (trajectory, quad, gains, plant, duration_s, seed, rate_hz, options))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<'py>(
+    py: Python<'py>,
+    trajectory: &Bound<'py, PyAny>,
+    quad: &Bound<'py, PyAny>,
+    gains: &Bound<'py, PyAny>,
+    plant: &Bound<'py, PyAny>,
+    duration_s: Option<f64>,
+    seed: u64,
+    rate_hz: f64,
+    options: Option<&Bound<'py, PyDict>>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = quad_from_py(py, quad)?;
+    let g = gains_from_py(py, gains)?;
+    let spec = plant_from_py(py, plant)?;
+    let mut cfg = config_from_py(py, rate_hz, options)?;
+    cfg.gravity_m_s2 = spec.options.gravity_m_s2;
+    let scenario = indi_sim::Scenario {
+        quad: q,
+        gains: g,
+        controller: cfg,
+        plant: spec.options,
+        perturbation: spec.perturbation,
+    };
+    let result = if let Ok(l) = trajectory.cast::<Lissajous>() {
+        let inner = l.get().inner;
+        py.detach(|| scenario.simulate(&inner, duration_s, seed))
+    } else {
+        let lap = match trajectory.getattr("lap_time_s") {
+            Ok(v) if !v.is_none() => v.extract::<f64>().ok(),
+            _ => None,
+        };
+        let t = PyTrajectory {
+            obj: trajectory.clone(),
+            lap_time_s: lap,
+            error: RefCell::new(None),
+        };
+        let r = scenario.simulate(&t, duration_s, seed);
+        if let Some(e) = t.error.into_inner() {
+            return Err(e);
+        }
+        r
+    };
+    match result {
+        Ok(f) => flight_to_dict(py, &f),
+        Err(e) => Err(sim_error(py, e)),
+    }
+}

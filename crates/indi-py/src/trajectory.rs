@@ -1,0 +1,137 @@
+//! Trajectories: the native `Lissajous` (eq. (36)) and Python objects with `flat_output(t)`.
+use std::cell::RefCell;
+
+use indi_core::FlatOutput;
+use indi_sim::{Lissajous as CoreLissajous, Trajectory};
+use nalgebra::Vector3;
+use pyo3::prelude::*;
+
+use crate::controller::flat_output_from_py;
+use crate::convert::to_py1;
+use crate::errors::sim_error;
+
+/// Eq. (36): the paper's 3-D Lissajous-like reference with constant yaw rate, evaluated
+/// natively with analytic derivatives up to snap.
+#[pyclass(module = "indiquad._core", frozen)]
+#[derive(Clone)]
+pub struct Lissajous {
+    pub inner: CoreLissajous,
+}
+
+#[pymethods]
+impl Lissajous {
+    #[new]
+    #[pyo3(signature = (k, yaw_rate = 0.0, r_xy = 1.5, r_z = 0.5))]
+    fn new(py: Python<'_>, k: f64, yaw_rate: f64, r_xy: f64, r_z: f64) -> PyResult<Self> {
+        let inner = CoreLissajous::new(k, yaw_rate, r_xy, r_z).map_err(|e| sim_error(py, e))?;
+        Ok(Lissajous { inner })
+    }
+
+    /// Speed parameter k [rad/s].
+    #[getter]
+    fn k(&self) -> f64 {
+        self.inner.k()
+    }
+    /// Constant reference yaw rate ψ̇_ref [rad/s].
+    #[getter]
+    fn yaw_rate(&self) -> f64 {
+        self.inner.yaw_rate()
+    }
+    /// Horizontal radius r_xy [m].
+    #[getter]
+    fn r_xy(&self) -> f64 {
+        self.inner.r_xy()
+    }
+    /// Vertical radius r_z [m].
+    #[getter]
+    fn r_z(&self) -> f64 {
+        self.inner.r_z()
+    }
+    /// One lap, 6π/k [s].
+    #[getter]
+    fn lap_time_s(&self) -> Option<f64> {
+        self.inner.lap_time_s()
+    }
+
+    /// Flat outputs at `t` [s] as an `indiquad.FlatOutput`.
+    fn flat_output<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        let f = self.inner.flat_output(t);
+        let cls = py.import("indiquad")?.getattr("FlatOutput")?;
+        cls.call1((
+            to_py1(py, f.position_m.as_slice()),
+            to_py1(py, f.velocity_m_s.as_slice()),
+            to_py1(py, f.acceleration_m_s2.as_slice()),
+            to_py1(py, f.jerk_m_s3.as_slice()),
+            to_py1(py, f.snap_m_s4.as_slice()),
+            f.yaw_rad,
+            f.yaw_rate_rad_s,
+            f.yaw_acc_rad_s2,
+        ))
+    }
+
+    fn __getnewargs__(&self) -> (f64, f64, f64, f64) {
+        (
+            self.inner.k(),
+            self.inner.yaw_rate(),
+            self.inner.r_xy(),
+            self.inner.r_z(),
+        )
+    }
+
+    fn __repr__(&self) -> String {
+        format!(
+            "Lissajous(k={}, yaw_rate={}, r_xy={}, r_z={})",
+            self.inner.k(),
+            self.inner.yaw_rate(),
+            self.inner.r_xy(),
+            self.inner.r_z()
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Lissajous>()
+            .map(|o| o.get().inner == self.inner)
+            .unwrap_or(false)
+    }
+}
+
+/// A Python object with `flat_output(t) -> FlatOutput`, called under the GIL. The first error
+/// it raises is kept (and re-raised after the flight); meanwhile it returns NaN, which the
+/// simulator's checks turn into a clean stop.
+pub struct PyTrajectory<'py> {
+    pub obj: Bound<'py, PyAny>,
+    pub lap_time_s: Option<f64>,
+    pub error: RefCell<Option<PyErr>>,
+}
+
+impl Trajectory for PyTrajectory<'_> {
+    fn flat_output(&self, t_s: f64) -> FlatOutput<f64> {
+        if self.error.borrow().is_none() {
+            let py = self.obj.py();
+            let r = self
+                .obj
+                .call_method1("flat_output", (t_s,))
+                .and_then(|f| flat_output_from_py(py, &f));
+            match r {
+                Ok(f) => return f,
+                Err(e) => *self.error.borrow_mut() = Some(e),
+            }
+        }
+        let n = Vector3::repeat(f64::NAN);
+        FlatOutput {
+            position_m: n,
+            velocity_m_s: n,
+            acceleration_m_s2: n,
+            jerk_m_s3: n,
+            snap_m_s4: n,
+            yaw_rad: f64::NAN,
+            yaw_rate_rad_s: f64::NAN,
+            yaw_acc_rad_s2: f64::NAN,
+        }
+    }
+
+    fn lap_time_s(&self) -> Option<f64> {
+        self.lap_time_s
+    }
+}

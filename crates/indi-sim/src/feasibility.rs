@@ -1,0 +1,283 @@
+//! Feasibility check before flight: sample the trajectory and refuse it, with a typed error
+//! naming the quantity, its peak and the limit, if the vehicle cannot fly it.
+//!
+//! The trajectory is sampled at `sample_rate_hz` (200 Hz) over \[0, duration\] including both
+//! ends. At each sample the reference state ([`crate::reference`]) gives the specific thrust
+//! ‖a − g i_z‖, the tilt and the body rates. Checks, in this order:
+//! 1. every field finite ([`SimError::NonFiniteTrajectory`]);
+//! 2. "obvious" C⁴ failures ([`SimError::Discontinuous`]): between consecutive samples each
+//!    field must change by the trapezoidal integral of its derivative (position/velocity,
+//!    velocity/acceleration, acceleration/jerk, jerk/snap, yaw/yaw rate (wrapped), yaw rate/yaw
+//!    acceleration) within `0.5 · h · max‖derivative‖ + 10⁻⁹` — this catches jumps and fields
+//!    that are not each other's derivatives, not fine smoothness defects;
+//! 3. peak specific thrust ≤ `thrust_fraction` (0.85) · 4 k_τ ω_max² / m of the controller's
+//!    vehicle model (the rest is left for moments and feedback);
+//! 4. minimum specific thrust ≥ `min_specific_thrust_m_s2` (2 m/s²: no free fall, the thrust
+//!    direction — and so the attitude — stays defined);
+//! 5. peak tilt ≤ `max_tilt_deg` (80°);
+//! 6. peak ‖Ω_ref‖ ≤ `max_body_rate_rad_s` (25 rad/s, well inside a ±2000 °/s gyro range).
+use indi_core::{FlatOutput, Quadrotor};
+
+use crate::error::{positive, SimError};
+use crate::math::wrap_pi;
+use crate::reference::reference_state;
+use crate::trajectory::Trajectory;
+
+/// Limits of the feasibility check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibilityLimits {
+    /// Sampling rate of the check \[Hz\].
+    pub sample_rate_hz: f64,
+    /// Largest usable fraction of the maximum specific thrust 4 k_τ ω_max² / m.
+    pub thrust_fraction: f64,
+    /// Smallest allowed specific thrust \[m/s²\].
+    pub min_specific_thrust_m_s2: f64,
+    /// Largest allowed tilt \[deg\].
+    pub max_tilt_deg: f64,
+    /// Largest allowed ‖Ω_ref‖ \[rad/s\].
+    pub max_body_rate_rad_s: f64,
+}
+
+impl Default for FeasibilityLimits {
+    fn default() -> Self {
+        FeasibilityLimits {
+            sample_rate_hz: 200.0,
+            thrust_fraction: 0.85,
+            min_specific_thrust_m_s2: 2.0,
+            max_tilt_deg: 80.0,
+            max_body_rate_rad_s: 25.0,
+        }
+    }
+}
+
+impl FeasibilityLimits {
+    /// Rates and limits finite and positive, thrust fraction ≤ 1, tilt ≤ 180°.
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("feasibility.sample_rate_hz", self.sample_rate_hz)?;
+        positive("feasibility.thrust_fraction", self.thrust_fraction)?;
+        if self.thrust_fraction > 1.0 {
+            return Err(SimError::InvalidArgument {
+                name: "feasibility.thrust_fraction",
+                value: self.thrust_fraction,
+            });
+        }
+        positive(
+            "feasibility.min_specific_thrust_m_s2",
+            self.min_specific_thrust_m_s2,
+        )?;
+        positive("feasibility.max_tilt_deg", self.max_tilt_deg)?;
+        if self.max_tilt_deg > 180.0 {
+            return Err(SimError::InvalidArgument {
+                name: "feasibility.max_tilt_deg",
+                value: self.max_tilt_deg,
+            });
+        }
+        positive("feasibility.max_body_rate_rad_s", self.max_body_rate_rad_s)?;
+        Ok(())
+    }
+}
+
+/// Peaks found by a successful check.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FeasibilityReport {
+    /// Largest ‖a − g i_z‖ \[m/s²\].
+    pub peak_specific_thrust_m_s2: f64,
+    /// Smallest ‖a − g i_z‖ \[m/s²\].
+    pub min_specific_thrust_m_s2: f64,
+    /// The vehicle's maximum specific thrust 4 k_τ ω_max² / m \[m/s²\].
+    pub max_available_specific_thrust_m_s2: f64,
+    /// Largest tilt \[deg\].
+    pub peak_tilt_deg: f64,
+    /// Largest ‖Ω_ref‖ \[rad/s\].
+    pub peak_body_rate_rad_s: f64,
+    /// Largest reference speed \[m/s\].
+    pub peak_speed_m_s: f64,
+    /// Samples checked.
+    pub samples: usize,
+}
+
+fn first_non_finite(f: &FlatOutput<f64>) -> Option<&'static str> {
+    let v = |x: &nalgebra::Vector3<f64>| x.iter().all(|e| e.is_finite());
+    if !v(&f.position_m) {
+        Some("position_m")
+    } else if !v(&f.velocity_m_s) {
+        Some("velocity_m_s")
+    } else if !v(&f.acceleration_m_s2) {
+        Some("acceleration_m_s2")
+    } else if !v(&f.jerk_m_s3) {
+        Some("jerk_m_s3")
+    } else if !v(&f.snap_m_s4) {
+        Some("snap_m_s4")
+    } else if !f.yaw_rad.is_finite() {
+        Some("yaw_rad")
+    } else if !f.yaw_rate_rad_s.is_finite() {
+        Some("yaw_rate_rad_s")
+    } else if !f.yaw_acc_rad_s2.is_finite() {
+        Some("yaw_acc_rad_s2")
+    } else {
+        None
+    }
+}
+
+/// Field pairs (value, derivative) of the continuity check.
+type Pair = (
+    &'static str,
+    fn(&FlatOutput<f64>) -> [f64; 3],
+    fn(&FlatOutput<f64>) -> [f64; 3],
+);
+
+const PAIRS: [Pair; 6] = [
+    (
+        "position_m",
+        |f| f.position_m.into(),
+        |f| f.velocity_m_s.into(),
+    ),
+    (
+        "velocity_m_s",
+        |f| f.velocity_m_s.into(),
+        |f| f.acceleration_m_s2.into(),
+    ),
+    (
+        "acceleration_m_s2",
+        |f| f.acceleration_m_s2.into(),
+        |f| f.jerk_m_s3.into(),
+    ),
+    ("jerk_m_s3", |f| f.jerk_m_s3.into(), |f| f.snap_m_s4.into()),
+    (
+        "yaw_rad",
+        |f| [f.yaw_rad, 0.0, 0.0],
+        |f| [f.yaw_rate_rad_s, 0.0, 0.0],
+    ),
+    (
+        "yaw_rate_rad_s",
+        |f| [f.yaw_rate_rad_s, 0.0, 0.0],
+        |f| [f.yaw_acc_rad_s2, 0.0, 0.0],
+    ),
+];
+
+fn norm3(a: &[f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+/// Checks that `traj` can be flown for `duration_s` by the vehicle `quad` under gravity
+/// `g_m_s2` (see the module documentation).
+pub fn check_feasibility<Tr: Trajectory + ?Sized>(
+    traj: &Tr,
+    quad: &Quadrotor<f64>,
+    g_m_s2: f64,
+    duration_s: f64,
+    limits: &FeasibilityLimits,
+) -> Result<FeasibilityReport, SimError> {
+    limits.validate()?;
+    positive("duration_s", duration_s)?;
+    positive("gravity_m_s2", g_m_s2)?;
+    let n = (duration_s * limits.sample_rate_hz).ceil().max(1.0) as usize;
+    if n > 100_000_000 {
+        return Err(SimError::InvalidArgument {
+            name: "duration_s",
+            value: duration_s,
+        });
+    }
+    let h = duration_s / n as f64;
+    let mut samples = Vec::with_capacity(n + 1);
+    for k in 0..=n {
+        let t = k as f64 * h;
+        let f = traj.flat_output(t);
+        if let Some(field) = first_non_finite(&f) {
+            return Err(SimError::NonFiniteTrajectory { field, t_s: t });
+        }
+        samples.push(f);
+    }
+
+    // Continuity: Δvalue vs trapezoidal integral of the derivative.
+    for (name, val, der) in PAIRS {
+        let scale = samples.iter().map(|f| norm3(&der(f))).fold(0.0, f64::max);
+        let tol = 0.5 * h * scale + 1e-9;
+        for (k, w) in samples.windows(2).enumerate() {
+            let (a0, a1, d0, d1) = (val(&w[0]), val(&w[1]), der(&w[0]), der(&w[1]));
+            let mut e = [0.0; 3];
+            for i in 0..3 {
+                let dv = a1[i] - a0[i] - 0.5 * h * (d0[i] + d1[i]);
+                e[i] = if name == "yaw_rad" { wrap_pi(dv) } else { dv };
+            }
+            let m = norm3(&e);
+            if m > tol {
+                return Err(SimError::Discontinuous {
+                    field: name,
+                    t_s: k as f64 * h,
+                    mismatch: m,
+                });
+            }
+        }
+    }
+
+    let p = quad.params();
+    let max_thrust = 4.0 * p.k_tau_n_s2_rad2 * p.omega_max_rad_s * p.omega_max_rad_s / p.mass_kg;
+    let mut rep = FeasibilityReport {
+        peak_specific_thrust_m_s2: 0.0,
+        min_specific_thrust_m_s2: f64::INFINITY,
+        max_available_specific_thrust_m_s2: max_thrust,
+        peak_tilt_deg: 0.0,
+        peak_body_rate_rad_s: 0.0,
+        peak_speed_m_s: 0.0,
+        samples: samples.len(),
+    };
+    let (mut t_thrust, mut t_min, mut t_tilt, mut t_rate) = (0.0, 0.0, 0.0, 0.0);
+    for (k, f) in samples.iter().enumerate() {
+        let t = k as f64 * h;
+        let r = reference_state(f, g_m_s2);
+        if r.specific_thrust_m_s2 > rep.peak_specific_thrust_m_s2 {
+            rep.peak_specific_thrust_m_s2 = r.specific_thrust_m_s2;
+            t_thrust = t;
+        }
+        if r.specific_thrust_m_s2 < rep.min_specific_thrust_m_s2 {
+            rep.min_specific_thrust_m_s2 = r.specific_thrust_m_s2;
+            t_min = t;
+        }
+        let tilt = r.tilt_rad.to_degrees();
+        if tilt > rep.peak_tilt_deg {
+            rep.peak_tilt_deg = tilt;
+            t_tilt = t;
+        }
+        let w = r.body_rate_rad_s.norm();
+        if w > rep.peak_body_rate_rad_s {
+            rep.peak_body_rate_rad_s = w;
+            t_rate = t;
+        }
+        rep.peak_speed_m_s = rep.peak_speed_m_s.max(f.velocity_m_s.norm());
+    }
+    let thrust_limit = limits.thrust_fraction * max_thrust;
+    if rep.peak_specific_thrust_m_s2 > thrust_limit {
+        return Err(SimError::Infeasible {
+            quantity: "specific thrust ||a - g i_z|| (m/s^2)",
+            peak: rep.peak_specific_thrust_m_s2,
+            limit: thrust_limit,
+            t_s: t_thrust,
+        });
+    }
+    if rep.min_specific_thrust_m_s2 < limits.min_specific_thrust_m_s2 {
+        return Err(SimError::Infeasible {
+            quantity: "minimum specific thrust ||a - g i_z|| (m/s^2, free fall)",
+            peak: rep.min_specific_thrust_m_s2,
+            limit: limits.min_specific_thrust_m_s2,
+            t_s: t_min,
+        });
+    }
+    if rep.peak_tilt_deg > limits.max_tilt_deg {
+        return Err(SimError::Infeasible {
+            quantity: "tilt (deg)",
+            peak: rep.peak_tilt_deg,
+            limit: limits.max_tilt_deg,
+            t_s: t_tilt,
+        });
+    }
+    if rep.peak_body_rate_rad_s > limits.max_body_rate_rad_s {
+        return Err(SimError::Infeasible {
+            quantity: "body rate ||Omega_ref|| (rad/s)",
+            peak: rep.peak_body_rate_rad_s,
+            limit: limits.max_body_rate_rad_s,
+            t_s: t_rate,
+        });
+    }
+    Ok(rep)
+}

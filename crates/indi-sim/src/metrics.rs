@@ -1,0 +1,140 @@
+//! The rows of Table II, computed from a flight log.
+//!
+//! Time window: the whole flight, every controller step t_k = k / f_c, k = 0 .. N−1 (with the
+//! flight started on the reference state at t = 0, see [`crate::simulate`]), equally weighted.
+//! All quantities use the **true** plant state, not the sensor readings:
+//! * position error ‖x_ref − x‖;
+//! * yaw error ψ_ref − ψ (ψ the ZYX yaw of the true attitude) wrapped to (−180°, 180°];
+//! * speed ‖v‖;
+//! * specific thrust ‖a − g i_z‖ with a the true acceleration (the paper's "acceleration", 19 m/s² = 2 g).
+//!
+//! RMS is `sqrt(mean(x²))`, max is the largest |x|.
+use crate::math::wrap_pi;
+
+/// Table II: tracking errors and flight envelope.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Metrics {
+    /// RMS position error \[m\].
+    pub rms_pos_err_m: f64,
+    /// Max position error \[m\].
+    pub max_pos_err_m: f64,
+    /// RMS yaw error \[deg\].
+    pub rms_yaw_err_deg: f64,
+    /// Max |yaw error| \[deg\].
+    pub max_yaw_err_deg: f64,
+    /// RMS speed \[m/s\].
+    pub rms_speed_m_s: f64,
+    /// Max speed \[m/s\].
+    pub max_speed_m_s: f64,
+    /// RMS ‖a − g i_z‖ \[m/s²\].
+    pub rms_thrust_acc_m_s2: f64,
+    /// Max ‖a − g i_z‖ \[m/s²\].
+    pub max_thrust_acc_m_s2: f64,
+}
+
+/// Running RMS and max of |x|.
+#[derive(Default, Clone, Copy)]
+struct Acc {
+    sum_sq: f64,
+    max: f64,
+    n: usize,
+}
+
+impl Acc {
+    fn push(&mut self, x: f64) {
+        self.sum_sq += x * x;
+        self.max = self.max.max(x.abs());
+        self.n += 1;
+    }
+    fn rms(&self) -> f64 {
+        if self.n == 0 {
+            0.0
+        } else {
+            (self.sum_sq / self.n as f64).sqrt()
+        }
+    }
+}
+
+fn norm(a: &[f64; 3]) -> f64 {
+    (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
+}
+
+impl Metrics {
+    /// Metrics of time-aligned columns (all the same length; extra elements are ignored).
+    pub fn compute(
+        ref_position_m: &[[f64; 3]],
+        position_m: &[[f64; 3]],
+        ref_yaw_rad: &[f64],
+        euler_rad: &[[f64; 3]],
+        velocity_m_s: &[[f64; 3]],
+        acceleration_m_s2: &[[f64; 3]],
+        gravity_m_s2: f64,
+    ) -> Metrics {
+        let (mut pos, mut yaw, mut spd, mut acc) = (
+            Acc::default(),
+            Acc::default(),
+            Acc::default(),
+            Acc::default(),
+        );
+        for (r, x) in ref_position_m.iter().zip(position_m) {
+            pos.push(norm(&[r[0] - x[0], r[1] - x[1], r[2] - x[2]]));
+        }
+        for (r, e) in ref_yaw_rad.iter().zip(euler_rad) {
+            yaw.push(wrap_pi(r - e[2]).to_degrees());
+        }
+        for v in velocity_m_s {
+            spd.push(norm(v));
+        }
+        for a in acceleration_m_s2 {
+            acc.push(norm(&[a[0], a[1], a[2] - gravity_m_s2]));
+        }
+        Metrics {
+            rms_pos_err_m: pos.rms(),
+            max_pos_err_m: pos.max,
+            rms_yaw_err_deg: yaw.rms(),
+            max_yaw_err_deg: yaw.max,
+            rms_speed_m_s: spd.rms(),
+            max_speed_m_s: spd.max,
+            rms_thrust_acc_m_s2: acc.rms(),
+            max_thrust_acc_m_s2: acc.max,
+        }
+    }
+
+    /// Metrics of a flight log under gravity `gravity_m_s2`.
+    pub fn of_flight(f: &crate::Flight, gravity_m_s2: f64) -> Metrics {
+        Metrics::compute(
+            &f.ref_position_m,
+            &f.position_m,
+            &f.ref_yaw_rad,
+            &f.euler_rad,
+            &f.velocity_m_s,
+            &f.acceleration_m_s2,
+            gravity_m_s2,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rms_and_max_and_yaw_wrap() {
+        let r = [[0.0; 3]; 2];
+        let x = [[3.0, 4.0, 0.0], [0.0, 0.0, 0.0]];
+        let yr = [179.0_f64.to_radians(), 0.0];
+        let e = [[0.0, 0.0, -179.0_f64.to_radians()], [0.0; 3]];
+        let v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
+        let a = [[0.0, 0.0, 9.81], [0.0, 0.0, 9.81]];
+        let m = Metrics::compute(&r, &x, &yr, &e, &v, &a, 9.81);
+        assert!((m.rms_pos_err_m - (12.5f64).sqrt()).abs() < 1e-12);
+        assert_eq!(m.max_pos_err_m, 5.0);
+        assert!(
+            (m.max_yaw_err_deg - 2.0).abs() < 1e-9,
+            "{}",
+            m.max_yaw_err_deg
+        );
+        assert_eq!(m.rms_speed_m_s, 1.0);
+        assert_eq!(m.max_thrust_acc_m_s2, 0.0);
+    }
+}

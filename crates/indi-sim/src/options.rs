@@ -1,0 +1,186 @@
+//! [`PlantOptions`]: everything about the simulated world that is not the vehicle's rigid body
+//! (that is [`crate::PlantParams`] / [`crate::Perturbation`]): rates, which effects are on,
+//! and their coefficients.
+//!
+//! `PlantOptions::default()` is the realistic plant: every effect on with the documented
+//! defaults of each module. [`PlantOptions::ideal`] switches every effect off: the plant then is
+//! exactly the paper's model, eqs. (1)–(7), with first-order motors, an ESC equal to the
+//! controller's polynomial, a constant battery, no aerodynamics, and perfect sensors (still at
+//! their own rates, sample-and-hold).
+use crate::aero::AeroOptions;
+use crate::battery::BatteryOptions;
+use crate::disturbance::Disturbance;
+use crate::error::{positive, SimError};
+use crate::esc::EscOptions;
+use crate::feasibility::FeasibilityLimits;
+use crate::sensors::{EncoderOptions, ImuOptions, MocapOptions};
+use crate::wind::WindOptions;
+
+/// Options of the simulated plant and its sensors.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlantOptions {
+    /// Gravity of the simulated world g \[m/s²\] (9.80665).
+    pub gravity_m_s2: f64,
+    /// RK4 integration rate \[Hz\] (1000); an integer multiple of the controller rate.
+    pub plant_rate_hz: f64,
+    /// IMU rate \[Hz\] (100, paper Sec. IV-A).
+    pub imu_rate_hz: f64,
+    /// Motion-capture rate \[Hz\] (360, paper).
+    pub mocap_rate_hz: f64,
+    /// Motor-encoder rate \[Hz\] (400, paper).
+    pub encoder_rate_hz: f64,
+    /// Controller rate \[Hz\]. `None` (default): the controller's own `ControllerConfig::rate_hz`
+    /// (500 Hz in the paper). `Some(r)` must equal it (a check against silent mismatch).
+    pub controller_rate_hz: Option<f64>,
+
+    /// Rotor drag linear in body airspeed (Faessler et al. 2018).
+    pub rotor_drag: bool,
+    /// Quadratic body drag.
+    pub body_drag: bool,
+    /// Rotational aerodynamic damping moment.
+    pub aero_moment: bool,
+    /// Rotor gyroscopic moment −Ω × h_r (not in the paper's eq. (4)).
+    pub rotor_gyroscopic: bool,
+    /// Constant (mean) wind.
+    pub constant_wind: bool,
+    /// Wind gusts (Ornstein–Uhlenbeck per axis).
+    pub gusts: bool,
+    /// Battery voltage sag (else the battery stays at the ESC's nominal voltage).
+    pub battery_sag: bool,
+    /// True ESC polynomial differs from the controller's p (else they are equal).
+    pub esc_mismatch: bool,
+    /// White noise on every sensor (IMU, mocap, encoder timing).
+    pub sensor_noise: bool,
+    /// Constant IMU biases.
+    pub sensor_biases: bool,
+    /// Mocap latency.
+    pub mocap_latency: bool,
+    /// Encoder period measurement and timer quantisation (else ideal instantaneous speed).
+    pub encoder_quantisation: bool,
+
+    /// Aerodynamic coefficients (and the optional drag plate).
+    pub aero: AeroOptions,
+    /// Wind mean and gust parameters.
+    pub wind: WindOptions,
+    /// Battery and power train.
+    pub battery: BatteryOptions,
+    /// True ESC map.
+    pub esc: EscOptions,
+    /// IMU noise and biases.
+    pub imu: ImuOptions,
+    /// Motion-capture noise and latency.
+    pub mocap: MocapOptions,
+    /// Encoder resolution and jitter.
+    pub encoder: EncoderOptions,
+    /// Scheduled force/moment steps (rope pulls); empty by default.
+    pub disturbances: Vec<Disturbance>,
+    /// Limits of the feasibility check before flight.
+    pub feasibility: FeasibilityLimits,
+    /// Stop the flight (as [`SimError::Diverged`]) when the position error exceeds this \[m\] (5 m).
+    pub abort_position_error_m: f64,
+}
+
+impl Default for PlantOptions {
+    /// The realistic plant: everything on.
+    fn default() -> Self {
+        PlantOptions {
+            gravity_m_s2: indi_core::STANDARD_GRAVITY_M_S2,
+            plant_rate_hz: 1000.0,
+            imu_rate_hz: 100.0,
+            mocap_rate_hz: 360.0,
+            encoder_rate_hz: 400.0,
+            controller_rate_hz: None,
+            rotor_drag: true,
+            body_drag: true,
+            aero_moment: true,
+            rotor_gyroscopic: true,
+            constant_wind: true,
+            gusts: true,
+            battery_sag: true,
+            esc_mismatch: true,
+            sensor_noise: true,
+            sensor_biases: true,
+            mocap_latency: true,
+            encoder_quantisation: true,
+            aero: AeroOptions::default(),
+            wind: WindOptions::default(),
+            battery: BatteryOptions::default(),
+            esc: EscOptions::default(),
+            imu: ImuOptions::default(),
+            mocap: MocapOptions::default(),
+            encoder: EncoderOptions::default(),
+            disturbances: Vec::new(),
+            feasibility: FeasibilityLimits::default(),
+            abort_position_error_m: 5.0,
+        }
+    }
+}
+
+impl PlantOptions {
+    /// The realistic plant (same as `default()`).
+    pub fn realistic() -> Self {
+        Self::default()
+    }
+
+    /// Every effect off (see the module documentation); rates as in `default()`.
+    pub fn ideal() -> Self {
+        let d = Self::default();
+        PlantOptions {
+            rotor_drag: false,
+            body_drag: false,
+            aero_moment: false,
+            rotor_gyroscopic: false,
+            constant_wind: false,
+            gusts: false,
+            battery_sag: false,
+            esc_mismatch: false,
+            sensor_noise: false,
+            sensor_biases: false,
+            mocap_latency: false,
+            encoder_quantisation: false,
+            aero: AeroOptions {
+                drag_plate_cd_a_m2: 0.0,
+                ..d.aero
+            },
+            disturbances: Vec::new(),
+            ..d
+        }
+    }
+
+    /// Validates every rate and coefficient. Sensor rates may not exceed the plant rate.
+    /// (The plant/controller ratio is checked by [`crate::simulate`], which knows the controller.)
+    pub fn validate(&self) -> Result<(), SimError> {
+        positive("gravity_m_s2", self.gravity_m_s2)?;
+        positive("plant_rate_hz", self.plant_rate_hz)?;
+        positive("abort_position_error_m", self.abort_position_error_m)?;
+        for (name, r) in [
+            ("plant_rate_hz/imu_rate_hz", self.imu_rate_hz),
+            ("plant_rate_hz/mocap_rate_hz", self.mocap_rate_hz),
+            ("plant_rate_hz/encoder_rate_hz", self.encoder_rate_hz),
+        ] {
+            positive(name, r)?;
+            if r > self.plant_rate_hz * (1.0 + 1e-12) {
+                return Err(SimError::RateMismatch {
+                    name,
+                    fast_hz: self.plant_rate_hz,
+                    slow_hz: r,
+                });
+            }
+        }
+        if let Some(r) = self.controller_rate_hz {
+            positive("controller_rate_hz", r)?;
+        }
+        self.aero.validate()?;
+        self.wind.validate()?;
+        self.battery.validate()?;
+        positive("esc.nominal_voltage_v", self.esc.nominal_voltage_v)?;
+        self.imu.validate()?;
+        self.mocap.validate()?;
+        self.encoder.validate()?;
+        for d in &self.disturbances {
+            d.validate()?;
+        }
+        self.feasibility.validate()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,293 @@
+//! The closed loop: trajectory → controller (at its rate) → plant (sub-stepped at the plant
+//! rate) → sensors (each at its rate) → controller.
+//!
+//! ## How a flight starts
+//! On the reference state at t = 0: position and velocity of the reference; attitude R_ref
+//! from the thrust direction a_ref − g i_z and ψ_ref; body rates Ω_ref from the jerk
+//! (eq. (9)); motor speeds that produce, with the **true** vehicle, the thrust m‖a_ref − g i_z‖
+//! and the moment `J Ω̇_ref + Ω_ref × J Ω_ref` (Ω̇_ref by a one-sided finite difference,
+//! drag at t = 0 not compensated); battery settled at that load; controller freshly
+//! constructed (filters start at rest on their first sample, eq. (35) integrators zero);
+//! every sensor takes its first sample at t = 0 (the mocap holds it until its first delayed
+//! sample arrives).
+//!
+//! ## Timing
+//! Controller step k at `t_k = k / f_c`, k = 0 .. N−1, `N = round(duration · f_c)`; its PWM is
+//! held for the `f_plant / f_c` plant steps to t_{k+1} (no computation delay). Sensors sample at
+//! plant instants. One log row per controller step ([`Flight`]).
+use indi_core::{Controller, ControllerConfig, FlatOutput, Gains, Quadrotor};
+use nalgebra::Vector3;
+
+use crate::dynamics::PlantState;
+use crate::error::{positive, SimError};
+use crate::feasibility::check_feasibility;
+use crate::flight::Flight;
+use crate::math::{euler_zyx, quaternion_of_rotation};
+use crate::metrics::Metrics;
+use crate::options::PlantOptions;
+use crate::params::{Perturbation, PlantParams};
+use crate::plant::Plant;
+use crate::reference::reference_state;
+use crate::sensors::SensorSuite;
+use crate::trajectory::Trajectory;
+
+/// Largest number of controller steps (log rows) one flight may have (5·10⁶ ≈ 2.8 h at 500 Hz).
+pub const MAX_STEPS: usize = 5_000_000;
+
+/// Everything but the trajectory, the duration and the seed: the controller's vehicle model,
+/// gains and configuration, the plant options and the plant's deviation from the model.
+#[derive(Debug, Clone)]
+pub struct Scenario {
+    /// The controller's vehicle model (also the source of the true vehicle, perturbed).
+    pub quad: Quadrotor<f64>,
+    /// Controller gains.
+    pub gains: Gains<f64>,
+    /// Controller configuration (its `rate_hz` is the controller rate).
+    pub controller: ControllerConfig<f64>,
+    /// Plant options.
+    pub plant: PlantOptions,
+    /// True vehicle vs model.
+    pub perturbation: Perturbation,
+}
+
+impl Default for Scenario {
+    /// The paper's vehicle and gains at 500 Hz in the realistic plant with the typical
+    /// perturbation.
+    fn default() -> Self {
+        Scenario {
+            quad: Quadrotor::paper_default(),
+            gains: Gains::paper_default(),
+            controller: ControllerConfig::default_for_rate(500.0),
+            plant: PlantOptions::default(),
+            perturbation: Perturbation::default(),
+        }
+    }
+}
+
+impl Scenario {
+    /// The paper's vehicle and gains at 500 Hz in the ideal plant, unperturbed.
+    pub fn ideal() -> Self {
+        Scenario {
+            plant: PlantOptions::ideal(),
+            perturbation: Perturbation::none(),
+            ..Self::default()
+        }
+    }
+
+    /// Flies `traj` for `duration_s` (None: one lap, [`Trajectory::lap_time_s`]; required for
+    /// non-periodic trajectories) with `seed`. See [`simulate`].
+    pub fn simulate<Tr: Trajectory + ?Sized>(
+        &self,
+        traj: &Tr,
+        duration_s: Option<f64>,
+        seed: u64,
+    ) -> Result<Flight, SimError> {
+        let d = match duration_s {
+            Some(d) => d,
+            None => traj.lap_time_s().ok_or(SimError::MissingDuration)?,
+        };
+        simulate(
+            traj,
+            &self.quad,
+            &self.gains,
+            &self.controller,
+            &self.plant,
+            &self.perturbation,
+            d,
+            seed,
+        )
+    }
+}
+
+/// The initial plant state on the reference at t = 0 (see the module documentation), with the
+/// rotor angles `rotor_angle_rad`.
+pub fn initial_state<Tr: Trajectory + ?Sized>(
+    traj: &Tr,
+    params: &PlantParams,
+    gravity_m_s2: f64,
+    rotor_angle_rad: nalgebra::Vector4<f64>,
+) -> PlantState {
+    let f0 = traj.flat_output(0.0);
+    let r0 = reference_state(&f0, gravity_m_s2);
+    let h = 1e-4;
+    let w1 = reference_state(&traj.flat_output(h), gravity_m_s2).body_rate_rad_s;
+    let w2 = reference_state(&traj.flat_output(2.0 * h), gravity_m_s2).body_rate_rad_s;
+    let mut w_dot = (w1 * 4.0 - r0.body_rate_rad_s * 3.0 - w2) / (2.0 * h);
+    if !w_dot.iter().all(|x| x.is_finite()) {
+        w_dot = Vector3::zeros();
+    }
+    let om = r0.body_rate_rad_s;
+    let j = &params.inertia_kg_m2;
+    let moment = j * w_dot + om.cross(&(j * om));
+    let thrust = params.mass_kg * r0.specific_thrust_m_s2;
+    PlantState {
+        position_m: f0.position_m,
+        velocity_m_s: f0.velocity_m_s,
+        attitude: quaternion_of_rotation(&r0.rotation),
+        body_rate_rad_s: om,
+        motor_speed_rad_s: params.speeds_for_wrench(&moment, thrust),
+        rotor_angle_rad,
+    }
+}
+
+fn check_rates(plant: &PlantOptions, ctrl: &ControllerConfig<f64>) -> Result<usize, SimError> {
+    let fc = positive("controller.rate_hz", ctrl.rate_hz)?;
+    if let Some(r) = plant.controller_rate_hz {
+        if (r - fc).abs() > 1e-12 * fc {
+            return Err(SimError::RateMismatch {
+                name: "controller_rate_hz/ControllerConfig::rate_hz",
+                fast_hz: r,
+                slow_hz: fc,
+            });
+        }
+    }
+    let ratio = plant.plant_rate_hz / fc;
+    let sub = ratio.round();
+    if sub < 1.0 || (ratio - sub).abs() > 1e-9 * ratio {
+        return Err(SimError::RateMismatch {
+            name: "plant_rate_hz/controller_rate_hz",
+            fast_hz: plant.plant_rate_hz,
+            slow_hz: fc,
+        });
+    }
+    Ok(sub as usize)
+}
+
+#[inline]
+fn v3(v: &Vector3<f64>) -> [f64; 3] {
+    [v.x, v.y, v.z]
+}
+
+#[inline]
+fn v4(v: &nalgebra::Vector4<f64>) -> [f64; 4] {
+    [v[0], v[1], v[2], v[3]]
+}
+
+/// Flies `traj` in closed loop for `duration_s` seconds.
+///
+/// * `quad`, `gains`, `ctrl`: the controller (its model of the vehicle, gains, configuration;
+///   `ctrl.rate_hz` is the controller rate).
+/// * `plant`: the simulated world ([`PlantOptions::default`] is the realistic plant).
+/// * `perturb`: how the true vehicle differs from `quad`.
+/// * `seed`: master seed of every random source; the log is bitwise reproducible for a seed.
+///
+/// Before flight: options, rates (the plant rate must be an integer multiple of the controller
+/// rate) and the trajectory's feasibility ([`check_feasibility`]) are checked. The flight
+/// starts on the reference state (module documentation). Returns the log with the Table II
+/// [`Metrics`] over the whole flight, or [`SimError::Diverged`] (with the partial log) if the
+/// state became non-finite or the position error exceeded `plant.abort_position_error_m`.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate<Tr: Trajectory + ?Sized>(
+    traj: &Tr,
+    quad: &Quadrotor<f64>,
+    gains: &Gains<f64>,
+    ctrl: &ControllerConfig<f64>,
+    plant: &PlantOptions,
+    perturb: &Perturbation,
+    duration_s: f64,
+    seed: u64,
+) -> Result<Flight, SimError> {
+    plant.validate()?;
+    positive("duration_s", duration_s)?;
+    let sub = check_rates(plant, ctrl)?;
+    let fc = ctrl.rate_hz;
+    let steps = (duration_s * fc).round().max(1.0);
+    if steps > MAX_STEPS as f64 {
+        return Err(SimError::InvalidArgument {
+            name: "duration_s",
+            value: duration_s,
+        });
+    }
+    let steps = steps as usize;
+    let mut controller = Controller::new(*quad, *gains, *ctrl)?;
+    let params = PlantParams::new(quad.params(), perturb)?;
+    let g = plant.gravity_m_s2;
+    check_feasibility(traj, quad, g, duration_s, &plant.feasibility)?;
+
+    let x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
+    let mut p = Plant::new(params, plant, quad.params(), x0, seed)?;
+    let mut sensors = SensorSuite::new(plant, seed, &p)?;
+
+    let mut log = Flight::with_capacity(steps);
+    log.controller_rate_hz = fc;
+    log.plant_rate_hz = plant.plant_rate_hz;
+    log.duration_s = duration_s;
+    log.seed = seed;
+
+    for k in 0..steps {
+        let t = k as f64 / fc;
+        let flat = traj.flat_output(t);
+        let meas = sensors.measurement();
+        let out = controller.step(&meas, &flat);
+        let x = *p.state();
+        let pos_err = (flat.position_m - x.position_m).norm();
+        record(&mut log, t, &flat, &p, &meas, &out);
+        if !x.is_finite() || !pos_err.is_finite() || pos_err > plant.abort_position_error_m {
+            log.metrics = Metrics::of_flight(&log, g);
+            return Err(SimError::Diverged {
+                t_s: t,
+                position_error_m: pos_err,
+                flight: Box::new(log),
+            });
+        }
+        for _ in 0..sub {
+            p.step(&out.pwm);
+            sensors.update(&p);
+        }
+    }
+    log.metrics = Metrics::of_flight(&log, g);
+    Ok(log)
+}
+
+/// Appends one row to the log.
+fn record(
+    log: &mut Flight,
+    t_s: f64,
+    flat: &FlatOutput<f64>,
+    p: &Plant,
+    meas: &indi_core::Measurement<f64>,
+    out: &indi_core::ControlOutput<f64>,
+) {
+    let x = p.state();
+    let r = x.rotation();
+    let q = &x.attitude;
+    log.time_s.push(t_s);
+    log.ref_position_m.push(v3(&flat.position_m));
+    log.ref_velocity_m_s.push(v3(&flat.velocity_m_s));
+    log.ref_acceleration_m_s2.push(v3(&flat.acceleration_m_s2));
+    log.ref_yaw_rad.push(flat.yaw_rad);
+    log.position_m.push(v3(&x.position_m));
+    log.velocity_m_s.push(v3(&x.velocity_m_s));
+    log.quaternion_wxyz.push([q.w, q.i, q.j, q.k]);
+    log.euler_rad.push(v3(&euler_zyx(&r)));
+    log.body_rate_rad_s.push(v3(&x.body_rate_rad_s));
+    log.acceleration_m_s2.push(v3(&p.acceleration_m_s2()));
+    log.motor_speed_rad_s.push(v4(&x.motor_speed_rad_s));
+    log.battery_voltage_v.push(p.battery_voltage_v());
+    log.wind_m_s.push(v3(&p.wind_m_s()));
+    log.meas_position_m.push(v3(&meas.position_m));
+    log.meas_velocity_m_s.push(v3(&meas.velocity_m_s));
+    log.meas_euler_rad.push(v3(&euler_zyx(&meas.rotation)));
+    log.meas_gyro_rad_s.push(v3(&meas.gyro_rad_s));
+    log.meas_accel_m_s2.push(v3(&meas.accel_m_s2));
+    log.meas_motor_speed_rad_s
+        .push(v4(&meas.motor_speeds_rad_s));
+    log.cmd_pwm.push(v4(&out.pwm));
+    log.cmd_motor_speed_rad_s
+        .push(v4(&out.motor_speed_cmd_rad_s));
+    log.cmd_thrust_n.push(out.thrust_cmd_n);
+    log.cmd_moment_nm.push(v3(&out.moment_cmd_nm));
+    log.cmd_accel_m_s2.push(v3(&out.accel_cmd_m_s2));
+    log.cmd_attitude_rad.push(v3(&out.attitude_cmd_rad));
+    log.cmd_angular_accel_rad_s2
+        .push(v3(&out.angular_accel_cmd_rad_s2));
+    log.f_ext_est_n.push(v3(&out.f_ext_est_n));
+    let s = &out.status;
+    log.status_saturated_motors.push(s.saturated_motors);
+    log.status_pwm_saturated.push(s.pwm_saturated);
+    log.status_newton_iterations.push(s.newton_iterations);
+    log.status_newton_converged.push(s.newton_converged);
+    log.status_invalid_inputs.push(s.invalid_inputs);
+    log.status_failsafe.push(s.failsafe);
+    log.status_flatness_degenerate.push(s.flatness_degenerate);
+}

@@ -1,0 +1,151 @@
+//! Closed-loop flights with the controller: determinism, bounds, error handling.
+use indi_sim::{Hover, Lissajous, Scenario, SimError};
+use nalgebra::Vector3;
+
+#[test]
+fn same_seed_same_log_different_seed_different_log() {
+    let s = Scenario::default();
+    let l = Lissajous::paper(0.9, 0.0).unwrap();
+    let a = s.simulate(&l, Some(1.0), 11).unwrap();
+    let b = s.simulate(&l, Some(1.0), 11).unwrap();
+    let c = s.simulate(&l, Some(1.0), 12).unwrap();
+    assert_eq!(a.len(), 500);
+    // Bitwise: compare the bit patterns (PartialEq on f64 would also pass for -0.0 == 0.0).
+    let bits = |f: &indi_sim::Flight| -> Vec<u64> {
+        let mut v: Vec<u64> = Vec::new();
+        for r in f
+            .position_m
+            .iter()
+            .chain(&f.meas_accel_m_s2)
+            .chain(&f.meas_position_m)
+        {
+            v.extend(r.iter().map(|x| x.to_bits()));
+        }
+        for r in f.cmd_pwm.iter().chain(&f.meas_motor_speed_rad_s) {
+            v.extend(r.iter().map(|x| x.to_bits()));
+        }
+        v.extend(f.battery_voltage_v.iter().map(|x| x.to_bits()));
+        v
+    };
+    assert_eq!(bits(&a), bits(&b));
+    assert!(a == b);
+    assert_ne!(bits(&a), bits(&c));
+}
+
+#[test]
+fn hover_in_the_realistic_plant_stays_close() {
+    let s = Scenario::default();
+    let f = s
+        .simulate(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.5), Some(5.0), 3)
+        .unwrap();
+    eprintln!("hover, realistic plant: {:?}", f.metrics);
+    assert!(f.metrics.rms_pos_err_m < 0.01, "{:?}", f.metrics);
+    assert!(f.status_failsafe.iter().all(|&x| !x));
+}
+
+#[test]
+fn hover_yaw_holds_with_the_default_vehicle() {
+    // Regression test for eq. (34): with Δt = the 2 ms control period the G2 term dominated
+    // the yaw allocation and the yaw wandered by ~20° in hover; with Δt = τ_m it holds.
+    let s = Scenario::default();
+    let f = s
+        .simulate(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.5), Some(5.0), 3)
+        .unwrap();
+    assert!(f.metrics.max_yaw_err_deg < 1.0, "{:?}", f.metrics);
+}
+
+#[test]
+fn short_lissajous_in_the_realistic_plant_stays_within_10_cm() {
+    let s = Scenario::default();
+    let l = Lissajous::paper(0.9, 0.0).unwrap();
+    let f = s.simulate(&l, Some(3.0), 0).unwrap();
+    let m = f.metrics;
+    eprintln!("3 s of k = 0.9: {m:?}");
+    assert!(m.rms_pos_err_m < 0.10, "{m:?}");
+    assert!(m.max_yaw_err_deg < 5.0, "{m:?}");
+}
+
+#[test]
+fn bad_arguments_are_typed_errors() {
+    let s = Scenario::default();
+    let h = Hover::new(Vector3::zeros(), 0.0);
+    assert!(matches!(
+        s.simulate(&h, Some(0.0), 0),
+        Err(SimError::InvalidArgument {
+            name: "duration_s",
+            ..
+        })
+    ));
+    assert!(matches!(
+        s.simulate(&h, Some(f64::NAN), 0),
+        Err(SimError::InvalidArgument { .. })
+    ));
+    assert!(matches!(
+        s.simulate(&h, None, 0),
+        Err(SimError::MissingDuration)
+    ));
+    let mut bad = Scenario::default();
+    bad.plant.plant_rate_hz = 1100.0;
+    assert!(matches!(
+        bad.simulate(&h, Some(1.0), 0),
+        Err(SimError::RateMismatch { .. })
+    ));
+    let mut bad = Scenario::default();
+    bad.plant.controller_rate_hz = Some(250.0);
+    assert!(matches!(
+        bad.simulate(&h, Some(1.0), 0),
+        Err(SimError::RateMismatch { .. })
+    ));
+    let mut bad = Scenario::default();
+    bad.plant.imu_rate_hz = 2000.0;
+    assert!(matches!(
+        bad.simulate(&h, Some(1.0), 0),
+        Err(SimError::RateMismatch { .. })
+    ));
+    let mut bad = Scenario::default();
+    bad.controller.rate_hz = -1.0;
+    assert!(bad.simulate(&h, Some(1.0), 0).is_err());
+    let mut bad = Scenario::default();
+    bad.perturbation.mass_factor = f64::INFINITY;
+    assert!(matches!(
+        bad.simulate(&h, Some(1.0), 0),
+        Err(SimError::InvalidArgument {
+            name: "mass_factor",
+            ..
+        })
+    ));
+    let mut bad = Scenario::default();
+    bad.plant.mocap.latency_s = -0.1;
+    assert!(bad.simulate(&h, Some(1.0), 0).is_err());
+    let mut bad = Scenario::default();
+    bad.plant.battery.initial_soc = 1.5;
+    assert!(matches!(
+        bad.simulate(&h, Some(1.0), 0),
+        Err(SimError::InvalidArgument {
+            name: "battery.initial_soc",
+            ..
+        })
+    ));
+    // The error messages name the problem.
+    let e = s
+        .simulate(&Lissajous::paper(2.0, 0.0).unwrap(), None, 0)
+        .unwrap_err();
+    assert!(e.to_string().contains("specific thrust"), "{e}");
+}
+
+#[test]
+fn a_diverging_flight_is_reported_with_its_log() {
+    let mut s = Scenario::default();
+    s.plant.abort_position_error_m = 1e-4; // any real flight exceeds this quickly
+    match s.simulate(&Hover::new(Vector3::zeros(), 0.0), Some(2.0), 0) {
+        Err(SimError::Diverged {
+            t_s,
+            position_error_m,
+            flight,
+        }) => {
+            assert!(t_s < 2.0 && position_error_m > 1e-4);
+            assert_eq!(flight.len(), (t_s * 500.0).round() as usize + 1);
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -1,0 +1,203 @@
+//! Eq. (36): analytic derivatives, lap time, and the feasibility check.
+use std::f64::consts::PI;
+
+use indi_core::{FlatOutput, Quadrotor};
+use indi_sim::{
+    check_feasibility, reference_state, FeasibilityLimits, Hover, Lissajous, SimError, Trajectory,
+};
+use nalgebra::{Matrix3, Vector3};
+
+#[test]
+fn derivatives_agree_with_central_differences_up_to_snap() {
+    for (k, yr) in [(0.9, 0.0), (1.125, PI), (0.3, -1.0)] {
+        let l = Lissajous::paper(k, yr).unwrap();
+        let h = 1e-5;
+        for i in 0..50 {
+            let t = 0.37 * i as f64;
+            let (a, b) = (l.flat_output(t - h), l.flat_output(t + h));
+            let f = l.flat_output(t);
+            let d = |p: Vector3<f64>, q: Vector3<f64>| (q - p) / (2.0 * h);
+            let tol = |x: &Vector3<f64>| 1e-6 * (1.0 + x.norm());
+            let chk = |name: &str, num: Vector3<f64>, ana: Vector3<f64>| {
+                assert!(
+                    (num - ana).norm() < tol(&ana),
+                    "k {k} t {t} {name}: {num} vs {ana}"
+                );
+            };
+            chk("velocity", d(a.position_m, b.position_m), f.velocity_m_s);
+            chk(
+                "acceleration",
+                d(a.velocity_m_s, b.velocity_m_s),
+                f.acceleration_m_s2,
+            );
+            chk(
+                "jerk",
+                d(a.acceleration_m_s2, b.acceleration_m_s2),
+                f.jerk_m_s3,
+            );
+            chk("snap", d(a.jerk_m_s3, b.jerk_m_s3), f.snap_m_s4);
+            assert!(((b.yaw_rad - a.yaw_rad) / (2.0 * h) - f.yaw_rate_rad_s).abs() < 1e-6);
+            assert!(
+                ((b.yaw_rate_rad_s - a.yaw_rate_rad_s) / (2.0 * h) - f.yaw_acc_rad_s2).abs() < 1e-9
+            );
+        }
+    }
+}
+
+#[test]
+fn lap_time_is_6_pi_over_k() {
+    let l = Lissajous::paper(1.125, 0.0).unwrap();
+    assert!((l.lap_time_s().unwrap() - 6.0 * PI / 1.125).abs() < 1e-12);
+    assert_eq!(Hover::new(Vector3::zeros(), 0.0).lap_time_s(), None);
+}
+
+#[test]
+fn reference_body_rates_match_the_rotation_derivative() {
+    let l = Lissajous::paper(1.125, PI / 2.0).unwrap();
+    let g = 9.80665;
+    let h = 1e-6;
+    for i in 0..40 {
+        let t = 0.41 * i as f64;
+        let r0 = reference_state(&l.flat_output(t), g);
+        // b_z is the thrust direction.
+        let a = l.flat_output(t).acceleration_m_s2 - Vector3::new(0.0, 0.0, g);
+        assert!((r0.rotation.column(2) + a / a.norm()).norm() < 1e-12);
+        let rm = reference_state(&l.flat_output(t - h), g).rotation;
+        let rp = reference_state(&l.flat_output(t + h), g).rotation;
+        let w: Matrix3<f64> = r0.rotation.transpose() * (rp - rm) / (2.0 * h);
+        let omega = Vector3::new(w[(2, 1)], w[(0, 2)], w[(1, 0)]);
+        assert!(
+            (omega - r0.body_rate_rad_s).norm() < 1e-5,
+            "t {t}: {omega} vs {}",
+            r0.body_rate_rad_s
+        );
+    }
+}
+
+#[test]
+fn paper_trajectory_peaks_and_feasibility() {
+    let q = Quadrotor::paper_default();
+    let l = Lissajous::paper(0.9, 0.0).unwrap();
+    let rep = check_feasibility(
+        &l,
+        &q,
+        9.80665,
+        l.lap_time_s().unwrap(),
+        &FeasibilityLimits::default(),
+    )
+    .unwrap();
+    // reference-numbers.md: 6.5 m/s, 1.5 rad/s at k = 0.9. Its "47° tilt" is not what eq. (36)
+    // gives: max atan(‖a_xy‖ / (g − a_z)) = 43.0° (checked independently by brute force).
+    assert!((rep.peak_speed_m_s - 6.5).abs() < 0.1, "{rep:?}");
+    assert!((rep.peak_tilt_deg - 43.0).abs() < 0.2, "{rep:?}");
+    assert!(
+        (rep.peak_specific_thrust_m_s2 - 14.415).abs() < 0.01,
+        "{rep:?}"
+    );
+    assert!((rep.peak_body_rate_rad_s - 1.5).abs() < 0.15, "{rep:?}");
+    let l = Lissajous::paper(1.125, 0.0).unwrap();
+    let rep = check_feasibility(
+        &l,
+        &q,
+        9.80665,
+        l.lap_time_s().unwrap(),
+        &FeasibilityLimits::default(),
+    )
+    .unwrap();
+    assert!((rep.peak_speed_m_s - 8.2).abs() < 0.15, "{rep:?}");
+    assert!(
+        (rep.peak_specific_thrust_m_s2 - 19.0).abs() < 1.0,
+        "{rep:?}"
+    );
+}
+
+#[test]
+fn refuses_infeasible_and_broken_trajectories() {
+    let q = Quadrotor::paper_default();
+    let lim = FeasibilityLimits::default();
+    let l = Lissajous::paper(2.0, 0.0).unwrap();
+    match check_feasibility(&l, &q, 9.80665, 10.0, &lim) {
+        Err(SimError::Infeasible {
+            quantity,
+            peak,
+            limit,
+            ..
+        }) => {
+            assert!(
+                quantity.contains("specific thrust") && peak > limit,
+                "{quantity} {peak} {limit}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+    // Free fall: a = g i_z.
+    struct Drop;
+    impl Trajectory for Drop {
+        fn flat_output(&self, t: f64) -> FlatOutput<f64> {
+            let mut f = FlatOutput::hover(Vector3::new(0.0, 0.0, 0.5 * 9.80665 * t * t), 0.0);
+            f.velocity_m_s.z = 9.80665 * t;
+            f.acceleration_m_s2.z = 9.80665;
+            f
+        }
+    }
+    let e = check_feasibility(&Drop, &q, 9.80665, 1.0, &lim).unwrap_err();
+    assert!(
+        matches!(e, SimError::Infeasible { quantity, .. } if quantity.contains("minimum")),
+        "{e}"
+    );
+    struct Nan;
+    impl Trajectory for Nan {
+        fn flat_output(&self, t: f64) -> FlatOutput<f64> {
+            let mut f = FlatOutput::hover(Vector3::zeros(), 0.0);
+            if t > 0.5 {
+                f.snap_m_s4.y = f64::NAN;
+            }
+            f
+        }
+    }
+    let e = check_feasibility(&Nan, &q, 9.80665, 1.0, &lim).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SimError::NonFiniteTrajectory {
+                field: "snap_m_s4",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    struct Jump;
+    impl Trajectory for Jump {
+        fn flat_output(&self, t: f64) -> FlatOutput<f64> {
+            FlatOutput::hover(Vector3::new(if t < 0.5 { 0.0 } else { 0.3 }, 0.0, 0.0), 0.0)
+        }
+    }
+    let e = check_feasibility(&Jump, &q, 9.80665, 1.0, &lim).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            SimError::Discontinuous {
+                field: "position_m",
+                ..
+            }
+        ),
+        "{e}"
+    );
+    // Yaw wrapping by 2π is not a discontinuity.
+    struct Wrapped;
+    impl Trajectory for Wrapped {
+        fn flat_output(&self, t: f64) -> FlatOutput<f64> {
+            let mut f = FlatOutput::hover(Vector3::zeros(), indi_sim::math::wrap_pi(3.0 * t));
+            f.yaw_rate_rad_s = 3.0;
+            f
+        }
+    }
+    check_feasibility(&Wrapped, &q, 9.80665, 5.0, &lim).unwrap();
+    assert!(matches!(
+        check_feasibility(&l, &q, 9.80665, -1.0, &lim),
+        Err(SimError::InvalidArgument {
+            name: "duration_s",
+            ..
+        })
+    ));
+}

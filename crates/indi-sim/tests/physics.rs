@@ -1,0 +1,147 @@
+//! Conservation laws and equilibria of the plant (no controller).
+use indi_core::Quadrotor;
+use indi_sim::math::{quaternion_of_rotation, rotation_of_vector, rotation_zyx};
+use indi_sim::{Disturbance, Perturbation, Plant, PlantOptions, PlantParams, PlantState};
+use nalgebra::{Vector3, Vector4};
+
+fn plant(opts: &PlantOptions, x0: PlantState) -> Plant {
+    let q = Quadrotor::paper_default();
+    let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
+    Plant::new(p, opts, q.params(), x0, 1).unwrap()
+}
+
+#[test]
+fn torque_free_rotation_conserves_angular_momentum_and_energy() {
+    let mut x0 = PlantState::at_rest();
+    x0.attitude = quaternion_of_rotation(&rotation_zyx(0.3, -0.2, 1.0));
+    // A tumbling motion with all three axes excited (J = diag(6, 6.5, 11)·10⁻³, asymmetric).
+    x0.body_rate_rad_s = Vector3::new(3.0, -2.0, 4.0);
+    let mut p = plant(&PlantOptions::ideal(), x0);
+    let j = p.dynamics().params.inertia_kg_m2;
+    let momentum = |s: &PlantState| s.rotation() * (j * s.body_rate_rad_s);
+    let energy = |s: &PlantState| 0.5 * s.body_rate_rad_s.dot(&(j * s.body_rate_rad_s));
+    let (l0, e0) = (momentum(p.state()), energy(p.state()));
+    let pwm = Vector4::zeros(); // below the ESC dead band: motors stay stopped
+    for _ in 0..5000 {
+        p.step(&pwm);
+    }
+    let s = p.state();
+    assert_eq!(s.motor_speed_rad_s, Vector4::zeros());
+    let dl = (momentum(s) - l0).norm() / l0.norm();
+    let de = (energy(s) - e0).abs() / e0;
+    assert!(dl < 1e-9, "angular momentum drift {dl:e}");
+    assert!(de < 1e-9, "energy drift {de:e}");
+    assert!((s.attitude.norm() - 1.0).abs() < 1e-14);
+    // The motion really is a tumble, not a spin about a principal axis.
+    assert!((s.body_rate_rad_s - x0.body_rate_rad_s).norm() > 0.5);
+}
+
+#[test]
+fn spin_about_a_principal_axis_matches_the_exponential_map() {
+    let mut x0 = PlantState::at_rest();
+    let r0 = rotation_zyx(0.1, 0.2, -0.3);
+    x0.attitude = quaternion_of_rotation(&r0);
+    let w = Vector3::new(0.0, 0.0, 5.0);
+    x0.body_rate_rad_s = w;
+    let mut p = plant(&PlantOptions::ideal(), x0);
+    for _ in 0..3000 {
+        p.step(&Vector4::zeros());
+    }
+    let expect = r0 * rotation_of_vector(&(w * 3.0));
+    let err = (p.state().rotation() - expect).norm();
+    assert!(err < 1e-9, "{err:e}");
+}
+
+#[test]
+fn free_fall_is_g() {
+    let mut x0 = PlantState::at_rest();
+    x0.velocity_m_s = Vector3::new(1.0, -2.0, 0.5);
+    let mut p = plant(&PlantOptions::ideal(), x0);
+    let g = 9.80665;
+    for _ in 0..2000 {
+        p.step(&Vector4::zeros());
+        let a = p.derivative().acceleration_m_s2;
+        assert!((a - Vector3::new(0.0, 0.0, g)).norm() < 1e-12);
+    }
+    let t = p.time_s();
+    assert!((t - 2.0).abs() < 1e-12);
+    let x = x0.velocity_m_s * t + Vector3::new(0.0, 0.0, 0.5 * g * t * t);
+    assert!(
+        (p.state().position_m - x).norm() < 1e-9,
+        "{}",
+        p.state().position_m
+    );
+    // An ideal accelerometer in free fall reads zero.
+    assert!(p.specific_force_body_m_s2().norm() < 1e-12);
+}
+
+#[test]
+fn hover_equilibrium_holds() {
+    let q = Quadrotor::paper_default();
+    let w_h = q.hover_speed_rad_s(9.80665);
+    let mut x0 = PlantState::at_rest();
+    x0.motor_speed_rad_s = Vector4::repeat(w_h);
+    let mut p = plant(&PlantOptions::ideal(), x0);
+    let pwm = Vector4::repeat(q.pwm_of_speed(w_h));
+    for _ in 0..2000 {
+        p.step(&pwm);
+    }
+    let s = p.state();
+    assert!(s.position_m.norm() < 1e-9, "drift {}", s.position_m.norm());
+    assert!(s.body_rate_rad_s.norm() < 1e-9);
+    assert!((s.motor_speed_rad_s - Vector4::repeat(w_h)).norm() < 1e-6);
+    // Accelerometer at hover: −g along b_z.
+    assert!((p.specific_force_body_m_s2() - Vector3::new(0.0, 0.0, -9.80665)).norm() < 1e-9);
+}
+
+#[test]
+fn rotor_spin_up_reacts_on_yaw_as_row_3_of_g2() {
+    // Motors 1 and 3 (clockwise from above) accelerate: the body yaws negatively (−J_rz ω̇).
+    let q = Quadrotor::paper_default();
+    let w_h = q.hover_speed_rad_s(9.80665);
+    let mut x0 = PlantState::at_rest();
+    x0.motor_speed_rad_s = Vector4::repeat(w_h);
+    let mut p = plant(&PlantOptions::ideal(), x0);
+    let z_h = q.pwm_of_speed(w_h);
+    let z_up = q.pwm_of_speed(w_h + 300.0);
+    p.step(&Vector4::new(z_up, z_h, z_up, z_h));
+    let d = p.derivative();
+    let params = &p.dynamics().params;
+    // Drag torque grows negative too; at the first step the reaction dominates.
+    let w = p.state().motor_speed_rad_s;
+    let drag =
+        params.k_mu_z_nm_s2_rad2[0] * (-w[0] * w[0] + w[1] * w[1] - w[2] * w[2] + w[3] * w[3]);
+    let reaction = -params.j_rz_kg_m2
+        * (d.motor_acceleration_rad_s2[0] - d.motor_acceleration_rad_s2[1]
+            + d.motor_acceleration_rad_s2[2]
+            - d.motor_acceleration_rad_s2[3]);
+    assert!(reaction < 0.0 && reaction.abs() > drag.abs());
+    let expect = (drag + reaction) / params.inertia_kg_m2[(2, 2)];
+    assert!((d.angular_acceleration_rad_s2.z - expect).abs() < 1e-9 * expect.abs());
+}
+
+#[test]
+fn rope_pull_is_felt_by_the_accelerometer() {
+    let q = Quadrotor::paper_default();
+    let w_h = q.hover_speed_rad_s(9.80665);
+    let mut x0 = PlantState::at_rest();
+    x0.motor_speed_rad_s = Vector4::repeat(w_h);
+    let mut o = PlantOptions::ideal();
+    o.disturbances.push(Disturbance::rope_pull(
+        0.5,
+        1.0,
+        Vector3::new(2.0, 0.0, 0.0),
+    ));
+    let mut p = plant(&o, x0);
+    let pwm = Vector4::repeat(q.pwm_of_speed(w_h));
+    for _ in 0..600 {
+        p.step(&pwm);
+    }
+    let m = p.dynamics().params.mass_kg;
+    let f = p.specific_force_body_m_s2();
+    assert!((f.x - 2.0 / m).abs() < 1e-6, "{f}");
+    for _ in 0..600 {
+        p.step(&pwm);
+    }
+    assert!(p.specific_force_body_m_s2().x.abs() < 1e-3);
+}

@@ -1,0 +1,207 @@
+//! Sensor statistics, biases, latency and the accelerometer's source.
+use indi_core::Quadrotor;
+use indi_sim::dynamics::PlantState;
+use indi_sim::sensors::{
+    discrete_sigma, EncoderOptions, Encoders, Imu, ImuOptions, Mocap, MocapOptions,
+};
+use indi_sim::{Perturbation, Plant, PlantOptions, PlantParams, SensorSuite};
+use nalgebra::{Vector3, Vector4};
+
+fn std_dev(x: &[f64]) -> (f64, f64) {
+    let n = x.len() as f64;
+    let m = x.iter().sum::<f64>() / n;
+    let v = x.iter().map(|e| (e - m) * (e - m)).sum::<f64>() / (n - 1.0);
+    (m, v.sqrt())
+}
+
+#[test]
+fn imu_noise_matches_the_configured_densities() {
+    let o = ImuOptions::default();
+    let rate = 100.0;
+    let mut imu = Imu::new(&o, rate, true, false, 42).unwrap();
+    let n = 50_000;
+    let (mut gx, mut az) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    for _ in 0..n {
+        imu.sample(&Vector3::zeros(), &Vector3::new(0.0, 0.0, -9.8));
+        gx.push(imu.last().gyro_rad_s.x);
+        az.push(imu.last().accel_m_s2.z + 9.8);
+    }
+    let sg = discrete_sigma(o.gyro_noise_density_rad_s_sqrt_hz, rate);
+    let sa = discrete_sigma(o.accel_noise_density_m_s2_sqrt_hz, rate);
+    // BMI088 numbers: 0.014 °/s/√Hz → 1.73 mrad/s at 100 Hz; 175 µg/√Hz → 0.0121 m/s².
+    assert!((sg - 0.014_f64.to_radians() * 50f64.sqrt()).abs() < 1e-12);
+    assert!(
+        (sg - 1.728e-3).abs() < 1e-5 && (sa - 0.01214).abs() < 1e-4,
+        "{sg} {sa}"
+    );
+    let (mg, s_g) = std_dev(&gx);
+    let (ma, s_a) = std_dev(&az);
+    assert!((s_g / sg - 1.0).abs() < 0.02, "{s_g} vs {sg}");
+    assert!((s_a / sa - 1.0).abs() < 0.02, "{s_a} vs {sa}");
+    assert!(mg.abs() < 4.0 * sg / (n as f64).sqrt() && ma.abs() < 4.0 * sa / (n as f64).sqrt());
+}
+
+#[test]
+fn imu_biases_are_constant_and_seeded() {
+    let o = ImuOptions::default();
+    let mut imu = Imu::new(&o, 100.0, false, true, 7).unwrap();
+    let (bg, ba) = imu.biases();
+    assert!(bg.norm() > 0.0 && bg.norm() < 5.0 * 3e-3 * 3f64.sqrt());
+    assert!(ba.norm() > 0.0 && ba.norm() < 5.0 * 0.05 * 3f64.sqrt());
+    for _ in 0..10 {
+        imu.sample(&Vector3::new(0.1, 0.2, 0.3), &Vector3::zeros());
+        assert_eq!(imu.last().gyro_rad_s, Vector3::new(0.1, 0.2, 0.3) + bg);
+        assert_eq!(imu.last().accel_m_s2, ba);
+    }
+    let other = Imu::new(&o, 100.0, false, true, 8).unwrap();
+    assert_ne!(other.biases().0, bg);
+    let same = Imu::new(&o, 100.0, false, true, 7).unwrap();
+    assert_eq!(same.biases(), (bg, ba));
+}
+
+#[test]
+fn mocap_noise_statistics() {
+    let o = MocapOptions::default();
+    let x0 = PlantState::at_rest();
+    let mut m = Mocap::new(&o, 360.0, true, false, 3, &x0).unwrap();
+    let n = 40_000;
+    let (mut px, mut vy, mut rz) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..n {
+        m.update(k as f64 / 360.0, &x0);
+        let s = m.current();
+        px.push(s.position_m.x);
+        vy.push(s.velocity_m_s.y);
+        // small-angle rotation about z: R ≈ I + [δ]×, δ_z = R₂₁
+        rz.push(s.rotation[(1, 0)]);
+    }
+    assert!((std_dev(&px).1 / o.position_noise_m - 1.0).abs() < 0.03);
+    assert!((std_dev(&vy).1 / o.velocity_noise_m_s - 1.0).abs() < 0.03);
+    assert!((std_dev(&rz).1 / o.attitude_noise_rad - 1.0).abs() < 0.03);
+}
+
+#[test]
+fn mocap_latency_delays_the_samples() {
+    let o = MocapOptions {
+        latency_s: 0.003,
+        ..MocapOptions::default()
+    };
+    let v = 2.0;
+    let at = |t: f64| {
+        let mut x = PlantState::at_rest();
+        x.position_m.x = v * t;
+        x
+    };
+    let mut m = Mocap::new(&o, 360.0, false, true, 3, &at(0.0)).unwrap();
+    let dt = 1e-3;
+    for k in 0..2000 {
+        let t = k as f64 * dt;
+        m.update(t, &at(t));
+        if t > 0.01 {
+            // The sample seen at t was taken at a plant instant t_s with t − t_s ∈ [3 ms, 3 ms + 1/360 s + 1 ms].
+            let lag = t - m.current().position_m.x / v;
+            assert!(
+                lag >= 0.003 - 1e-9 && lag <= 0.003 + 1.0 / 360.0 + dt + 1e-9,
+                "t {t}: lag {lag}"
+            );
+        }
+    }
+}
+
+#[test]
+fn encoder_period_measurement_noise_and_quantisation() {
+    let o = EncoderOptions::default();
+    let w = 1386.0;
+    let dt = 1e-3;
+    let mut e = Encoders::new(
+        &o,
+        400.0,
+        true,
+        true,
+        5,
+        &Vector4::repeat(w),
+        &Vector4::zeros(),
+    )
+    .unwrap();
+    let mut r = Vec::new();
+    for k in 1..=40_000 {
+        let t = k as f64 * dt;
+        e.update(t, &Vector4::repeat(w * t), &Vector4::repeat(w));
+        r.push(e.reading()[2]);
+    }
+    let (m, s) = std_dev(&r[100..]);
+    // Period 2π/ω ≈ 4.5 ms, two edges each with 2 µs jitter and 1 µs ticks:
+    // σ_ω ≈ ω²/(2π) · √(2σ_t² + 2 tick²/12) ≈ 0.87 rad/s.
+    let expect =
+        w * w / (2.0 * std::f64::consts::PI) * (2.0 * 4e-12 + 2.0 * 1e-12 / 12.0f64).sqrt();
+    assert!((m - w).abs() < 0.05, "mean {m}");
+    assert!((s / expect - 1.0).abs() < 0.1, "{s} vs {expect}");
+
+    // Noise off: only the tick quantisation remains, below ω² tick / 2π ≈ 0.31 rad/s.
+    let mut e = Encoders::new(
+        &o,
+        400.0,
+        true,
+        false,
+        5,
+        &Vector4::repeat(w),
+        &Vector4::zeros(),
+    )
+    .unwrap();
+    for k in 1..=1000 {
+        let t = k as f64 * dt;
+        e.update(t, &Vector4::repeat(w * t), &Vector4::repeat(w));
+        assert!(
+            (e.reading()[0] - w).abs() < 0.31 + 1e-9,
+            "{}",
+            e.reading()[0]
+        );
+    }
+}
+
+#[test]
+fn encoder_sees_a_stopping_rotor() {
+    let o = EncoderOptions::default();
+    let mut e = Encoders::new(
+        &o,
+        400.0,
+        true,
+        false,
+        5,
+        &Vector4::repeat(1000.0),
+        &Vector4::zeros(),
+    )
+    .unwrap();
+    // The rotor stops dead at t = 0: the reading must decay as 2π / (time since the last edge).
+    for k in 1..=200 {
+        e.update(k as f64 * 1e-3, &Vector4::zeros(), &Vector4::zeros());
+    }
+    assert!(
+        e.reading()[0] < 2.0 * std::f64::consts::PI / 0.19,
+        "{}",
+        e.reading()[0]
+    );
+}
+
+#[test]
+fn suite_accelerometer_reads_the_true_specific_force() {
+    // Realistic aerodynamics, noise and biases off: moving through still air, the accelerometer
+    // must see the drag (which a nominal model would not predict).
+    let q = Quadrotor::paper_default();
+    let o = PlantOptions {
+        sensor_noise: false,
+        sensor_biases: false,
+        constant_wind: false,
+        gusts: false,
+        ..PlantOptions::default()
+    };
+    let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
+    let w_h = q.hover_speed_rad_s(9.80665);
+    let mut x0 = PlantState::at_rest();
+    x0.motor_speed_rad_s = Vector4::repeat(w_h);
+    x0.velocity_m_s = Vector3::new(5.0, 0.0, 0.0);
+    let plant = Plant::new(p, &o, q.params(), x0, 0).unwrap();
+    let s = SensorSuite::new(&o, 0, &plant).unwrap();
+    let a = s.measurement().accel_m_s2;
+    let drag = 0.40 * 5.0 + 0.5 * 1.225 * 0.02 * 25.0 / p.mass_kg;
+    assert!((a.x + drag).abs() < 1e-9, "{a}");
+}

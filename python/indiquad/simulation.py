@@ -1,0 +1,276 @@
+"""Closed-loop simulation in the realistic plant of ``indi-sim``."""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import Any, Protocol
+
+import numpy as np
+
+from . import _core
+from ._arrays import as_array, as_float, as_int, error, require_type
+from ._model import Features, FlatOutput, Gains, Quadrotor
+from .controller import controller_options as make_options
+from .errors import ArgumentTypeError, NonPositiveParameterError
+
+
+@dataclass(frozen=True, eq=False)
+class Disturbance:
+    """A scheduled external disturbance (e.g. a rope pull): constant force (inertial frame, N)
+    and moment (body frame, N·m) applied for ``t_start_s <= t < t_end_s``."""
+
+    t_start_s: float
+    t_end_s: float
+    force_n: np.ndarray
+    moment_nm: np.ndarray = dataclasses.field(default_factory=lambda: np.zeros(3))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "t_start_s", as_float("disturbance.t_start_s", self.t_start_s, finite=True))
+        object.__setattr__(self, "t_end_s", as_float("disturbance.t_end_s", self.t_end_s, finite=True))
+        object.__setattr__(self, "force_n", as_array("disturbance.force_n", self.force_n, (3,), finite=True))
+        object.__setattr__(self, "moment_nm", as_array("disturbance.moment_nm", self.moment_nm, (3,), finite=True))
+
+
+_VECTOR_FIELDS = {
+    "rotor_drag_per_s": (3,),
+    "wind_mean_m_s": (3,),
+    "gust_sigma_m_s": (3,),
+    "inertia_factors": (3,),
+    "k_tau_factors": (4,),
+    "k_mu_z_factors": (4,),
+    "com_offset_m": (3,),
+}
+
+
+@dataclass(frozen=True, eq=False)
+class Plant:
+    """Options of the simulated plant and how the true vehicle differs from the model.
+
+    Build it with :meth:`default` (the realistic plant: drag, wind, gusts, battery sag, ESC
+    mismatch, sensor noise/bias/latency, encoder quantisation, a perturbed vehicle) or
+    :meth:`ideal` (every effect off), and change fields with :meth:`replace`. Field meanings
+    and units follow their names (see the README's plant table).
+    """
+
+    plant_rate_hz: float
+    imu_rate_hz: float
+    mocap_rate_hz: float
+    encoder_rate_hz: float
+    rotor_drag: bool
+    body_drag: bool
+    aero_moment: bool
+    rotor_gyroscopic: bool
+    constant_wind: bool
+    gusts: bool
+    battery_sag: bool
+    esc_mismatch: bool
+    sensor_noise: bool
+    sensor_biases: bool
+    mocap_latency: bool
+    encoder_quantisation: bool
+    rotor_drag_per_s: np.ndarray
+    body_cd_a_m2: float
+    drag_plate_cd_a_m2: float
+    air_density_kg_m3: float
+    wind_mean_m_s: np.ndarray
+    gust_sigma_m_s: np.ndarray
+    gust_correlation_time_s: float
+    gyro_noise_density_rad_s_sqrt_hz: float
+    accel_noise_density_m_s2_sqrt_hz: float
+    gyro_bias_sigma_rad_s: float
+    accel_bias_sigma_m_s2: float
+    mocap_position_noise_m: float
+    mocap_attitude_noise_rad: float
+    mocap_velocity_noise_m_s: float
+    mocap_latency_s: float
+    mass_factor: float
+    inertia_factors: np.ndarray
+    k_tau_factors: np.ndarray
+    k_mu_z_factors: np.ndarray
+    j_rz_factor: float
+    arm_factor: float
+    motor_time_constant_factor: float
+    omega_max_factor: float
+    com_offset_m: np.ndarray
+    disturbances: tuple[Disturbance, ...] = ()
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            name = f"plant.{f.name}"
+            if f.name in _VECTOR_FIELDS:
+                v = as_array(name, v, _VECTOR_FIELDS[f.name], finite=True)
+            elif f.name == "disturbances":
+                v = tuple(d if isinstance(d, Disturbance) else Disturbance(*d) for d in v)
+            elif f.type == "bool":
+                if not isinstance(v, (bool, np.bool_)):
+                    raise error(ArgumentTypeError, name, f"expected a bool, got {v!r}", v)
+                v = bool(v)
+            else:
+                v = as_float(name, v, finite=True)
+            object.__setattr__(self, f.name, v)
+
+    @classmethod
+    def default(cls) -> Plant:
+        """The realistic plant (the Rust crate's ``PlantOptions::default`` and ``Perturbation::typical``)."""
+        return cls(**_core.default_plant())
+
+    @classmethod
+    def ideal(cls) -> Plant:
+        """Every effect off and the true vehicle equal to the model."""
+        return cls(**_core.ideal_plant())
+
+    def replace(self, **changes: Any) -> Plant:
+        """A copy with ``changes`` applied (validated)."""
+        return dataclasses.replace(self, **changes)
+
+
+@dataclass(frozen=True)
+class Metrics:
+    """The rows of Table II over the whole flight, sampled at the controller rate.
+
+    Position error ‖x − x_ref‖ [m]; yaw error |ψ − ψ_ref| wrapped to (−180°, 180°] [deg];
+    speed ‖v‖ [m/s]; thrust acceleration ‖a − g i_z‖ of the true acceleration [m/s²].
+    """
+
+    rms_pos_err_m: float
+    max_pos_err_m: float
+    rms_yaw_err_deg: float
+    max_yaw_err_deg: float
+    rms_speed_m_s: float
+    max_speed_m_s: float
+    rms_thrust_acc_m_s2: float
+    max_thrust_acc_m_s2: float
+
+
+class Flight:
+    """A simulated flight: time-aligned numpy arrays, one row per controller step.
+
+    Attributes (SI units, inertial z-down / body FRD): ``time_s``; reference
+    ``ref_position_m``, ``ref_velocity_m_s``, ``ref_acceleration_m_s2``, ``ref_yaw_rad``; true
+    state ``position_m``, ``velocity_m_s``, ``quaternion_wxyz``, ``euler_rad``,
+    ``body_rate_rad_s``, ``acceleration_m_s2``, ``motor_speed_rad_s``, ``battery_voltage_v``,
+    ``wind_m_s``; sensor readings as the controller got them ``meas_*``; commands ``cmd_*``;
+    status ``status_*``; and :attr:`metrics` (Table II).
+    """
+
+    metrics: Metrics
+    controller_rate_hz: float
+    plant_rate_hz: float
+    duration_s: float
+    seed: int
+    time_s: np.ndarray
+    ref_position_m: np.ndarray
+    ref_velocity_m_s: np.ndarray
+    ref_acceleration_m_s2: np.ndarray
+    ref_yaw_rad: np.ndarray
+    position_m: np.ndarray
+    velocity_m_s: np.ndarray
+    quaternion_wxyz: np.ndarray
+    euler_rad: np.ndarray
+    body_rate_rad_s: np.ndarray
+    acceleration_m_s2: np.ndarray
+    motor_speed_rad_s: np.ndarray
+    battery_voltage_v: np.ndarray
+    wind_m_s: np.ndarray
+    meas_position_m: np.ndarray
+    meas_velocity_m_s: np.ndarray
+    meas_euler_rad: np.ndarray
+    meas_gyro_rad_s: np.ndarray
+    meas_accel_m_s2: np.ndarray
+    meas_motor_speed_rad_s: np.ndarray
+    cmd_pwm: np.ndarray
+    cmd_motor_speed_rad_s: np.ndarray
+    cmd_thrust_n: np.ndarray
+    cmd_moment_nm: np.ndarray
+    cmd_accel_m_s2: np.ndarray
+    cmd_attitude_rad: np.ndarray
+    cmd_angular_accel_rad_s2: np.ndarray
+    f_ext_est_n: np.ndarray
+    status_saturated_motors: np.ndarray
+    status_pwm_saturated: np.ndarray
+    status_newton_iterations: np.ndarray
+    status_newton_converged: np.ndarray
+    status_invalid_inputs: np.ndarray
+    status_failsafe: np.ndarray
+    status_flatness_degenerate: np.ndarray
+
+    def __init__(self, log: dict[str, Any]) -> None:
+        self._fields = [k for k in log if k != "metrics"]
+        for k, v in log.items():
+            if k != "metrics":
+                setattr(self, k, v)
+        self.metrics = Metrics(**log["metrics"])
+
+    @property
+    def position_error_m(self) -> np.ndarray:
+        """(N, 3) x − x_ref [m]."""
+        err: np.ndarray = self.position_m - self.ref_position_m
+        return err
+
+    @property
+    def yaw_error_rad(self) -> np.ndarray:
+        """(N,) ψ − ψ_ref wrapped to (−π, π] [rad]."""
+        e: np.ndarray = self.euler_rad[:, 2] - self.ref_yaw_rad
+        return -((-e + np.pi) % (2 * np.pi) - np.pi)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """Every logged array by name."""
+        return {k: np.asarray(getattr(self, k)) for k in self._fields if isinstance(getattr(self, k), np.ndarray)}
+
+    def save_npz(self, path: str) -> None:
+        """Writes every array and the metrics to a compressed ``.npz``."""
+        data: dict[str, Any] = dict(self.arrays())
+        data.update({f"metrics_{k}": np.asarray(v) for k, v in dataclasses.asdict(self.metrics).items()})
+        np.savez_compressed(path, **data)
+
+    def __repr__(self) -> str:
+        return f"Flight(duration_s={getattr(self, 'duration_s', None)}, steps={len(self.time_s)}, metrics={self.metrics})"
+
+
+class TrajectoryLike(Protocol):
+    """Anything with ``flat_output(t)``."""
+
+    def flat_output(self, t: float) -> FlatOutput: ...
+
+
+def simulate(
+    trajectory: TrajectoryLike,
+    *,
+    quad: Quadrotor | None = None,
+    gains: Gains | None = None,
+    plant: Plant | None = None,
+    duration_s: float | None = None,
+    seed: int = 0,
+    features: Features | None = None,
+    rate_hz: float = 500.0,
+    controller_options: dict[str, Any] | None = None,
+) -> Flight:
+    """Flies ``trajectory`` in the simulated plant and returns the :class:`Flight`.
+
+    The flight starts on the reference state at t = 0 (position, velocity, attitude and body
+    rates from flatness, motors at the speeds that give the required thrust and moment),
+    controller freshly reset. ``duration_s=None`` means one lap for periodic trajectories
+    (``lap_time_s``; 6π/k for :class:`~indiquad.trajectories.Lissajous`) and is required for
+    others. The trajectory is checked for feasibility first (peak specific thrust, tilt, body
+    rate against the vehicle); an infeasible one raises
+    :class:`~indiquad.errors.InfeasibleTrajectoryError` without flying. Same seed, same flight.
+    ``controller_options`` takes the keyword options of :class:`~indiquad.Controller`
+    (e.g. ``{"inversion_dt_s": 0.03}``).
+    """
+    if not hasattr(trajectory, "flat_output"):
+        raise error(ArgumentTypeError, "trajectory", f"needs a flat_output(t) method, got {type(trajectory).__name__}", trajectory)
+    quad = quad if quad is not None else Quadrotor.default()
+    require_type("quad", quad, Quadrotor)
+    gains = gains if gains is not None else Gains.default(quad)
+    require_type("gains", gains, Gains)
+    plant = plant if plant is not None else Plant.default()
+    require_type("plant", plant, Plant)
+    opts = make_options(features=features, **(controller_options or {}))
+    d = None if duration_s is None else as_float("duration_s", duration_s, finite=True)
+    if d is not None and d <= 0.0:
+        raise error(NonPositiveParameterError, "duration_s", f"must be > 0, got {d}", d)
+    s = as_int("seed", seed, 0, 2**64 - 1)
+    log = _core.simulate(trajectory, quad, gains, plant, d, s, as_float("rate_hz", rate_hz), opts)
+    return Flight(log)
