@@ -20,6 +20,8 @@ cargo test --workspace --locked
 step "no_std + no-alloc check (staticlib with its own panic handler, outside the workspace)"
 cargo build --release --locked --manifest-path ci/nostd-check/Cargo.toml
 cargo clippy --release --locked --manifest-path ci/nostd-check/Cargo.toml -- -D warnings
+step "link-time no-panic check (ci/nopanic-check: a reachable panic in Controller::step fails the link)"
+cargo build --release --locked --manifest-path ci/nopanic-check/Cargo.toml
 
 step "python package (release wheel) into .venv"
 if [ ! -x .venv/bin/python ]; then

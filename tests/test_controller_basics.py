@@ -59,6 +59,7 @@ def test_hover_zero_error():
         np.testing.assert_allclose(out.mu_ext_est, 0.0, atol=1e-9)
         assert out.newton_converged
         assert out.saturated_motors == 0 and out.pwm_saturated == 0
+        assert out.allocation_priority == 0
         assert out.invalid_inputs == 0 and out.invalid_count == 0 and not out.failsafe
 
 
@@ -78,9 +79,11 @@ def test_invert_wrench_round_trip():
         w = rng.uniform(lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo), 4)
         w_f = np.clip(w + rng.normal(0.0, 0.02 * (hi - lo), 4), lo, hi)
         wrench = G1 @ (w * w) + G2 @ (w - w_f) / dt  # eq. (34) (= eq. (5) with w_dot by FD)
-        res = iq.invert_wrench(quad, wrench[:3], float(wrench[3]), w_f, dt)
-        w_c = np.asarray(res[0] if isinstance(res, tuple) else getattr(res, "omega_c", res), float)
-        np.testing.assert_allclose(w_c, w, rtol=1e-8)
+        for prioritize in (True, False):
+            res = iq.invert_wrench(quad, wrench[:3], float(wrench[3]), w_f, dt, prioritize=prioritize)
+            np.testing.assert_allclose(np.asarray(res.omega_c, float), w, rtol=1e-8)
+            # an exactly reachable command is never reduced by the saturation priority
+            assert res.converged and res.saturated_motors == 0 and res.allocation_priority == 0
 
 
 def test_round_trip_through_controller_step():
@@ -100,7 +103,9 @@ def test_round_trip_through_controller_step():
                               gyro=rng.normal(0, 0.05, 3), accel=np.array([0, 0, -G]) + rng.normal(0, 0.1, 3),
                               motor_speeds=w_h + rng.normal(0, 5.0, 4))
         out = ctrl.step(meas, hover_reference(iq))
-        if out.newton_converged and out.saturated_motors == 0:
+        # (a command reduced by the saturation priority is not reproduced, whether or not the
+        # result touches a bound)
+        if out.newton_converged and out.saturated_motors == 0 and out.allocation_priority == 0:
             checked += 1
             # omega_f is not an output; the residual check is the scaled |F| reported
             scale = np.abs(G1).sum(axis=1) * quad.omega_max_rad_s ** 2
@@ -381,5 +386,9 @@ def test_failsafe_after_max_invalid_steps():
         if out.failsafe:
             np.testing.assert_allclose(out.motor_speed_cmd, w_h, rtol=1e-12)
             assert np.all(np.isfinite(np.asarray(out.pwm)))
+            # eq. (34) is not solved in failsafe (doc, "Input validation")
+            assert out.newton_iterations == 0 and out.newton_residual == 0.0
+            assert not out.newton_converged
+            assert out.saturated_motors == 0 and out.allocation_priority == 0
     out = ctrl.step(hover_measurement(iq, quad), ref)
     assert not out.failsafe and out.invalid_count == 0

@@ -44,22 +44,17 @@ EXACT_OUTPUTS = [
     "pwm_saturated",
     "newton_iterations",
     "newton_converged",
+    "allocation_priority",
     "invalid_inputs",
     "invalid_count",
     "failsafe",
 ]
-# The doc fixes only the actuator command in failsafe (motor speeds at hover, eq. (35)
-# integrators frozen, flags); the Newton diagnostics are not specified there and are not
-# compared in failsafe steps (the Rust core still runs eq. (34) and reports its iterations,
-# residual and saturation mask although the output speeds are the hover speeds).
-UNSPECIFIED_IN_FAILSAFE = {
-    "newton_iterations",
-    "newton_converged",
-    "newton_residual",
-    "saturated_motors",
-}
+# In failsafe the doc fixes the Newton diagnostics too (eq. (34) is not solved: iterations 0,
+# residual 0, converged false, saturation bits 0, priority 0), so every output is compared in
+# every step, failsafe or not.
 
-FEATURES = ["linear_indi", "angular_indi", "jerk_feedforward", "snap_feedforward", "newton_inversion"]
+FEATURES = ["linear_indi", "angular_indi", "jerk_feedforward", "snap_feedforward", "newton_inversion",
+            "flatness_with_f_ext", "saturation_priority"]
 
 MEASUREMENT_CHANNELS = ["position", "velocity", "rotation", "gyro", "accel", "motor_speeds"]
 
@@ -186,8 +181,6 @@ def compare_runs(ctrl, refc, seq, label=""):
         fs = bool(exp["failsafe"])
         n_failsafe += fs
         for name in FLOAT_OUTPUTS + ["newton_residual"]:
-            if fs and name in UNSPECIFIED_IN_FAILSAFE:
-                continue
             got = np.asarray(getattr(out, name), dtype=float)
             want = np.asarray(exp[name], dtype=float)
             if name == "newton_residual":
@@ -198,8 +191,6 @@ def compare_runs(ctrl, refc, seq, label=""):
             if not ok:
                 problems.append(f"{label} step {i} {name}: rust={got!r} ref={want!r}")
         for name in EXACT_OUTPUTS:
-            if fs and name in UNSPECIFIED_IN_FAILSAFE:
-                continue
             got, want = getattr(out, name), exp[name]
             if int(got) != int(want):
                 problems.append(f"{label} step {i} {name}: rust={got!r} ref={want!r}")
@@ -213,6 +204,8 @@ def assert_no_problems(problems):
 
 
 def make_pair(quad, gains, features=None, **kw):
+    if features is None:
+        features = indiquad.Features()
     ctrl = indiquad.Controller(quad, gains, kw.get("rate_hz", 500.0),
                                filter_cutoff_rad_s=kw.get("filter_cutoff_rad_s", 188.5),
                                features=features,
@@ -220,7 +213,8 @@ def make_pair(quad, gains, features=None, **kw):
                                max_invalid_steps=kw.get("max_invalid_steps", 25),
                                newton_max_iter=kw.get("newton_max_iter", 8),
                                newton_tol=kw.get("newton_tol", None),
-                               tau_min_m_s2=kw.get("tau_min_m_s2", 1.0))
+                               tau_min_m_s2=kw.get("tau_min_m_s2", 1.0),
+                               inversion_dt_s=kw.get("inversion_dt_s", None))
     refc = ReferenceController(quad, gains, features=features, **kw)
     return ctrl, refc
 
@@ -228,6 +222,10 @@ def make_pair(quad, gains, features=None, **kw):
 # --------------------------------------------------------------------------------------------
 # Tests
 # --------------------------------------------------------------------------------------------
+def test_every_feature_switch_is_covered():
+    assert sorted(FEATURES) == sorted(f.name for f in dataclasses.fields(indiquad.Features))
+
+
 @pytest.mark.parametrize("disabled", [None] + FEATURES)
 def test_agreement_random_sequence(disabled):
     quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
@@ -256,7 +254,8 @@ def test_agreement_after_reset():
     assert_no_problems(problems + more)
 
 
-def test_agreement_nondefault_vehicle_and_gains():
+@pytest.mark.parametrize("priority", [True, False])
+def test_agreement_nondefault_vehicle_and_gains(priority):
     q0 = indiquad.Quadrotor.default()
     quad = dataclasses.replace(
         q0,
@@ -271,6 +270,7 @@ def test_agreement_nondefault_vehicle_and_gains():
         pwm_poly=np.array(q0.pwm_poly) * np.array([0.5, 1.1, 0.9]),
         pwm_min=0.05,
         pwm_max=0.95,
+        motor_time_constant_s=0.021,
     )
     gains = indiquad.Gains(
         k_x=np.array([9.0, 11.0, 15.0]),
@@ -282,13 +282,69 @@ def test_agreement_nondefault_vehicle_and_gains():
     )
     kw = dict(rate_hz=400.0, filter_cutoff_rad_s=120.0, gravity_m_s2=9.81, max_invalid_steps=10,
               newton_max_iter=5, newton_tol=1e-8, tau_min_m_s2=2.0)
-    ctrl, refc = make_pair(quad, gains, **kw)
+    ctrl, refc = make_pair(quad, gains, indiquad.Features(saturation_priority=priority), **kw)
     rng = np.random.default_rng(12345)
     seq = make_sequence(rng, quad, 300, 1.0 / 400.0, k=1.125, yaw_rate=math.pi / 2, g=9.81,
                         nan_steps=(5, 77, 78), invalid_runs=((200, 14),))
     problems, n_failsafe = compare_runs(ctrl, refc, seq, label="[non-default]")
     assert n_failsafe == 14 - 10 + 1
     assert_no_problems(problems)
+
+
+@pytest.mark.parametrize("inversion_dt_s", [None, 1.0 / 500.0, 0.055])
+@pytest.mark.parametrize("motor_time_constant_s", [0.030, 0.012])
+def test_agreement_inversion_dt(inversion_dt_s, motor_time_constant_s):
+    """The Delta t of eq. (34): the vehicle's motor time constant unless inversion_dt_s
+    overrides it (doc, "Delta t of eq. 34")."""
+    quad = dataclasses.replace(indiquad.Quadrotor.default(), motor_time_constant_s=motor_time_constant_s)
+    gains = indiquad.Gains.default(quad)
+    ctrl, refc = make_pair(quad, gains, inversion_dt_s=inversion_dt_s)
+    assert refc.dt_inv == (motor_time_constant_s if inversion_dt_s is None else inversion_dt_s)
+    rng = np.random.default_rng(34)
+    seq = make_sequence(rng, quad, 150, 1.0 / 500.0, nan_steps=(30,))
+    problems, _ = compare_runs(ctrl, refc, seq, label=f"[dt34 {inversion_dt_s} tau_m {motor_time_constant_s}]")
+    assert_no_problems(problems)
+
+
+@pytest.mark.parametrize("disabled", [None, "newton_inversion", "saturation_priority"])
+def test_agreement_exact_hover_zero_iterations(disabled):
+    """At exact hover the start point solves eq. (34): zero Newton iterations (the residual is
+    checked before the first iteration), except with the linearised inversion (exactly one)."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    features = indiquad.Features()
+    if disabled is not None:
+        features = dataclasses.replace(features, **{disabled: False})
+    ctrl, refc = make_pair(quad, gains, features)
+    w_h = hover_speed(quad)
+    meas = {"position": np.zeros(3), "velocity": np.zeros(3), "rotation": np.eye(3),
+            "gyro": np.zeros(3), "accel": np.array([0.0, 0.0, -9.80665]),
+            "motor_speeds": np.full(4, w_h)}
+    ref = {"position": np.zeros(3), "velocity": np.zeros(3), "acceleration": np.zeros(3),
+           "jerk": np.zeros(3), "snap": np.zeros(3), "yaw": 0.0, "yaw_rate": 0.0, "yaw_acc": 0.0}
+    seq = [(meas, ref)] * 5
+    problems, _ = compare_runs(ctrl, refc, seq, label=f"[exact hover, {disabled} off]")
+    assert_no_problems(problems)
+    out = ctrl.step(*to_indiquad(meas, ref))
+    assert out.newton_iterations == (1 if disabled == "newton_inversion" else 0)
+    assert out.allocation_priority == 0 and out.saturated_motors == 0
+
+
+def test_agreement_failsafe_diagnostics():
+    """In failsafe eq. (34) is not solved: iterations 0, residual 0, not converged, no
+    saturation and no priority bits, in both implementations, also after saturated steps."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains, max_invalid_steps=3)
+    rng = np.random.default_rng(8)
+    seq = make_sequence(rng, quad, 60, 1.0 / 500.0, p_near=0.0, invalid_runs=((20, 30),))
+    problems, n_failsafe = compare_runs(ctrl, refc, seq, label="[failsafe]")
+    assert n_failsafe == 30 - 3 + 1
+    assert_no_problems(problems)
+    ctrl.reset()
+    for i, (meas, ref) in enumerate(seq):
+        out = ctrl.step(*to_indiquad(meas, ref))
+        if out.failsafe:
+            assert (out.newton_iterations, out.newton_residual, out.newton_converged,
+                    out.saturated_motors, out.allocation_priority) == (0, 0.0, False, 0, 0), i
 
 
 def test_agreement_free_fall_reference_and_degenerate_thrust():
@@ -380,14 +436,17 @@ def test_agreement_near_measured_pitch_singularity():
     assert_no_problems(problems)
 
 
-def test_sideways_reference_thrust_is_finite_and_conditioned():
+@pytest.mark.parametrize("with_f_ext", [False, True])
+def test_sideways_reference_thrust_is_finite_and_conditioned(with_f_ext):
     """Reference thrust nearly horizontal (phi_ref -> +-90 deg, |cos phi_ref| < 1e-3: guarded
     1/cos(phi) in (10), (13)).  C of eq. (14) then has condition number ~1/|cos phi|, and the
     feed-forward scales like 1/cos^2: the two implementations can only agree to rounding times
     cond(C)^2, which is the tolerance used for every output downstream of xi_ref_ddot.  At
     exactly 90 deg (cond ~1e16) only finiteness and the PWM limits are checked."""
     quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
-    ctrl, refc = make_pair(quad, gains)
+    # With flatness_with_f_ext the reference thrust also contains f_ext/m, so the sideways
+    # construction below hits the singular phi_ref exactly only with that switch off.
+    ctrl, refc = make_pair(quad, gains, indiquad.Features(flatness_with_f_ext=with_f_ext))
     rng = np.random.default_rng(77)
     g = 9.80665
     seq = make_sequence(rng, quad, 40, 1.0 / 500.0, p_near=1.0)
@@ -403,8 +462,7 @@ def test_sideways_reference_thrust_is_finite_and_conditioned():
     for meas, ref in seq:
         m, r = to_indiquad(meas, ref)
         out, exp = ctrl.step(m, r), refc.step(m, r)
-        ff = flatness_feedforward(r.acceleration, r.jerk, r.snap, r.yaw, r.yaw_rate, r.yaw_acc, g)
-        cond = float(np.linalg.cond(ff["C"]))
+        cond = float(np.linalg.cond(refc.last_feedforward["C"]))  # C of this step's t_ref
         for name in FLOAT_OUTPUTS:
             got = np.asarray(getattr(out, name), float)
             assert np.all(np.isfinite(got)), name

@@ -14,7 +14,7 @@ from . import errors, trajectories
 from ._core import Butterworth2, ControlOutput
 from ._core import __version__ as _native_version
 from ._model import STANDARD_GRAVITY_M_S2, Features, FlatOutput, Gains, Measurement, Quadrotor
-from .controller import Controller
+from .controller import Controller, ControllerOptions
 from .errors import (
     AboveNyquistError,
     ArgumentTypeError,
@@ -32,6 +32,7 @@ from .errors import (
     ShapeError,
 )
 from .inversion import Inversion, invert_wrench
+from .batch import simulate_many
 from .simulation import Disturbance, Flight, Metrics, Plant, simulate
 
 __version__ = _native_version
@@ -44,6 +45,7 @@ __all__ = [
     "Butterworth2",
     "ControlOutput",
     "Controller",
+    "ControllerOptions",
     "Features",
     "FlatOutput",
     "Gains",
@@ -68,5 +70,6 @@ __all__ = [
     "Metrics",
     "Plant",
     "simulate",
+    "simulate_many",
     "trajectories",
 ]

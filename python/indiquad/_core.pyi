@@ -143,3 +143,9 @@ def invert_wrench(
     tol: float = 1e-10,
     prioritize: bool = True,
 ) -> tuple[_F64, int, float, bool, int, int]: ...
+def simulate_many(
+    jobs: list[tuple[Any, Any, Any, Any, float | None, int, float, dict[str, Any] | None]],
+    workers: int | None = None,
+    metrics_only: bool = False,
+) -> list[dict[str, Any] | BaseException]: ...
+__all__ += ["simulate_many"]

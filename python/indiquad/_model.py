@@ -147,8 +147,9 @@ class Features:
     Turning one off substitutes the conventional alternative: linear_indi → model-based
     thrust vector a_c − g i_z; angular_indi → model-based moment JΩ̇_c + Ω×JΩ;
     jerk_feedforward / snap_feedforward → only the yaw derivatives; newton_inversion → one
-    linearised step; saturation_priority → Newton iterates only clamped to the speed bounds
-    (instead of yaw, then thrust, then roll/pitch giving way).
+    linearised step; flatness_with_f_ext → the feed-forward of eqs. (10), (13) evaluated at
+    a_ref − g i_z instead of a_ref − g i_z − f̂_ext/m; saturation_priority → Newton iterates only
+    clamped to the speed bounds (instead of yaw, then thrust, then roll/pitch giving way).
     """
 
     linear_indi: bool = True
@@ -156,6 +157,7 @@ class Features:
     jerk_feedforward: bool = True
     snap_feedforward: bool = True
     newton_inversion: bool = True
+    flatness_with_f_ext: bool = True
     saturation_priority: bool = True
 
     def __post_init__(self) -> None:

@@ -11,7 +11,7 @@ import numpy as np
 from . import _core
 from ._arrays import as_array, as_float, as_int, error, require_type
 from ._model import Features, FlatOutput, Gains, Quadrotor
-from .controller import controller_options as make_options
+from .controller import ControllerOptions
 from .errors import ArgumentTypeError, NonPositiveParameterError
 
 
@@ -245,7 +245,7 @@ def simulate(
     seed: int = 0,
     features: Features | None = None,
     rate_hz: float = 500.0,
-    controller_options: dict[str, Any] | None = None,
+    controller_options: ControllerOptions | None = None,
 ) -> Flight:
     """Flies ``trajectory`` in the simulated plant and returns the :class:`Flight`.
 
@@ -256,8 +256,8 @@ def simulate(
     others. The trajectory is checked for feasibility first (peak specific thrust, tilt, body
     rate against the vehicle); an infeasible one raises
     :class:`~indiquad.errors.InfeasibleTrajectoryError` without flying. Same seed, same flight.
-    ``controller_options`` takes the keyword options of :class:`~indiquad.Controller`
-    (e.g. ``{"inversion_dt_s": 0.03}``).
+    ``controller_options`` is a :class:`~indiquad.ControllerOptions`; ``features`` replaces its
+    feature switches.
     """
     if not hasattr(trajectory, "flat_output"):
         raise error(ArgumentTypeError, "trajectory", f"needs a flat_output(t) method, got {type(trajectory).__name__}", trajectory)
@@ -267,10 +267,13 @@ def simulate(
     require_type("gains", gains, Gains)
     plant = plant if plant is not None else Plant.default()
     require_type("plant", plant, Plant)
-    opts = make_options(features=features, **(controller_options or {}))
+    opts = controller_options if controller_options is not None else ControllerOptions()
+    require_type("controller_options", opts, ControllerOptions)
+    if features is not None:
+        opts = opts.with_changes(features=features)
     d = None if duration_s is None else as_float("duration_s", duration_s, finite=True)
     if d is not None and d <= 0.0:
         raise error(NonPositiveParameterError, "duration_s", f"must be > 0, got {d}", d)
     s = as_int("seed", seed, 0, 2**64 - 1)
-    log = _core.simulate(trajectory, quad, gains, plant, d, s, as_float("rate_hz", rate_hz), opts)
+    log = _core.simulate(trajectory, quad, gains, plant, d, s, as_float("rate_hz", rate_hz), opts.to_native())
     return Flight(log)

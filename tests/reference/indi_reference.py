@@ -35,12 +35,28 @@ __all__ = [
     "s_dot",
     "wrap_angle",
     "hover_speed",
+    "g1_inverse",
+    "feasible_interval",
+    "steady_state_feasible",
+    "prioritize_command",
+    "newton_solve",
+    "saturation_mask",
+    "invert_wrench",
+    "PRIORITY_YAW",
+    "PRIORITY_THRUST",
+    "PRIORITY_ROLL_PITCH",
 ]
 
 E3 = np.array([0.0, 0.0, 1.0])
 IZ_CROSS_T = np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 0.0]])  # [i_z]x^T
 COS_GUARD = 1e-3  # |c| >= 1e-3, keeping its sign (sign(0) = +)
 THRUST_VECTOR_EPS = 1e-6  # ||t|| below this: keep the current tilt (or i_z for the reference)
+
+# Bits of ControlOutput.allocation_priority (docs, step 14 "Saturation priority")
+PRIORITY_YAW, PRIORITY_THRUST, PRIORITY_ROLL_PITCH = 1, 2, 4
+# The epsilon of the degenerate-direction rule of I(base, dir).  The doc writes "epsilon"
+# without a value; read as the float64 machine epsilon (the core's scalar type here).
+INTERVAL_EPS = float(np.finfo(float).eps)
 
 # Bits of Status.invalid_inputs
 BIT_POSITION, BIT_VELOCITY, BIT_ROTATION, BIT_GYRO, BIT_ACCEL, BIT_MOTORS, BIT_REFERENCE = range(7)
@@ -156,6 +172,155 @@ def hover_speed(quad, gravity=9.80665) -> float:
     return math.sqrt(float(quad.mass_kg) * gravity / (4.0 * float(quad.k_tau)))
 
 
+def g1_inverse(g1) -> np.ndarray:
+    """G1^-1 in closed form.
+
+    The four rows of G1 (eq. 6) are mutually orthogonal (their sign patterns are the rows of a
+    4x4 Hadamard matrix), so G1 G1^T = diag(|r_i|^2) and G1^-1 = G1^T diag(1/|r_i|^2): column j of
+    G1^-1 is row j of G1 divided by its squared norm.  (No linear solve, independent of how the
+    core inverts G1.)
+    """
+    g1 = np.asarray(g1, float)
+    return g1.T / np.sum(g1 * g1, axis=1)[None, :]
+
+
+def feasible_interval(base, direction, lo, hi, eps=INTERVAL_EPS):
+    """I(base, dir) of the doc: the interval [a, b] of s with lo <= base_i + s dir_i <= hi for
+    all i, or None if it is empty.  A component with |dir_i| <= eps (1 + |base_i|) constrains
+    nothing if lo <= base_i <= hi and makes the interval empty otherwise.  Unconstrained ends are
+    +-inf."""
+    a, b = -math.inf, math.inf
+    for bi, di in zip(np.asarray(base, float), np.asarray(direction, float)):
+        if abs(di) <= eps * (1.0 + abs(bi)):
+            if lo <= bi <= hi:
+                continue
+            return None
+        s1, s2 = (lo - bi) / di, (hi - bi) / di
+        if s1 > s2:
+            s1, s2 = s2, s1
+        a, b = max(a, s1), min(b, s2)
+    if a > b:
+        return None
+    return a, b
+
+
+def _clamp(x, a, b):
+    return min(max(x, a), b)
+
+
+def steady_state_feasible(g1_inv, mu, thrust, lo, hi) -> bool:
+    """u = G1^-1 [mu_x, mu_y, mu_z, T] has every u_i in [lo, hi] (the G2 term left out)."""
+    u = g1_inv @ np.array([mu[0], mu[1], mu[2], thrust], float)
+    return bool(np.all((u >= lo) & (u <= hi)))
+
+
+def prioritize_command(g1_inv, mu, thrust, lo, hi, k_tau, w_min, w_max):
+    """Steps 1-3 of the saturation priority (doc, step 14) for an infeasible command.
+
+    Returns (mu reduced, T reduced, bits).  lo = w_min^2, hi = w_max^2.
+    """
+    mx, my, mz = (float(v) for v in mu)
+    T = float(thrust)
+    c3, c4 = g1_inv[:, 2], g1_inv[:, 3]
+    # 1. give up yaw
+    iv = feasible_interval(g1_inv @ np.array([mx, my, 0.0, T]), c3, lo, hi)
+    if iv is not None:
+        return np.array([mx, my, _clamp(mz, *iv)]), T, PRIORITY_YAW
+    # 2. give up thrust (and yaw as far as needed)
+    iv = feasible_interval(g1_inv @ np.array([mx, my, 0.0, 0.0]), c4, lo, hi)
+    if iv is not None:
+        T = _clamp(T, *iv)
+        iv_z = feasible_interval(g1_inv @ np.array([mx, my, 0.0, T]), c3, lo, hi)
+        mz_new = _clamp(mz, *iv_z) if iv_z is not None else 0.0
+        bits = PRIORITY_THRUST | (PRIORITY_YAW if mz_new != mz else 0)
+        return np.array([mx, my, mz_new]), T, bits
+    # 3. give up roll/pitch magnitude (direction kept), yaw to zero, thrust to its range
+    T = _clamp(T, -4.0 * k_tau * w_max**2, -4.0 * k_tau * w_min**2)
+    iv = feasible_interval(g1_inv @ np.array([0.0, 0.0, 0.0, T]), g1_inv @ np.array([mx, my, 0.0, 0.0]),
+                           lo, hi)
+    gamma = _clamp(iv[1], 0.0, 1.0) if iv is not None else 0.0
+    return (np.array([gamma * mx, gamma * my, 0.0]), T,
+            PRIORITY_YAW | PRIORITY_THRUST | PRIORITY_ROLL_PITCH)
+
+
+def newton_solve(g1, g2, mu, thrust, w_f, dt, w_min, w_max, *, max_iter=8, tol=1e-10, newton=True):
+    """Eq. (34) by projected Newton (doc, step 14), without the saturation priority.
+
+    Returns (omega_c, iterations, residual).
+    """
+    g1, g2 = np.asarray(g1, float), np.asarray(g2, float)
+    w_f = np.asarray(w_f, float)
+    target = np.array([mu[0], mu[1], mu[2], thrust], float)
+    res_scale = np.abs(g1).sum(axis=1) * w_max**2
+
+    def F(w):
+        return g1 @ (w * w) + g2 @ (w - w_f) / dt - target
+
+    def resid(w):
+        return float(np.max(np.abs(F(w)) / res_scale))
+
+    w0 = np.where(np.isfinite(w_f), w_f, w_min)  # non-finite elements -> w_min
+    w = np.clip(w0, w_min, w_max)
+    n_max = max_iter if newton else 1
+    iters = 0
+    r = resid(w)
+    # r is checked before the first iteration too (zero iterations if w0 already solves it);
+    # the linearised inversion performs exactly one iteration.
+    while (r >= tol or not newton) and iters < n_max:
+        w_jac = np.maximum(w, 1e-3 * w_max)
+        jac = 2.0 * g1 * w_jac[None, :] + g2 / dt  # 2 G1 diag(w) + G2/dt
+        w = np.clip(w - np.linalg.solve(jac, F(w)), w_min, w_max)
+        iters += 1
+        r = resid(w)
+    return w, iters, r
+
+
+def saturation_mask(w, w_min, w_max) -> int:
+    """Bit i: motor i+1 on a bound (w_i <= w_min or w_i >= w_max)."""
+    m = 0
+    for i, wi in enumerate(np.asarray(w, float)):
+        if wi <= w_min or wi >= w_max:
+            m |= 1 << i
+    return m
+
+
+def invert_wrench(quad, mu, thrust, w_f, dt, *, newton=True, max_iter=8, tol=1e-10,
+                  prioritize=True):
+    """Step 14 in full: projected Newton on eq. (34) plus the saturation priority.
+
+    Returns a dict with omega_c, iterations, residual, converged, saturated_motors,
+    allocation_priority (the fields of ``indiquad.Inversion``) and the command finally solved
+    (moment_solved, thrust_solved).
+    """
+    g1, g2 = build_g1(quad), build_g2(quad)
+    w_min, w_max = float(quad.omega_min_rad_s), float(quad.omega_max_rad_s)
+    mu = np.asarray(mu, float).reshape(3)
+    thrust = float(thrust)
+    kw = dict(max_iter=max_iter, tol=tol, newton=newton)
+    w, iters, r = newton_solve(g1, g2, mu, thrust, w_f, dt, w_min, w_max, **kw)
+    sat = saturation_mask(w, w_min, w_max)
+    bits = 0
+    mu_s, T_s = mu.copy(), thrust
+    if prioritize and (sat != 0 or not r < tol):
+        g1_inv = g1_inverse(g1)
+        lo, hi = w_min**2, w_max**2
+        if not steady_state_feasible(g1_inv, mu, thrust, lo, hi):
+            mu_s, T_s, bits = prioritize_command(g1_inv, mu, thrust, lo, hi, float(quad.k_tau),
+                                                 w_min, w_max)
+            w, iters, r = newton_solve(g1, g2, mu_s, T_s, w_f, dt, w_min, w_max, **kw)
+            sat = saturation_mask(w, w_min, w_max)
+    return {
+        "omega_c": w,
+        "iterations": iters,
+        "residual": r,
+        "converged": bool(r < tol),
+        "saturated_motors": sat,
+        "allocation_priority": bits,
+        "moment_solved": mu_s,
+        "thrust_solved": T_s,
+    }
+
+
 def attitude_from_thrust_vector(t, psi, fallback_axis):
     """Eqs. (22), (23) with the commanded body z axis n = -t/||t|| (documented sign of (22)).
 
@@ -171,14 +336,19 @@ def attitude_from_thrust_vector(t, psi, fallback_axis):
     return phi, theta
 
 
-def flatness_feedforward(acc, jerk, snap, yaw, yaw_rate, yaw_acc, gravity=9.80665, tau_min=1.0):
+def flatness_feedforward(acc, jerk, snap, yaw, yaw_rate, yaw_acc, gravity=9.80665, tau_min=1.0,
+                         f_ext_over_m=None):
     """Section II-B: reference attitude rate (10) and acceleration (13)-(15) from flat outputs.
 
-    Evaluated on the reference state: t_ref = a_ref - g i_z, tau_ref = -max(||t_ref||, tau_min).
+    Evaluated on the reference state: t_ref = a_ref - g i_z - f_ext/m (f_ext held constant, as
+    eq. (10) does; ``f_ext_over_m=None`` means zero, i.e. t_ref = a_ref - g i_z),
+    tau_ref = -max(||t_ref||, tau_min).
     Returns dict with xi_ref, xi_ref_dot, xi_ref_ddot, tau_ref, tau_ref_dot, omega_ref, R_ref.
     """
     acc, jerk, snap = (np.asarray(v, float) for v in (acc, jerk, snap))
     t_ref = acc - gravity * E3
+    if f_ext_over_m is not None:
+        t_ref = t_ref - np.asarray(f_ext_over_m, float)
     tau = -max(float(np.linalg.norm(t_ref)), tau_min)
     phi, theta = attitude_from_thrust_vector(t_ref, yaw, E3)
     psi = float(yaw)
@@ -315,6 +485,8 @@ class ReferenceController:
         self.jerk_ff = feat("jerk_feedforward")
         self.snap_ff = feat("snap_feedforward")
         self.newton_inversion = feat("newton_inversion")
+        self.flatness_with_f_ext = feat("flatness_with_f_ext")
+        self.saturation_priority = feat("saturation_priority")
 
         # Vehicle
         self.m = float(quad.mass_kg)
@@ -344,6 +516,7 @@ class ReferenceController:
     # ----------------------------------------------------------------------------------------
     def reset(self):
         self.filter.reset()
+        self.last_feedforward = None
         self.integrator = np.zeros(4)
         self.invalid_count = 0
         # last valid values (defaults before any valid value)
@@ -421,30 +594,11 @@ class ReferenceController:
         return vals, mask
 
     # ----------------------------------------------------------------------------------------
-    def _newton(self, mu_c, T_c, w_f):
-        """Eq. (34) by projected Newton.  Returns (omega_c, iterations, residual)."""
-        dt = self.dt_inv
-        target = np.concatenate([mu_c, [T_c]])
-
-        def F(w):
-            return self.G1 @ (w * w) + self.G2 @ (w - w_f) / dt - target
-
-        def resid(w):
-            return float(np.max(np.abs(F(w)) / self.res_scale))
-
-        w = np.clip(w_f, self.w_min, self.w_max)
-        max_iter = self.newton_max_iter if self.newton_inversion else 1
-        iters = 0
-        r = resid(w)
-        while True:
-            w_jac = np.maximum(w, 1e-3 * self.w_max)
-            jac = 2.0 * self.G1 * w_jac[None, :] + self.G2 / dt  # 2 G1 diag(w) + G2/dt
-            w = np.clip(w - np.linalg.solve(jac, F(w)), self.w_min, self.w_max)
-            iters += 1
-            r = resid(w)
-            if r < self.newton_tol or iters >= max_iter:
-                break
-        return w, iters, r
+    def _invert(self, mu_c, T_c, w_f):
+        """Step 14: eq. (34) by projected Newton with the saturation priority."""
+        return invert_wrench(self.quad, mu_c, T_c, w_f, self.dt_inv, newton=self.newton_inversion,
+                             max_iter=self.newton_max_iter, tol=self.newton_tol,
+                             prioritize=self.saturation_priority)
 
     # ----------------------------------------------------------------------------------------
     def step(self, measurement, reference) -> dict:
@@ -500,9 +654,12 @@ class ReferenceController:
         xi_c = np.array([phi_c, theta_c, psi_ref])
 
         # 8. Flatness feed-forward on the reference state, eqs. (10), (13)-(15)
+        #    (with the external-force estimate of step 4 if flatness_with_f_ext)
         ff = flatness_feedforward(
-            a_ref, ref["jerk"], ref["snap"], psi_ref, ref["yaw_rate"], ref["yaw_acc"], g, self.tau_min
+            a_ref, ref["jerk"], ref["snap"], psi_ref, ref["yaw_rate"], ref["yaw_acc"], g, self.tau_min,
+            f_ext_over_m=(f_ext / m) if self.flatness_with_f_ext else None,
         )
+        self.last_feedforward = ff
         xi_ref_dot = ff["xi_ref_dot"] if self.jerk_ff else np.array([0.0, 0.0, ref["yaw_rate"]])
         xi_ref_ddot = ff["xi_ref_ddot"] if self.snap_ff else np.array([0.0, 0.0, ref["yaw_acc"]])
 
@@ -547,13 +704,18 @@ class ReferenceController:
         }
 
         if failsafe:
-            # Failsafe command: all motors at hover speed, eq. (35) integrators frozen.
+            # Failsafe command: all motors at hover speed, eq. (35) integrators frozen, eq. (34)
+            # not solved (iterations 0, residual 0, not converged, no saturation/priority bits).
             w_c = np.full(4, self.w_hover)
-            out.update(newton_iterations=0, newton_residual=0.0, newton_converged=False)
+            out.update(newton_iterations=0, newton_residual=0.0, newton_converged=False,
+                       saturated_motors=0, allocation_priority=0)
         else:
-            # 14. Eq. (34), projected Newton
-            w_c, iters, r = self._newton(mu_c, T_c, w_f)
-            out.update(newton_iterations=iters, newton_residual=r, newton_converged=bool(r < self.newton_tol))
+            # 14. Eq. (34), projected Newton, with the saturation priority
+            inv = self._invert(mu_c, T_c, w_f)
+            w_c = inv["omega_c"]
+            out.update(newton_iterations=inv["iterations"], newton_residual=inv["residual"],
+                       newton_converged=inv["converged"], saturated_motors=inv["saturated_motors"],
+                       allocation_priority=inv["allocation_priority"])
 
             # 15. Eq. (35) with conditional integration; omega is the unfiltered measurement
             e_w = w_c - w_meas
@@ -563,10 +725,6 @@ class ReferenceController:
             span = self.pwm_max - self.pwm_min
             self.integrator = np.clip(i_new, -span, span)
 
-        sat = 0
-        for i in range(4):
-            if w_c[i] <= self.w_min or w_c[i] >= self.w_max:
-                sat |= 1 << i
         raw = self.pwm_of(w_c) + self.integrator
         pwm = np.clip(raw, self.pwm_min, self.pwm_max)
         pwm_sat = 0
@@ -577,7 +735,6 @@ class ReferenceController:
         out.update(
             motor_speed_cmd=w_c,
             pwm=pwm,
-            saturated_motors=sat,
             pwm_saturated=pwm_sat,
         )
         return out

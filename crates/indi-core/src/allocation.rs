@@ -175,6 +175,53 @@ pub fn invert<T: Real>(
     second
 }
 
+/// Solves `a x = b` by Gaussian elimination with partial pivoting (the same elimination as
+/// nalgebra's `LU`), written on fixed-size arrays so that no index check or panic path is left
+/// after optimisation (`ci/nopanic-check`; nalgebra's `lu()` keeps several). `None` if a pivot
+/// is zero or not finite.
+#[allow(clippy::needless_range_loop)] // explicit fixed ranges: the bounds checks fold away
+fn solve4<T: Real>(a: &nalgebra::Matrix4<T>, b: &Vector4<T>) -> Option<Vector4<T>> {
+    let mut m = [[T::zero(); 4]; 4];
+    let mut x = [T::zero(); 4];
+    for i in 0..4 {
+        for j in 0..4 {
+            m[i][j] = a[(i, j)];
+        }
+        x[i] = b[i];
+    }
+    for k in 0..4 {
+        let mut p = k;
+        for i in k + 1..4 {
+            if m[i][k].abs() > m[p][k].abs() {
+                p = i;
+            }
+        }
+        let piv = m[p][k];
+        if piv == T::zero() || !piv.is_finite() {
+            return None;
+        }
+        m.swap(k, p);
+        x.swap(k, p);
+        for i in k + 1..4 {
+            let l = m[i][k] / piv;
+            for j in k..4 {
+                let v = m[k][j];
+                m[i][j] -= l * v;
+            }
+            let v = x[k];
+            x[i] -= l * v;
+        }
+    }
+    for k in (0..4).rev() {
+        let mut s = x[k];
+        for j in k + 1..4 {
+            s -= m[k][j] * x[j];
+        }
+        x[k] = s / m[k][k];
+    }
+    Some(Vector4::new(x[0], x[1], x[2], x[3]))
+}
+
 /// Projected Newton iteration for eq. (34) (no prioritisation).
 fn newton<T: Real>(
     quad: &Quadrotor<T>,
@@ -215,7 +262,7 @@ fn newton<T: Real>(
     while iterations < max_iter && (!settings.full_newton || !done(r)) {
         let w_j = w.map(|x| x.max(w_floor));
         let jac = g1 * nalgebra::Matrix4::from_diagonal(&(w_j * c::<T>(2.0))) + g2_dt;
-        let step = match jac.lu().solve(&f) {
+        let step = match solve4(&jac, &f) {
             Some(s) if crate::all_finite(&s) => s,
             _ => break,
         };

@@ -1,9 +1,12 @@
 //! Table I, "Jerk and snap tracking (differential flatness)", Sec. II-B: eqs. (8)–(15).
 //!
 //! The feed-forward is evaluated on the **reference state** that the flat outputs define
-//! (τ_ref, ξ_ref, Ω_ref from a_ref, j_ref and ψ_ref), not on the measured state: the paper calls
-//! ξ̇_ref, ξ̈_ref "reference states ... directly obtained from the reference trajectory", and
-//! evaluating on the reference keeps measurement noise out of the feed-forward.
+//! (τ_ref, ξ_ref, Ω_ref from the thrust vector, j_ref and ψ_ref), not on the measured state: the
+//! paper calls ξ̇_ref, ξ̈_ref "reference states ... directly obtained from the reference
+//! trajectory", and evaluating on the reference keeps measurement noise out of the feed-forward.
+//! Because the paper derives eq. (10) with f_ext "considered constant", the pipeline's thrust
+//! vector is `a_ref − g i_z − f̂_ext/m` with the INDI estimate of eq. (18)
+//! ([`crate::Features::flatness_with_f_ext`]); [`reference`] is the disturbance-free case.
 use nalgebra::{Matrix3, Vector3};
 
 use crate::kinematics::{guard_cos, rotation_from_euler, s_dot, s_inv, skew};
@@ -139,6 +142,20 @@ pub fn reference<T: Real>(
 ) -> FlatnessReference<T> {
     let mut t_ref = r.acceleration_m_s2;
     t_ref[2] -= g_m_s2;
+    reference_at(&t_ref, r, tau_min_m_s2, jerk_ff, snap_ff)
+}
+
+/// Eqs. (10), (13)–(15) at the specific-thrust vector `t_ref` = τ b_z (with ψ_ref, j_ref, s_ref
+/// of `r`): [`reference`] uses `a_ref − g i_z`; the pipeline may include the estimated
+/// external force, which eq. (10) treats as constant.
+pub fn reference_at<T: Real>(
+    t_ref: &Vector3<T>,
+    r: &FlatOutput<T>,
+    tau_min_m_s2: T,
+    jerk_ff: bool,
+    snap_ff: bool,
+) -> FlatnessReference<T> {
+    let t_ref = *t_ref;
     let norm = t_ref.norm();
     let mut degenerate = norm.is_nan_value() || norm < tau_min_m_s2;
     let tau = -norm.max(tau_min_m_s2);

@@ -45,18 +45,24 @@ pub struct PoleDesign {
 impl PoleDesign {
     /// The design behind [`Gains::paper_default`].
     ///
-    /// Time-scale separation from the inside out: the motors (τ_m ≈ 30 ms, ≈ 33 rad/s) and the
-    /// 30 Hz filter (group delay ≈ 7.5 ms) bound the INDI angular-acceleration loop; roll/pitch
-    /// are placed at 16 rad/s, critically damped; yaw, which has ~40× less control authority
-    /// (k_μz vs l k_τ), at 6 rad/s; position at 5 rad/s, ζ = 0.9, i.e. ≈ 3× slower than tilt.
-    /// The motor-speed integrator is slow (5 rad/s): it only has to remove the slowly growing
-    /// p(ω) mismatch due to battery sag.
+    /// Time-scale separation from the inside out. The motors (τ_m ≈ 30 ms, ≈ 33 rad/s) and the
+    /// 30 Hz filter (group delay ≈ 7.5 ms) bound the INDI angular-acceleration loop, so roll and
+    /// pitch are placed at 15 rad/s, critically damped. Yaw has ≈ 40× less authority (k_μz
+    /// against l·k_τ) and is placed at 6 rad/s. Position sits at 6 rad/s with ζ = 1.1, which is
+    /// 2.5× slower than tilt. The motor-speed integrator is slow (5 rad/s): it only has to
+    /// remove the slowly growing p(ω) mismatch caused by battery sag.
+    ///
+    /// The numbers were chosen within the linear design by closed-loop sweeps in the realistic
+    /// plant: the Table II flights over five seeds, plus margins. With position ω × 1.2 or
+    /// × 0.8, tilt ω × 1.15 or × 0.85, or both × 1.1, every Table II flight stays below 3.5 cm
+    /// RMS. Tilt at 18–20 rad/s, or position above ≈ 2/5 of tilt, grows a slow roll/pitch
+    /// oscillation (the README's tuning section has the numbers).
     pub const fn paper_default() -> Self {
         PoleDesign {
-            position_omega_rad_s: 5.0,
-            position_zeta: 0.9,
+            position_omega_rad_s: 6.0,
+            position_zeta: 1.1,
             k_a: 0.0,
-            tilt_omega_rad_s: 16.0,
+            tilt_omega_rad_s: 15.0,
             tilt_zeta: 1.0,
             yaw_omega_rad_s: 6.0,
             yaw_zeta: 1.0,
@@ -165,6 +171,9 @@ pub struct Features {
     pub snap_feedforward: bool,
     /// Eq. (34) solved by Newton's method; off: one linearised step (state-of-the-art INDI).
     pub newton_inversion: bool,
+    /// Evaluate the flatness feed-forward (10), (13) at the thrust vector a_ref − g i_z − f̂_ext/m,
+    /// f̂_ext from eq. (18) held constant as Sec. II-B says; off: at a_ref − g i_z (no disturbance).
+    pub flatness_with_f_ext: bool,
     /// Saturation priority before eq. (34) (yaw, then thrust, then roll/pitch give way);
     /// off: the Newton iterates are only clamped to the speed bounds.
     pub saturation_priority: bool,
@@ -178,6 +187,7 @@ impl Default for Features {
             jerk_feedforward: true,
             snap_feedforward: true,
             newton_inversion: true,
+            flatness_with_f_ext: true,
             saturation_priority: true,
         }
     }

@@ -384,9 +384,16 @@ impl<T: Real> Controller<T> {
         let xi_c = Vector3::new(phi_c, theta_c, r.yaw_rad);
 
         // Eqs. (10), (13)–(15).
-        let ff = flatness::reference(
+        // The paper treats f_ext as constant in eq. (10) (Sec. II-B), so the reference thrust
+        // vector is a_ref − g i_z − f_ext/m with the estimate of eq. (18).
+        let mut t_ff = r.acceleration_m_s2;
+        if feat.flatness_with_f_ext {
+            t_ff -= f_ext / q.mass_kg();
+        }
+        t_ff[2] -= g;
+        let ff = flatness::reference_at(
+            &t_ff,
             &r,
-            g,
             self.config.tau_min_m_s2,
             feat.jerk_feedforward,
             feat.snap_feedforward,

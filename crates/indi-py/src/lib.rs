@@ -3,6 +3,7 @@
 //! native module `indiquad._core`.
 use pyo3::prelude::*;
 
+mod batch;
 mod controller;
 mod convert;
 mod errors;
@@ -20,6 +21,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant::default_plant, m)?)?;
     m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_quadrotor, m)?)?;

@@ -78,6 +78,7 @@ pub fn features_from_py(f: &Bound<'_, PyAny>) -> PyResult<Features> {
         jerk_feedforward: b("jerk_feedforward")?,
         snap_feedforward: b("snap_feedforward")?,
         newton_inversion: b("newton_inversion")?,
+        flatness_with_f_ext: b("flatness_with_f_ext")?,
         saturation_priority: b("saturation_priority")?,
     })
 }

@@ -1,0 +1,295 @@
+"""Python-side benchmark of indiquad: prints ONE table, every figure measured in this run.
+
+    python benches/bench_python.py            # full run (~1 min, most of it RotorPy)
+    python benches/bench_python.py --quick    # shorter flights and fewer repetitions
+
+Rows:
+  (a) one controller step through the bindings (``indiquad.Controller.step`` and the raw
+      ``indiquad._core.Controller.step``) vs the plain-numpy reference controller of
+      ``tests/reference/indi_reference.py`` on the same recorded flight inputs, with their
+      largest disagreement;
+  (b) closed-loop simulation speed (simulated s per wall s) of ``indiquad.simulate`` in the
+      default realistic plant (1 kHz plant, 500 Hz controller, all sensors) flying eq. (36)
+      with k = 0.9 as the native ``Lissajous``, as a Python-defined trajectory, and RotorPy 3's
+      simulator flying the same trajectory (z-up) with its own SE3 controller at 1 kHz;
+  (c) ``indiquad.simulate_many`` on 2 workers vs 1.
+
+Timings are the best of several repetitions (the machine may be shared). RotorPy is a
+benchmark-only dependency (``pip install rotorpy``); without it its row says why it is
+skipped.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+import indiquad
+from indiquad.trajectories import Lissajous
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT / "tests"))
+from reference.indi_reference import (  # noqa: E402
+    ReferenceController,
+    eq36_derivative,
+    eq36_flat_output,
+    rotation_from_euler,
+)
+
+K = 0.9
+
+
+def best_of(n, fn):
+    """Smallest wall time of n calls of fn (and fn's last result)."""
+    best, out = math.inf, None
+    for _ in range(n):
+        t0 = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t0)
+    return best, out
+
+
+# --------------------------------------------------------------------------------------------
+# (a) controller step
+# --------------------------------------------------------------------------------------------
+def recorded_inputs(n_steps):
+    """(Measurement, FlatOutput) of the first n_steps controller steps of a realistic flight."""
+    traj = Lissajous(K)
+    f = indiquad.simulate(traj, duration_s=n_steps / 500.0, seed=1)
+    seq = []
+    for i, t in enumerate(f.time_s):
+        m = indiquad.Measurement(
+            position=f.meas_position_m[i],
+            velocity=f.meas_velocity_m_s[i],
+            rotation=rotation_from_euler(*f.meas_euler_rad[i]),
+            gyro=f.meas_gyro_rad_s[i],
+            accel=f.meas_accel_m_s2[i],
+            motor_speeds=f.meas_motor_speed_rad_s[i],
+        )
+        seq.append((m, traj.flat_output(float(t))))
+    return seq
+
+
+def bench_controller(n_steps, reps):
+    quad = indiquad.Quadrotor.default()
+    gains = indiquad.Gains.default(quad)
+    seq = recorded_inputs(n_steps)
+    ctrl = indiquad.Controller(quad, gains)
+    native = indiquad._core.Controller(quad, gains, 500.0, indiquad.ControllerOptions().to_native())
+    ref = ReferenceController(quad, gains)
+
+    def run(step, reset):
+        def go():
+            reset()
+            return [step(m, r) for m, r in seq]
+
+        return go
+
+    t_py, outs = best_of(reps, run(ctrl.step, ctrl.reset))
+    t_raw, _ = best_of(reps, run(native.step, native.reset))
+    t_ref, ref_outs = best_of(max(1, reps // 2), run(ref.step, ref.reset))
+    dev = max(
+        max(float(np.max(np.abs(np.asarray(o.pwm) - np.asarray(e["pwm"])))) for o, e in zip(outs, ref_outs)),
+        max(
+            float(np.max(np.abs(np.asarray(o.motor_speed_cmd) - np.asarray(e["motor_speed_cmd"])) / quad.omega_max_rad_s))
+            for o, e in zip(outs, ref_outs)
+        ),
+    )
+    n = len(seq)
+    return t_py / n, t_raw / n, t_ref / n, dev
+
+
+# --------------------------------------------------------------------------------------------
+# (b) closed-loop simulation speed
+# --------------------------------------------------------------------------------------------
+class PyEq36:
+    """Eq. (36) written in Python (the numpy reference's formulas): ``flat_output(t)``."""
+
+    def __init__(self, k, yaw_rate=0.0):
+        self.k, self.yaw_rate = k, yaw_rate
+        self.lap_time_s = 6.0 * math.pi / k
+
+    def flat_output(self, t):
+        return indiquad.FlatOutput(**eq36_flat_output(t, self.k, self.yaw_rate))
+
+
+class RotorPyEq36:
+    """Eq. (36) for RotorPy, whose world frame is z up: indiquad's z-down inertial frame turned
+    by π about x, i.e. (x, y, z) → (x, −y, −z) for the position and every derivative (yaw
+    ψ → −ψ; zero here). ``update(t)`` returns RotorPy's flat-output dict."""
+
+    FLIP = np.array([1.0, -1.0, -1.0])
+
+    def __init__(self, k):
+        self.k = k
+
+    def update(self, t):
+        d = [self.FLIP * eq36_derivative(t, self.k, n) for n in range(5)]
+        return {
+            "x": d[0], "x_dot": d[1], "x_ddot": d[2], "x_dddot": d[3], "x_ddddot": d[4],
+            "yaw": 0.0, "yaw_dot": 0.0, "yaw_ddot": 0.0,
+        }
+
+
+def bench_native(duration, reps):
+    t, f = best_of(reps, lambda: indiquad.simulate(Lissajous(K), duration_s=duration, seed=0))
+    return duration / t, f.metrics.rms_pos_err_m
+
+
+def bench_python_traj(duration, reps):
+    t, f = best_of(reps, lambda: indiquad.simulate(PyEq36(K), duration_s=duration, seed=0))
+    return duration / t, f.metrics.rms_pos_err_m
+
+
+def bench_rotorpy(duration):
+    """(sim s per wall s, RMS position error, note) or (None, None, why it was skipped)."""
+    try:
+        from rotorpy.controllers.quadrotor_control import SE3Control
+        from rotorpy.environments import Environment
+        from rotorpy.vehicles.hummingbird_params import quad_params
+        from rotorpy.vehicles.multirotor import Multirotor
+        from rotorpy.world import World
+    except Exception as exc:  # noqa: BLE001 - any import problem skips the row
+        return None, None, f"skipped: rotorpy not importable ({type(exc).__name__}: {exc}); pip install rotorpy"
+    traj = RotorPyEq36(K)
+    f0 = traj.update(0.0)
+    w_hover = math.sqrt(quad_params["mass"] * 9.81 / (4.0 * quad_params["k_eta"]))
+    x0 = {
+        "x": f0["x"], "v": f0["x_dot"], "q": np.array([0.0, 0.0, 0.0, 1.0]), "w": np.zeros(3),
+        "wind": np.zeros(3), "rotor_speeds": np.full(4, w_hover),
+    }
+    env = Environment(
+        vehicle=Multirotor(quad_params, initial_state=x0),
+        controller=SE3Control(quad_params),
+        trajectory=traj,
+        world=World.empty((-20.0, 20.0, -20.0, 20.0, -20.0, 20.0)),  # eq. (36) leaves the default ±3 m box
+        sim_rate=1000,  # the same 1 kHz plant rate; its controller runs every plant step
+    )
+    t0 = time.perf_counter()
+    out = env.run(t_final=duration, use_mocap=False, terminate=False, plot=False, animate_bool=False, verbose=False)
+    wall = time.perf_counter() - t0
+    flown = float(out["time"][-1])
+    err = np.sqrt(np.mean(np.sum((out["state"]["x"] - out["flat"]["x"]) ** 2, axis=1)))
+    return flown / wall, float(err), f"hummingbird + SE3Control, {out['exit'].name}"
+
+
+# --------------------------------------------------------------------------------------------
+# (c) simulate_many
+# --------------------------------------------------------------------------------------------
+def bench_many(n_flights, duration, reps, metrics_only):
+    sc = [dict(trajectory=Lissajous(K), seed=s, duration_s=duration) for s in range(n_flights)]
+    indiquad.simulate_many(sc[:2], workers=2, metrics_only=True)  # warm-up
+    t1, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=1, metrics_only=metrics_only))
+    t2, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=2, metrics_only=metrics_only))
+    total = n_flights * duration
+    return total / t1, total / t2, t1 / t2
+
+
+# --------------------------------------------------------------------------------------------
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="shorter flights, fewer repetitions")
+    args = ap.parse_args()
+    lap = 6.0 * math.pi / K
+    if args.quick:
+        n_steps, reps, sim_s, rotorpy_s, many = 500, 2, 5.0, 2.0, (4, 5.0)
+    else:
+        n_steps, reps, sim_s, rotorpy_s, many = 2000, 5, lap, lap, (8, 10.0)
+
+    step_py, step_raw, step_ref, dev = bench_controller(n_steps, reps)
+    native, native_err = bench_native(sim_s, reps)
+    python, python_err = bench_python_traj(sim_s, max(1, reps // 2))
+    rotorpy, rotorpy_err, rotorpy_note = bench_rotorpy(rotorpy_s)
+    m1, m2, speedup_m = bench_many(*many, reps, True)
+    f1, f2, speedup_f = bench_many(*many, reps, False)
+
+    rows = []  # (what, value, compared with, ratio, target, verdict)
+
+    def add(what, value, other, ratio, target, ok):
+        rows.append((what, value, other, ratio, target, "" if ok is None else ("meets" if ok else "MISSES")))
+
+    add(
+        f"controller step, indiquad.Controller.step ({n_steps} flight steps)",
+        f"{step_py * 1e6:.2f} us",
+        f"numpy reference {step_ref * 1e6:.1f} us",
+        f"{step_ref / step_py:.0f}x",
+        ">= 50x",
+        step_ref / step_py >= 50,
+    )
+    add(
+        "controller step, raw _core.Controller.step",
+        f"{step_raw * 1e6:.2f} us",
+        f"numpy reference {step_ref * 1e6:.1f} us",
+        f"{step_ref / step_raw:.0f}x",
+        ">= 50x",
+        step_ref / step_raw >= 50,
+    )
+    add("  max |Rust - numpy| (pwm, omega_c / omega_max)", f"{dev:.1e}", "", "", "~1e-9", dev < 1e-8)
+    add(
+        f"simulate, native Lissajous({K}), realistic plant, {sim_s:.1f} s",
+        f"{native:.0f}x real time",
+        "",
+        "",
+        ">= 1000x",
+        native >= 1000,
+    )
+    add(
+        f"simulate, Python-defined eq. (36) trajectory, {sim_s:.1f} s",
+        f"{python:.0f}x real time",
+        "native Lissajous",
+        f"{native / python:.1f}x slower",
+        "(may be slower)",
+        None,
+    )
+    if rotorpy is None:
+        add(f"RotorPy 3, same trajectory, 1 kHz", rotorpy_note, "", "", ">= 1000x", None)
+    else:
+        add(
+            f"RotorPy 3, same trajectory (z up), 1 kHz, {rotorpy_s:.1f} s",
+            f"{rotorpy:.2f}x real time",
+            "indiquad native",
+            f"{native / rotorpy:.0f}x",
+            ">= 1000x",
+            native / rotorpy >= 1000,
+        )
+    n_fl, d_fl = many
+    add(
+        f"simulate_many {n_fl} x {d_fl:.0f} s, metrics_only, 2 workers vs 1",
+        f"{m2:.0f}x vs {m1:.0f}x real time",
+        "",
+        f"{speedup_m:.2f}x",
+        "~2x (near-linear)",
+        speedup_m >= 1.8,
+    )
+    add(
+        f"simulate_many {n_fl} x {d_fl:.0f} s, full Flight logs, 2 workers vs 1",
+        f"{f2:.0f}x vs {f1:.0f}x real time",
+        "",
+        f"{speedup_f:.2f}x",
+        "~2x (near-linear)",
+        speedup_f >= 1.8,
+    )
+
+    print(f"indiquad {indiquad.__version__} benchmark, Python {sys.version.split()[0]}, numpy {np.__version__}, {os.cpu_count()} CPUs")
+    heads = ("measurement", "indiquad", "compared with", "ratio", "target", "verdict")
+    widths = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(heads)]
+    line = " | ".join(h.ljust(w) for h, w in zip(heads, widths))
+    print(line)
+    print("-+-".join("-" * w for w in widths))
+    for r in rows:
+        print(" | ".join(c.ljust(w) for c, w in zip(r, widths)))
+    notes = [f"tracking RMS position error: native {native_err * 100:.2f} cm, Python trajectory {python_err * 100:.2f} cm"]
+    if rotorpy is not None:
+        notes.append(f"RotorPy: {rotorpy_note}, RMS position error {rotorpy_err * 100:.1f} cm")
+    for n in notes:
+        print(n)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Instructions per controller step, counted by valgrind's callgrind (deterministic, unlike
+# wall-clock time on a shared machine).
+#
+#   bash benches/callgrind.sh            # table for f32 and f64
+#   N1=500 N2=2500 bash benches/callgrind.sh
+#
+# Builds the release driver `step_count` (benches/rust/src/bin/step_count.rs), which records
+# a realistic flight and then steps a fresh controller N times through it. Each precision is
+# run with N1 and N2 steps; (Ir(N2) − Ir(N1)) / (N2 − N1) is the cost of one step with the
+# recording, start-up and exit cancelled exactly. Exits 1 if a figure is over the budget
+# (BUDGET_F32 / BUDGET_F64 instructions per step, see benches/README.md).
+set -euo pipefail
+
+cd "$(dirname "$0")/.."
+N1=${N1:-1000}
+N2=${N2:-6000}
+BUDGET_F32=${BUDGET_F32:-4500}
+BUDGET_F64=${BUDGET_F64:-4500}
+
+command -v valgrind >/dev/null || { echo "valgrind not found (apt-get install valgrind)" >&2; exit 2; }
+cargo build --release -q -p indiquad-benches --bin step_count
+BIN=target/release/step_count
+OUT=$(mktemp -d)
+trap 'rm -rf "$OUT"' EXIT
+
+# Total instructions executed ("Collected" line of callgrind's summary).
+count() {
+    valgrind --tool=callgrind --callgrind-out-file="$OUT/cg.%p" "$BIN" "$1" "$2" \
+        2>"$OUT/log" >/dev/null
+    awk '/Collected :/ {print $NF}' "$OUT/log"
+}
+
+printf '%-9s %12s %12s %16s %10s %s\n' precision "Ir(N=$N1)" "Ir(N=$N2)" "instr./step" budget verdict
+status=0
+for p in f32 f64; do
+    a=$(count "$p" "$N1")
+    b=$(count "$p" "$N2")
+    per=$(( (b - a) / (N2 - N1) ))
+    budget=$BUDGET_F32
+    [ "$p" = f64 ] && budget=$BUDGET_F64
+    verdict=ok
+    if [ "$per" -gt "$budget" ]; then verdict="OVER BUDGET"; status=1; fi
+    printf '%-9s %12d %12d %16d %10d %s\n' "$p" "$a" "$b" "$per" "$budget" "$verdict"
+done
+exit $status

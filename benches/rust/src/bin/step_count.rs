@@ -1,0 +1,42 @@
+//! Driver for `benches/callgrind.sh`: runs N controller steps over the recorded flight so that
+//! callgrind can count the instructions of one step.
+//!
+//! `step_count <f32|f64> <N>`: records the flight (identical work for every N), then steps a
+//! fresh controller N times through it, cyclically. The script runs two values of N and
+//! divides the difference in instruction count by the difference in N, which cancels the
+//! recording, start-up and exit costs exactly.
+use std::hint::black_box;
+
+use indi_core::Real;
+use indiquad_benches::{controller, inputs, record_flight};
+
+/// Seconds of flight recorded (1000 controller steps): short, so that the run under
+/// callgrind stays quick, long enough to cover a climb, a turn and the yaw rotation.
+const RECORD_S: f64 = 2.0;
+
+fn run<T: Real>(n: usize) -> usize {
+    let rec = record_flight(RECORD_S);
+    let seq = inputs::<T>(&rec);
+    let mut ctrl = controller::<T>();
+    let mut iterations = 0usize;
+    for k in 0..n {
+        let (m, r) = &seq[k % seq.len()];
+        let out = ctrl.step(black_box(m), black_box(r));
+        iterations += usize::from(black_box(out).status.newton_iterations);
+    }
+    iterations
+}
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let n: usize = args.get(1).and_then(|s| s.parse().ok()).unwrap_or(1000);
+    let it = match args.first().map(String::as_str) {
+        Some("f32") => run::<f32>(n),
+        Some("f64") => run::<f64>(n),
+        _ => {
+            eprintln!("usage: step_count <f32|f64> <N>");
+            std::process::exit(2);
+        }
+    };
+    println!("{n} steps, {it} Newton iterations");
+}

@@ -1,0 +1,206 @@
+"""The ``indiquad`` command line: fly the paper's trajectory, reproduce Table II, ablate.
+
+    indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
+    indiquad table2 [--seed 0] [--out DIR]
+    indiquad ablation [--seeds 3]
+    indiquad hover
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import pathlib
+import sys
+import time
+from collections.abc import Sequence
+
+import numpy as np
+
+from . import paper
+from ._model import Features, FlatOutput, Measurement, Quadrotor
+from ._table import render
+from .controller import Controller
+from .errors import IndiquadError
+from .simulation import Flight, Plant, simulate
+from .trajectories import Lissajous
+
+
+def _progress(msg: str) -> None:
+    print(msg, file=sys.stderr, flush=True)
+
+
+def _plant(name: str) -> Plant:
+    return Plant.ideal() if name == "ideal" else Plant.default()
+
+
+def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, features: Features | None = None) -> Flight:
+    traj = Lissajous(k, yaw_rate)
+    return simulate(traj, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features)
+
+
+_ROWS = (
+    ("RMS ‖x − x_ref‖ [cm]", "rms_pos_err_m", "rms_pos_err_cm", 100.0),
+    ("max ‖x − x_ref‖ [cm]", "max_pos_err_m", "max_pos_err_cm", 100.0),
+    ("RMS |ψ − ψ_ref| [deg]", "rms_yaw_err_deg", "rms_yaw_err_deg", 1.0),
+    ("max |ψ − ψ_ref| [deg]", "max_yaw_err_deg", "max_yaw_err_deg", 1.0),
+    ("RMS ‖v‖ [m/s]", "rms_speed_m_s", "rms_speed_m_s", 1.0),
+    ("max ‖v‖ [m/s]", "max_speed_m_s", "max_speed_m_s", 1.0),
+    ("RMS ‖a − g i_z‖ [m/s²]", "rms_thrust_acc_m_s2", "rms_thrust_acc_m_s2", 1.0),
+    ("max ‖a − g i_z‖ [m/s²]", "max_thrust_acc_m_s2", "max_thrust_acc_m_s2", 1.0),
+)
+
+
+def _yaw_label(yr: float) -> str:
+    for v, s in ((0.0, "0"), (math.pi / 2, "π/2"), (math.pi, "π")):
+        if abs(yr - v) < 1e-9:
+            return s
+    return f"{yr:g}"
+
+
+def cmd_fly(a: argparse.Namespace) -> int:
+    plant = _plant(a.plant)
+    _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), seed {a.seed}, {a.plant} plant ...")
+    t0 = time.perf_counter()
+    f = _fly(a.k, a.yaw_rate, a.laps, a.seed, plant)
+    wall = time.perf_counter() - t0
+    col = paper.column_for(a.k, a.yaw_rate)
+    title = f"k = {a.k:g} rad/s, ψ̇_ref = {_yaw_label(a.yaw_rate)} rad/s"
+    m = dataclasses.asdict(f.metrics)
+    rows = []
+    for label, key, pkey, scale in _ROWS:
+        rows.append([label, getattr(col, pkey) if col else "—", m[key] * scale])
+    print(render(["Table II row", "paper", "indiquad"], rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
+    print(f"\nsimulated {f.duration_s:.1f} s in {wall:.2f} s wall ({f.duration_s / wall:.0f}× real time)")
+    if not a.no_plots:
+        out = pathlib.Path(a.out)
+        from .plots import write_all
+
+        paths = write_all(f, out, title)
+        f.save_npz(str(out / "flight.npz"))
+        print(f"wrote {', '.join(p.name for p in paths)} and flight.npz to {out}/")
+    return 0
+
+
+def cmd_table2(a: argparse.Namespace) -> int:
+    plant = _plant(a.plant)
+    headers = ["Table II row"]
+    cols: list[list[object]] = [[label] for label, *_ in _ROWS]
+    flights = []
+    for i, c in enumerate(paper.TABLE_II, 1):
+        _progress(f"[{i}/{len(paper.TABLE_II)}] {c.label} ...")
+        f = _fly(c.k_rad_s, c.yaw_rate_rad_s, 1.0, a.seed, plant)
+        flights.append((c, f))
+        headers += [f"{c.label} paper", "sim"]
+        m = dataclasses.asdict(f.metrics)
+        for row, (_, key, pkey, scale) in zip(cols, _ROWS):
+            row += [getattr(c, pkey), m[key] * scale]
+    print(render(headers, cols, title=f"Table II: paper vs indiquad ({a.plant} plant, one lap each, seed {a.seed})"))
+    if a.out:
+        out = pathlib.Path(a.out)
+        from .plots import write_all
+
+        for c, f in flights:
+            d = out / f"k{c.k_rad_s:g}_yaw{c.yaw_rate_rad_s:.3f}"
+            write_all(f, d, c.label)
+            f.save_npz(str(d / "flight.npz"))
+        print(f"wrote plots and logs to {out}/")
+    return 0
+
+
+ABLATIONS: tuple[tuple[str, Features], ...] = (
+    ("full controller", Features()),
+    ("linear INDI off (model thrust)", Features(linear_indi=False)),
+    ("angular INDI off (model moment)", Features(angular_indi=False)),
+    ("snap feed-forward off", Features(snap_feedforward=False)),
+    ("jerk + snap feed-forward off", Features(jerk_feedforward=False, snap_feedforward=False)),
+    ("linearised inversion (no Newton)", Features(newton_inversion=False)),
+    ("feed-forward without f̂_ext", Features(flatness_with_f_ext=False)),
+    ("no saturation priority", Features(saturation_priority=False)),
+)
+
+
+def cmd_ablation(a: argparse.Namespace) -> int:
+    base = Plant.default()
+    windy = base.replace(wind_mean_m_s=[3.0, -2.0, 0.0], gust_sigma_m_s=[1.0, 1.0, 0.5])
+    cases = [
+        ("k=1.125", 1.125, 0.0, base),
+        ("k=0.9, ψ̇=π", 0.9, math.pi, base),
+        ("k=0.9, wind 3.6 m/s + gusts", 0.9, 0.0, windy),
+    ]
+    headers = ["variant"] + [f"{c[0]} RMS [cm]" for c in cases] + [f"{cases[0][0]} yaw RMS [deg]"]
+    rows = []
+    n = len(ABLATIONS) * len(cases) * a.seeds
+    done = 0
+    for name, feat in ABLATIONS:
+        row: list[object] = [name]
+        yaw = math.nan
+        for ci, (_, k, yr, plant) in enumerate(cases):
+            vals, yaws = [], []
+            for s in range(a.seeds):
+                done += 1
+                _progress(f"[{done}/{n}] {name}: {cases[ci][0]}, seed {s}")
+                try:
+                    f = _fly(k, yr, 1.0, s, plant, feat)
+                    vals.append(f.metrics.rms_pos_err_m * 100.0)
+                    yaws.append(f.metrics.rms_yaw_err_deg)
+                except IndiquadError:
+                    vals.append(math.inf)
+            v = float(np.mean(vals))
+            row.append("diverged" if math.isinf(v) else v)
+            if ci == 0 and yaws:
+                yaw = float(np.mean(yaws))
+        row.append(yaw)
+        rows.append(row)
+    print(render(headers, rows, title=f"Ablation: one lap each, mean over {a.seeds} seed(s), realistic plant (drag, wind, sensors)"))
+    return 0
+
+
+def cmd_hover(a: argparse.Namespace) -> int:
+    q = Quadrotor.default()
+    c = Controller(q)
+    w = q.hover_speed_rad_s()
+    m = Measurement(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), np.array([0.0, 0.0, -9.80665]), np.full(4, w))
+    o = c.step(m, FlatOutput.hover())
+    rows = [[k, np.array2string(np.asarray(v), precision=5) if isinstance(v, np.ndarray) else v] for k, v in o.to_dict().items()]
+    print(render(["output", "value"], rows, title="One controller step at hover with zero error (default vehicle)"))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="indiquad", description="INDI + differential-flatness quadrotor control (Tal & Karaman)")
+    sub = p.add_subparsers(dest="command", required=True)
+    f = sub.add_parser("fly", help="fly eq. (36) and print its Table II column")
+    f.add_argument("--k", type=float, default=1.125, help="speed parameter k [rad/s] (default 1.125)")
+    f.add_argument("--yaw-rate", type=float, default=0.0, help="reference yaw rate [rad/s]")
+    f.add_argument("--laps", type=float, default=1.0, help="laps of 6π/k s (default 1)")
+    f.add_argument("--seed", type=int, default=0)
+    f.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
+    f.add_argument("--out", default="indiquad-out", help="directory for plots and the log (default indiquad-out)")
+    f.add_argument("--no-plots", action="store_true")
+    f.set_defaults(func=cmd_fly)
+    t = sub.add_parser("table2", help="all four columns of Table II, paper vs simulation")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
+    t.add_argument("--out", default=None, help="also write plots and logs per column")
+    t.set_defaults(func=cmd_table2)
+    b = sub.add_parser("ablation", help="switch parts of the controller off in turn")
+    b.add_argument("--seeds", type=int, default=3)
+    b.set_defaults(func=cmd_ablation)
+    h = sub.add_parser("hover", help="step the controller once at hover and print its output")
+    h.set_defaults(func=cmd_hover)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except IndiquadError as e:
+        print(f"indiquad: {type(e).__name__}: {e}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,0 +1,1 @@
+"""Adapters to third-party simulators; each submodule imports its optional dependency lazily."""

@@ -1,0 +1,191 @@
+"""indiquad.simulate, Plant, Flight, Lissajous and the CLI, through the installed wheel."""
+
+from __future__ import annotations
+
+import math
+import pickle
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+import indiquad as iq
+from indiquad import paper
+from indiquad.trajectories import Lissajous
+
+
+def eq36(t: float, k: float, r_xy: float = 1.5, r_z: float = 0.5) -> np.ndarray:
+    """Eq. (36) position, written out independently of the Rust implementation."""
+    return np.array(
+        [
+            r_xy * (math.sin(k * t) + math.cos(k * t) - math.cos(2 * k * t)),
+            r_xy * (math.cos(k * t) - math.cos(2 * k * t) + math.cos(2 * k * t / 3) - 1),
+            r_z * (math.cos(2 * k * t) + math.sin(k * t) - 1),
+        ]
+    )
+
+
+def test_lissajous_matches_eq36_and_its_derivatives() -> None:
+    k = 0.9
+    tr = Lissajous(k, yaw_rate=0.5)
+    h = 1e-4
+    for t in (0.0, 0.7, 3.3, 11.0):
+        f = tr.flat_output(t)
+        np.testing.assert_allclose(f.position, eq36(t, k), atol=1e-12)
+        v_fd = (eq36(t + h, k) - eq36(t - h, k)) / (2 * h)
+        np.testing.assert_allclose(f.velocity, v_fd, atol=1e-6)
+        a_fd = (eq36(t + h, k) - 2 * eq36(t, k) + eq36(t - h, k)) / h**2
+        np.testing.assert_allclose(f.acceleration, a_fd, atol=1e-5)
+        assert f.yaw == pytest.approx(0.5 * t) and f.yaw_rate == 0.5 and f.yaw_acc == 0.0
+    assert tr.lap_time_s == pytest.approx(6 * math.pi / k)
+
+
+def test_lissajous_pickles_and_rejects_bad_parameters() -> None:
+    tr = Lissajous(1.125, math.pi)
+    assert pickle.loads(pickle.dumps(tr)) == tr
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(iq.IndiquadError):
+            Lissajous(bad)
+
+
+def test_paper_speed_and_thrust_peaks_of_the_reference() -> None:
+    """Sec. IV: the k = 1.125 reference peaks at ≈ 8.2 m/s."""
+    tr = Lissajous(1.125)
+    ts = np.linspace(0, tr.lap_time_s or 0.0, 20000)
+    v = max(float(np.linalg.norm(tr.flat_output(t).velocity)) for t in ts[::10])
+    assert 8.0 < v < 8.4
+
+
+def test_flight_is_deterministic_and_seed_dependent() -> None:
+    tr = Lissajous(0.9)
+    a = iq.simulate(tr, duration_s=2.0, seed=5)
+    b = iq.simulate(tr, duration_s=2.0, seed=5)
+    c = iq.simulate(tr, duration_s=2.0, seed=6)
+    np.testing.assert_array_equal(a.position_m, b.position_m)
+    assert not np.array_equal(a.position_m, c.position_m)
+    assert a.position_m.shape == (1000, 3) and a.time_s.shape == (1000,)
+
+
+def test_metrics_recomputed_from_the_log() -> None:
+    f = iq.simulate(Lissajous(0.9, math.pi / 2), duration_s=6.0, seed=1)
+    e = np.linalg.norm(f.position_m - f.ref_position_m, axis=1)
+    assert f.metrics.rms_pos_err_m == pytest.approx(float(np.sqrt(np.mean(e**2))), rel=1e-9)
+    assert f.metrics.max_pos_err_m == pytest.approx(float(e.max()), rel=1e-9)
+    speed = np.linalg.norm(f.velocity_m_s, axis=1)
+    assert f.metrics.max_speed_m_s == pytest.approx(float(speed.max()), rel=1e-9)
+    thr = np.linalg.norm(f.acceleration_m_s2 - [0, 0, iq.STANDARD_GRAVITY_M_S2], axis=1)
+    assert f.metrics.max_thrust_acc_m_s2 == pytest.approx(float(thr.max()), rel=1e-9)
+    yaw = np.degrees(np.abs(f.yaw_error_rad))
+    assert f.metrics.max_yaw_err_deg == pytest.approx(float(yaw.max()), rel=1e-6)
+
+
+@pytest.mark.parametrize("col", paper.TABLE_II, ids=lambda c: c.label)
+def test_table2_column_no_worse_than_the_paper(col: paper.Table2Column) -> None:
+    """The issue's target: RMS position error at most the paper's, in the realistic plant."""
+    f = iq.simulate(Lissajous(col.k_rad_s, col.yaw_rate_rad_s), seed=0)
+    assert f.metrics.rms_pos_err_m * 100 <= col.rms_pos_err_cm
+    if col.k_rad_s == 1.125:
+        assert abs(f.metrics.max_speed_m_s - col.max_speed_m_s) <= 0.05 * col.max_speed_m_s
+        assert abs(f.metrics.max_thrust_acc_m_s2 - col.max_thrust_acc_m_s2) <= 0.05 * col.max_thrust_acc_m_s2
+
+
+def test_python_trajectory_gives_the_same_flight_as_native() -> None:
+    native = Lissajous(0.9)
+
+    class PyLissajous:
+        def flat_output(self, t: float) -> iq.FlatOutput:
+            return native.flat_output(t)
+
+    a = iq.simulate(native, duration_s=1.5, seed=2)
+    b = iq.simulate(PyLissajous(), duration_s=1.5, seed=2)
+    np.testing.assert_array_equal(a.position_m, b.position_m)
+
+
+def test_duration_required_for_non_periodic_trajectory() -> None:
+    class Still:
+        def flat_output(self, t: float) -> iq.FlatOutput:
+            return iq.FlatOutput.hover([0.0, 0.0, -1.0])
+
+    with pytest.raises(iq.errors.MissingDurationError):
+        iq.simulate(Still())
+    f = iq.simulate(Still(), duration_s=1.0, plant=iq.Plant.ideal())
+    assert f.metrics.max_pos_err_m < 1e-6
+
+
+def test_infeasible_trajectory_is_refused_before_flight() -> None:
+    with pytest.raises(iq.errors.InfeasibleTrajectoryError) as e:
+        iq.simulate(Lissajous(2.5))
+    assert e.value.peak is not None and e.value.limit is not None and e.value.peak > e.value.limit
+
+
+def test_trajectory_errors_are_typed() -> None:
+    class Broken:
+        def flat_output(self, t: float) -> iq.FlatOutput:
+            raise RuntimeError("boom")
+
+    with pytest.raises(RuntimeError, match="boom"):
+        iq.simulate(Broken(), duration_s=1.0)
+
+    class Jump:
+        def flat_output(self, t: float) -> iq.FlatOutput:
+            return iq.FlatOutput.hover([0.0, 0.0, -1.0 if t < 0.5 else -2.0])
+
+    with pytest.raises(iq.errors.DiscontinuousTrajectoryError):
+        iq.simulate(Jump(), duration_s=1.0)
+    with pytest.raises(iq.ArgumentTypeError, match="trajectory"):
+        iq.simulate(object())  # type: ignore[arg-type]
+    with pytest.raises(iq.NonPositiveParameterError, match="duration_s"):
+        iq.simulate(Lissajous(0.9), duration_s=-1.0)
+
+
+def test_plant_options_validate_and_switch_effects() -> None:
+    p = iq.Plant.default()
+    with pytest.raises(iq.ShapeError, match="wind_mean_m_s"):
+        p.replace(wind_mean_m_s=[1.0, 2.0])
+    with pytest.raises(iq.NonFiniteParameterError, match="mass_factor"):
+        p.replace(mass_factor=float("nan"))
+    with pytest.raises(iq.IndiquadError):
+        iq.simulate(Lissajous(0.9), plant=p.replace(plant_rate_hz=750.0), duration_s=1.0)
+    ideal = iq.simulate(Lissajous(0.9), plant=iq.Plant.ideal(), duration_s=5.0)
+    real = iq.simulate(Lissajous(0.9), plant=p, duration_s=5.0)
+    assert ideal.metrics.rms_pos_err_m < real.metrics.rms_pos_err_m
+
+
+def test_rope_pull_is_rejected_by_indi() -> None:
+    pull = iq.Disturbance(1.0, 3.0, force_n=[5.0, 0.0, 0.0])
+
+    class Hover:
+        def flat_output(self, t: float) -> iq.FlatOutput:
+            return iq.FlatOutput.hover([0.0, 0.0, -1.0])
+
+    plant = iq.Plant.ideal().replace(disturbances=(pull,))
+    f = iq.simulate(Hover(), plant=plant, duration_s=4.0)
+    # The 5 N pull (≈ 0.5 g) moves the vehicle by centimetres, then INDI cancels it.
+    assert f.metrics.max_pos_err_m < 0.10
+    late = f.time_s > 2.5
+    assert np.max(np.linalg.norm(f.position_error_m[late & (f.time_s < 3.0)], axis=1)) < 0.02
+    est = f.f_ext_est_n[(f.time_s > 2.0) & (f.time_s < 3.0)]
+    assert np.mean(est[:, 0]) == pytest.approx(5.0, rel=0.1)
+
+
+def test_cli_fly_writes_plots_and_log(tmp_path: object) -> None:
+    out = str(tmp_path)
+    r = subprocess.run(
+        [sys.executable, "-m", "indiquad.cli", "fly", "--k", "0.9", "--laps", "0.2", "--out", out],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "RMS ‖x − x_ref‖ [cm]" in r.stdout and "1.80" in r.stdout
+    import pathlib
+
+    names = {p.name for p in pathlib.Path(out).iterdir()}
+    assert {"path3d.png", "position_error.png", "speed.png", "yaw_error.png", "flight.npz"} <= names
+    log = np.load(pathlib.Path(out) / "flight.npz")
+    assert log["position_m"].shape[1] == 3 and "metrics_rms_pos_err_m" in log.files
+
+
+def test_cli_reports_errors_cleanly() -> None:
+    r = subprocess.run([sys.executable, "-m", "indiquad.cli", "fly", "--k", "3.0", "--no-plots"], capture_output=True, text=True)
+    assert r.returncode == 2 and "InfeasibleTrajectoryError" in r.stderr
