@@ -11,6 +11,7 @@ __all__ = [
     "ControlOutput",
     "Butterworth2",
     "Lissajous",
+    "Polynomial",
     "default_plant",
     "ideal_plant",
     "simulate",
@@ -149,3 +150,16 @@ def simulate_many(
     metrics_only: bool = False,
 ) -> list[dict[str, Any] | BaseException]: ...
 __all__ += ["simulate_many"]
+
+@final
+class Polynomial:
+    def __new__(
+        cls, breaks: list[float], coefficients: list[list[list[float]]], yaw_coefficients: list[list[float]] | None = None
+    ) -> Polynomial: ...
+    @property
+    def breaks(self) -> list[float]: ...
+    @property
+    def lap_time_s(self) -> float: ...
+    def flat_output(self, t: float) -> Any: ...
+    def __getnewargs__(self) -> tuple[list[float], list[list[list[float]]], list[list[float]]]: ...
+    def __eq__(self, other: object, /) -> bool: ...

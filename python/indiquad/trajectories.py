@@ -1,12 +1,173 @@
 """Reference trajectories.
 
 Any object with a method ``flat_output(t: float) -> FlatOutput`` (and optionally a
-``lap_time_s`` attribute) can be flown by :func:`indiquad.simulate`; :class:`Lissajous` is
-evaluated natively (and the flight then runs without the GIL).
+``lap_time_s`` attribute) can be flown by :func:`indiquad.simulate`. :class:`Lissajous` (the
+paper's eq. (36)) and :class:`Polynomial` are evaluated natively, and their flights then run
+without the GIL. :func:`min_snap` and :func:`from_samples` build :class:`Polynomial`
+trajectories.
 """
 
 from __future__ import annotations
 
-from ._core import Lissajous
+import pathlib
+from typing import Any
 
-__all__ = ["Lissajous"]
+import numpy as np
+
+from . import _minsnap
+from ._arrays import as_array, as_float, error
+from ._core import Lissajous, Polynomial
+from ._model import STANDARD_GRAVITY_M_S2, Quadrotor
+from .errors import InfeasibleTrajectoryError, ParameterError, ShapeError
+
+__all__ = ["Lissajous", "Polynomial", "min_snap", "from_samples", "load_samples", "peak_specific_thrust"]
+
+
+def _solve(w: np.ndarray, t: np.ndarray, psi: np.ndarray) -> Polynomial:
+    coef = np.stack([_minsnap.solve_axis(w[:, a], t) for a in range(3)], axis=1)  # (M, 3, 10)
+    coef_yaw = _minsnap.solve_axis(psi, t)
+    breaks = np.concatenate([[0.0], np.cumsum(t)])
+    return Polynomial(breaks.tolist(), coef.tolist(), coef_yaw.tolist())
+
+
+def _peak_speed(traj: Polynomial, rate_hz: float = 200.0) -> float:
+    ts = np.linspace(0.0, traj.lap_time_s, max(2, int(traj.lap_time_s * rate_hz) + 1))
+    return float(max(np.linalg.norm(traj.flat_output(float(t)).velocity) for t in ts))
+
+
+def min_snap(
+    waypoints: Any,
+    durations: Any = None,
+    yaw: Any = None,
+    *,
+    speed_m_s: float = 2.0,
+    min_segment_s: float = 0.5,
+) -> Polynomial:
+    """Minimum-snap trajectory through ``waypoints`` (Mellinger & Kumar 2011).
+
+    Args:
+        waypoints: (N, 3) positions [m], N ≥ 2, inertial frame (z down).
+        durations: (N−1,) segment durations [s]; ``None`` allocates them from ``speed_m_s``:
+            first proportional to the segment lengths (at least ``min_segment_s``), then all
+            scaled together so that the peak speed equals ``speed_m_s`` (the minimum-snap
+            solution scales exactly with time).
+        yaw: (N,) yaw at the waypoints [rad] (default all 0), interpolated by minimum snap too.
+        speed_m_s: speed limit for the time allocation [m/s] (the peak speed).
+        min_segment_s: shortest segment of the allocation [s].
+
+    The trajectory is at rest at both ends (velocity to snap zero) and C⁴ at the waypoints
+    (degree 9 per segment; the QP is solved through its KKT system).
+    """
+    w = np.asarray(waypoints)
+    if w.ndim != 2 or w.shape[1] != 3 or w.shape[0] < 2:
+        raise error(ShapeError, "waypoints", f"expected shape (N, 3) with N >= 2, got {w.shape}")
+    w = as_array("waypoints", w, w.shape, finite=True)
+    n = w.shape[0]
+    if durations is None:
+        v = as_float("speed_m_s", speed_m_s, finite=True)
+        if v <= 0:
+            raise error(ParameterError, "speed_m_s", f"must be > 0, got {v}", v)
+        d = np.linalg.norm(np.diff(w, axis=0), axis=1)
+        t = np.maximum(d / v, as_float("min_segment_s", min_segment_s, finite=True))
+    else:
+        t = as_array("durations", durations, (n - 1,), finite=True)
+        if np.any(t <= 0):
+            raise error(ParameterError, "durations", f"must all be > 0, got {t.tolist()}", t.tolist())
+    psi = np.zeros(n) if yaw is None else as_array("yaw", yaw, (n,), finite=True)
+    traj = _solve(w, t, psi)
+    if durations is None:
+        peak = _peak_speed(traj)
+        if peak > 0.0:
+            traj = _solve(w, t * (peak / v), psi)
+    return traj
+
+
+def peak_specific_thrust(traj: Any, duration_s: float, gravity_m_s2: float = STANDARD_GRAVITY_M_S2, rate_hz: float = 200.0) -> float:
+    """max ‖a_ref − g i_z‖ over [0, duration_s] [m/s²], sampled at ``rate_hz``."""
+    ts = np.linspace(0.0, duration_s, max(2, int(duration_s * rate_hz) + 1))
+    g = np.array([0.0, 0.0, gravity_m_s2])
+    return float(max(np.linalg.norm(traj.flat_output(float(t)).acceleration - g) for t in ts))
+
+
+def from_samples(
+    t: Any,
+    position: Any,
+    yaw: Any = None,
+    *,
+    knot_spacing_s: float = 0.5,
+    quad: Quadrotor | None = None,
+    thrust_fraction: float = 0.85,
+) -> Polynomial:
+    """A C⁴ trajectory through sampled references (e.g. recorded or hand-drawn paths).
+
+    The samples are resampled (linear interpolation) at knots ``knot_spacing_s`` apart —
+    which smooths sample noise and jitter — and joined by :func:`min_snap` with the sample
+    timing kept; the trajectory starts and ends at rest.
+
+    Args:
+        t: (N,) strictly increasing sample times [s].
+        position: (N, 3) positions [m] (z down).
+        yaw: (N,) yaw [rad] (unwrapped before fitting); default 0.
+        knot_spacing_s: spacing of the knots [s]; larger is smoother.
+        quad: vehicle whose thrust limit the result must respect (default vehicle).
+        thrust_fraction: fraction of the maximum specific thrust the result may use.
+
+    Raises:
+        ShapeError, ParameterError: malformed samples.
+        InfeasibleTrajectoryError: the smoothed trajectory still needs more specific thrust
+            than the vehicle has (reduce the speed of the data or increase the knot spacing).
+    """
+    ts = np.asarray(t)
+    if ts.ndim != 1 or ts.size < 2:
+        raise error(ShapeError, "t", f"expected shape (N,) with N >= 2, got {ts.shape}")
+    ts = as_array("t", ts, ts.shape, finite=True)
+    if np.any(np.diff(ts) <= 0):
+        raise error(ParameterError, "t", "sample times must increase strictly")
+    pos = as_array("position", position, (ts.size, 3), finite=True)
+    psi = np.zeros(ts.size) if yaw is None else np.unwrap(as_array("yaw", yaw, (ts.size,), finite=True))
+    h = as_float("knot_spacing_s", knot_spacing_s, finite=True)
+    if h <= 0:
+        raise error(ParameterError, "knot_spacing_s", f"must be > 0, got {h}", h)
+    span = ts[-1] - ts[0]
+    m = max(1, int(round(span / h)))
+    knots = np.linspace(ts[0], ts[-1], m + 1)
+    w = np.stack([np.interp(knots, ts, pos[:, a]) for a in range(3)], axis=1)
+    yk = np.interp(knots, ts, psi)
+    traj = min_snap(w, np.diff(knots), yk)
+    q = quad if quad is not None else Quadrotor.default()
+    limit = thrust_fraction * 4.0 * q.k_tau * q.omega_max_rad_s**2 / q.mass_kg
+    peak = peak_specific_thrust(traj, float(span))
+    if peak > limit:
+        err = error(
+            InfeasibleTrajectoryError,
+            "position",
+            f"the smoothed samples need {peak:.1f} m/s² of specific thrust, the vehicle gives {limit:.1f} m/s² "
+            f"({thrust_fraction:.0%} of its maximum); slow the data down or increase knot_spacing_s",
+            peak,
+        )
+        assert isinstance(err, InfeasibleTrajectoryError)
+        err.quantity, err.peak, err.limit = "specific thrust (m/s^2)", peak, limit
+        raise err
+    return traj
+
+
+def load_samples(path: str | pathlib.Path, **kwargs: Any) -> Polynomial:
+    """:func:`from_samples` on a file: ``.npz`` with arrays ``t``, ``position`` (N, 3) and
+    optionally ``yaw``; or ``.csv`` with a header and columns ``t,x,y,z`` and optionally ``yaw``."""
+    p = pathlib.Path(path)
+    if p.suffix == ".npz":
+        with np.load(p) as d:
+            if "t" not in d or "position" not in d:
+                raise error(ShapeError, "path", f"{p.name}: needs arrays 't' and 'position'")
+            return from_samples(d["t"], d["position"], d["yaw"] if "yaw" in d else None, **kwargs)
+    if p.suffix == ".csv":
+        data = np.genfromtxt(p, delimiter=",", names=True)
+        names = data.dtype.names or ()
+        missing = [c for c in ("t", "x", "y", "z") if c not in names]
+        if missing:
+            raise error(ShapeError, "path", f"{p.name}: missing columns {missing} (have {list(names)})")
+        pos = np.stack([data["x"], data["y"], data["z"]], axis=1)
+        return from_samples(data["t"], pos, data["yaw"] if "yaw" in names else None, **kwargs)
+    raise error(ParameterError, "path", f"unsupported file type {p.suffix!r} (use .npz or .csv)")
+
+

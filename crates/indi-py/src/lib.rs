@@ -18,6 +18,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<controller::ControlOutput>()?;
     m.add_class::<model::Butterworth2>()?;
     m.add_class::<trajectory::Lissajous>()?;
+    m.add_class::<trajectory::Polynomial>()?;
     m.add_function(wrap_pyfunction!(plant::default_plant, m)?)?;
     m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;

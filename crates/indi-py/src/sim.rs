@@ -11,7 +11,7 @@ use crate::controller::config_from_py;
 use crate::errors::sim_error;
 use crate::model::{gains_from_py, quad_from_py};
 use crate::plant::plant_from_py;
-use crate::trajectory::{Lissajous, PyTrajectory};
+use crate::trajectory::{Lissajous, Polynomial, PyTrajectory};
 
 fn rows<'py, const N: usize>(py: Python<'py>, v: &[[f64; N]]) -> PyResult<Bound<'py, PyAny>> {
     let flat: Vec<f64> = v.iter().flat_map(|r| r.iter().copied()).collect();
@@ -145,6 +145,9 @@ pub fn simulate<'py>(
     let result = if let Ok(l) = trajectory.cast::<Lissajous>() {
         let inner = l.get().inner;
         py.detach(|| scenario.simulate(&inner, duration_s, seed))
+    } else if let Ok(p) = trajectory.cast::<Polynomial>() {
+        let inner = &p.get().inner;
+        py.detach(|| scenario.simulate(inner, duration_s, seed))
     } else {
         let lap = match trajectory.getattr("lap_time_s") {
             Ok(v) if !v.is_none() => v.extract::<f64>().ok(),

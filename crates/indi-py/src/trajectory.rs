@@ -2,7 +2,7 @@
 use std::cell::RefCell;
 
 use indi_core::FlatOutput;
-use indi_sim::{Lissajous as CoreLissajous, Trajectory};
+use indi_sim::{Lissajous as CoreLissajous, Polynomial as CorePolynomial, Trajectory};
 use nalgebra::Vector3;
 use pyo3::prelude::*;
 
@@ -55,18 +55,7 @@ impl Lissajous {
 
     /// Flat outputs at `t` [s] as an `indiquad.FlatOutput`.
     fn flat_output<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
-        let f = self.inner.flat_output(t);
-        let cls = py.import("indiquad")?.getattr("FlatOutput")?;
-        cls.call1((
-            to_py1(py, f.position_m.as_slice()),
-            to_py1(py, f.velocity_m_s.as_slice()),
-            to_py1(py, f.acceleration_m_s2.as_slice()),
-            to_py1(py, f.jerk_m_s3.as_slice()),
-            to_py1(py, f.snap_m_s4.as_slice()),
-            f.yaw_rad,
-            f.yaw_rate_rad_s,
-            f.yaw_acc_rad_s2,
-        ))
+        to_py_flat(py, &self.inner.flat_output(t))
     }
 
     fn __getnewargs__(&self) -> (f64, f64, f64, f64) {
@@ -93,6 +82,86 @@ impl Lissajous {
             .cast::<Lissajous>()
             .map(|o| o.get().inner == self.inner)
             .unwrap_or(false)
+    }
+}
+
+/// Converts a native flat output to an `indiquad.FlatOutput`.
+fn to_py_flat<'py>(py: Python<'py>, f: &FlatOutput<f64>) -> PyResult<Bound<'py, PyAny>> {
+    let cls = py.import("indiquad")?.getattr("FlatOutput")?;
+    cls.call1((
+        to_py1(py, f.position_m.as_slice()),
+        to_py1(py, f.velocity_m_s.as_slice()),
+        to_py1(py, f.acceleration_m_s2.as_slice()),
+        to_py1(py, f.jerk_m_s3.as_slice()),
+        to_py1(py, f.snap_m_s4.as_slice()),
+        f.yaw_rad,
+        f.yaw_rate_rad_s,
+        f.yaw_acc_rad_s2,
+    ))
+}
+
+/// Piecewise polynomials per axis and yaw (C⁴ position, C² yaw checked), evaluated natively.
+/// `coefficients[i][axis]` are the ascending-power coefficients of x, y, z in the local time
+/// t − breaks[i]; `yaw_coefficients[i]` likewise for ψ (default: ψ = 0).
+#[pyclass(module = "indiquad._core", frozen)]
+#[derive(Clone)]
+pub struct Polynomial {
+    pub inner: CorePolynomial,
+}
+
+#[pymethods]
+impl Polynomial {
+    #[new]
+    #[pyo3(signature = (breaks, coefficients, yaw_coefficients = None))]
+    fn new(py: Python<'_>, breaks: Vec<f64>, coefficients: Vec<Vec<Vec<f64>>>, yaw_coefficients: Option<Vec<Vec<f64>>>) -> PyResult<Self> {
+        let m = coefficients.len();
+        let yaw = yaw_coefficients.unwrap_or_else(|| vec![vec![0.0]; m]);
+        if yaw.len() != m {
+            return Err(crate::errors::shape_error(py, "yaw_coefficients", format!("expected {m} segments, got {}", yaw.len())));
+        }
+        let mut segs = Vec::with_capacity(m);
+        for (i, (c, y)) in coefficients.into_iter().zip(yaw).enumerate() {
+            let [x, yy, z]: [Vec<f64>; 3] = c.try_into().map_err(|c: Vec<Vec<f64>>| {
+                crate::errors::shape_error(py, "coefficients", format!("segment {i}: expected 3 axes, got {}", c.len()))
+            })?;
+            segs.push([x, yy, z, y]);
+        }
+        let inner = CorePolynomial::new(breaks, segs).map_err(|e| sim_error(py, e))?;
+        Ok(Polynomial { inner })
+    }
+
+    /// Knot times [s].
+    #[getter]
+    fn breaks(&self) -> Vec<f64> {
+        self.inner.breaks_s().to_vec()
+    }
+
+    /// Total duration [s] (also the default simulated duration).
+    #[getter]
+    fn lap_time_s(&self) -> f64 {
+        self.inner.duration_s()
+    }
+
+    /// Flat outputs at `t` [s] as an `indiquad.FlatOutput`.
+    fn flat_output<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        to_py_flat(py, &self.inner.flat_output(t))
+    }
+
+    fn __getnewargs__(&self) -> (Vec<f64>, Vec<Vec<Vec<f64>>>, Vec<Vec<f64>>) {
+        let c = self.inner.coefficients();
+        (
+            self.inner.breaks_s().to_vec(),
+            c.iter().map(|s| vec![s[0].clone(), s[1].clone(), s[2].clone()]).collect(),
+            c.iter().map(|s| s[3].clone()).collect(),
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other.cast::<Polynomial>().map(|o| o.get().inner == self.inner).unwrap_or(false)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Polynomial(segments={}, duration_s={})", self.inner.coefficients().len(), self.inner.duration_s())
     }
 }
 
