@@ -182,13 +182,33 @@ def bench_rotorpy(duration):
 # --------------------------------------------------------------------------------------------
 # (c) simulate_many
 # --------------------------------------------------------------------------------------------
+def many_scenarios(n_flights, duration):
+    return [dict(trajectory=Lissajous(K), seed=s, duration_s=duration) for s in range(n_flights)]
+
+
 def bench_many(n_flights, duration, reps, metrics_only):
-    sc = [dict(trajectory=Lissajous(K), seed=s, duration_s=duration) for s in range(n_flights)]
+    """simulate_many on 1 and 2 Rust threads: (sim-s/wall-s on 1, on 2, speed-up)."""
+    sc = many_scenarios(n_flights, duration)
     indiquad.simulate_many(sc[:2], workers=2, metrics_only=True)  # warm-up
     t1, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=1, metrics_only=metrics_only))
     t2, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=2, metrics_only=metrics_only))
     total = n_flights * duration
     return total / t1, total / t2, t1 / t2
+
+
+def bench_processes(n_flights, duration, reps):
+    """The machine's own 2-vs-1 scaling right now: the same flights (metrics only) on a
+    process pool of 2 and of 1 (separate processes share nothing). Speed-up."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    sc = many_scenarios(n_flights, duration)
+    times = []
+    for n in (1, 2):
+        with ProcessPoolExecutor(max_workers=n) as ex:
+            indiquad.simulate_many(sc[:n], executor=ex, metrics_only=True)  # start the workers
+            t, _ = best_of(reps, lambda: indiquad.simulate_many(sc, executor=ex, metrics_only=True))
+        times.append(t)
+    return times[0] / times[1]
 
 
 # --------------------------------------------------------------------------------------------
@@ -208,6 +228,7 @@ def main():
     rotorpy, rotorpy_err, rotorpy_note = bench_rotorpy(rotorpy_s)
     m1, m2, speedup_m = bench_many(*many, reps, True)
     f1, f2, speedup_f = bench_many(*many, reps, False)
+    speedup_p = bench_processes(*many, reps)
 
     rows = []  # (what, value, compared with, ratio, target, verdict)
 
@@ -266,6 +287,14 @@ def main():
         f"{speedup_m:.2f}x",
         "~2x (near-linear)",
         speedup_m >= 1.8,
+    )
+    add(
+        f"  reference: same flights on 2 processes vs 1 (ProcessPoolExecutor)",
+        "",
+        "",
+        f"{speedup_p:.2f}x",
+        "(what the machine gives)",
+        None,
     )
     add(
         f"simulate_many {n_fl} x {d_fl:.0f} s, full Flight logs, 2 workers vs 1",

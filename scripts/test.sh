@@ -23,12 +23,12 @@ cargo clippy --release --locked --manifest-path ci/nostd-check/Cargo.toml -- -D 
 step "link-time no-panic check (ci/nopanic-check: a reachable panic in Controller::step fails the link)"
 cargo build --release --locked --manifest-path ci/nopanic-check/Cargo.toml
 
-step "python package (release wheel) into .venv"
+step "python package (release wheel) with the test and rotorpy extras into .venv"
 if [ ! -x .venv/bin/python ]; then
   python3 -m venv .venv
 fi
 .venv/bin/python -m pip install --quiet --upgrade pip
-.venv/bin/python -m pip install --quiet ".[test]"
+.venv/bin/python -m pip install --quiet ".[test,rotorpy]"
 
 step "pytest (against the installed wheel)"
 .venv/bin/python -m pytest tests

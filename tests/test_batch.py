@@ -177,3 +177,15 @@ def test_dask_local_cluster(sequential):
     for a, b in zip(got, sequential):
         assert_same_flight(a, b)
     assert metrics == [f.metrics for f in sequential]
+
+
+def test_native_polynomial_trajectories():
+    poly_cls = getattr(indiquad._core, "Polynomial", None)
+    if poly_cls is None:
+        pytest.skip("no native Polynomial trajectory in this build")
+    # One segment: a gentle climb with some x motion (z down).
+    poly = poly_cls([0.0, 1.0], [[[0.0, 0.0, 0.5], [0.0], [0.0, 0.0, 0.0, -0.2]]])
+    sc = [dict(trajectory=poly, seed=s, duration_s=1.0) for s in (1, 2)]
+    got = indiquad.simulate_many(sc, workers=2)
+    for a, s in zip(got, sc):
+        assert_same_flight(a, indiquad.simulate(**s))

@@ -20,6 +20,8 @@ Result = Union[Flight, Metrics]
 
 _SIMULATE = inspect.signature(simulate)
 _PENDING = RuntimeError("simulate_many: scenario not flown")  # placeholder, always replaced
+# Trajectory classes that ``_core.simulate_many`` flies natively (without the GIL).
+_NATIVE: tuple[type, ...] = tuple(getattr(_core, n) for n in ("Lissajous", "Polynomial") if hasattr(_core, n))
 
 
 def _bind(index: int, scenario: Any) -> dict[str, Any]:
@@ -71,7 +73,7 @@ def _run_local(scenarios: list[Any], workers: int | None, metrics_only: bool) ->
     native: list[tuple[int, tuple[Any, ...]]] = []
     for i, sc in enumerate(scenarios):
         a = _bind(i, sc)
-        if isinstance(a["trajectory"], _core.Lissajous):
+        if isinstance(a["trajectory"], _NATIVE):
             try:
                 native.append((i, _native_job(a)))
             except Exception as exc:  # noqa: BLE001 - reported like a failed flight
@@ -121,8 +123,8 @@ def simulate_many(
     result is identical, bit for bit, to ``simulate(**scenario)``.
 
     * Without ``executor``: flights with a native trajectory
-      (:class:`~indiquad.trajectories.Lissajous`) run in Rust on ``workers`` threads (None: one
-      per CPU) with the GIL released; flights with a Python trajectory need the GIL and are
+      (:class:`~indiquad.trajectories.Lissajous`, ``Polynomial``) run in Rust on ``workers``
+      threads (None: one per CPU) with the GIL released; flights with a Python trajectory need the GIL and are
       flown one after another in this thread.
     * With ``executor``, any :class:`concurrent.futures.Executor` — a
       :class:`~concurrent.futures.ProcessPoolExecutor`, or a Dask cluster through

@@ -190,6 +190,12 @@ def build_parser() -> argparse.ArgumentParser:
     b.set_defaults(func=cmd_ablation)
     h = sub.add_parser("hover", help="step the controller once at hover and print its output")
     h.set_defaults(func=cmd_hover)
+    from .faults import cmd_faults
+
+    fl = sub.add_parser("faults", help="eq. (36) at k = 0.9 under each fault of issue 5, INDI vs INDI-off baseline")
+    fl.add_argument("--seeds", type=int, default=None, help="seeds per fault (default 3; 1 with --quick)")
+    fl.add_argument("--quick", action="store_true", help="10 s flights (default one lap)")
+    fl.set_defaults(func=cmd_faults)
     return p
 
 

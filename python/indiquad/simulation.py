@@ -50,9 +50,11 @@ class Plant:
     Build it with :meth:`default` (the realistic plant: drag, wind, gusts, battery sag, ESC
     mismatch, sensor noise/bias/latency, encoder quantisation, a perturbed vehicle) or
     :meth:`ideal` (every effect off), and change fields with :meth:`replace`. Field meanings
-    and units follow their names (see the README's plant table).
+    and units follow their names (see the README's plant table). In :func:`simulate` the
+    controller uses the plant's ``gravity_m_s2``.
     """
 
+    gravity_m_s2: float
     plant_rate_hz: float
     imu_rate_hz: float
     mocap_rate_hz: float
@@ -80,6 +82,9 @@ class Plant:
     accel_noise_density_m_s2_sqrt_hz: float
     gyro_bias_sigma_rad_s: float
     accel_bias_sigma_m_s2: float
+    imu_dropout_start_s: float
+    imu_dropout_duration_s: float
+    encoder_edge_jitter_s: float
     mocap_position_noise_m: float
     mocap_attitude_noise_rad: float
     mocap_velocity_noise_m_s: float

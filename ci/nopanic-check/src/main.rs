@@ -1,15 +1,18 @@
 //! Link-time no-panic check of `indi_core::Controller::step` (and `reset`) for `f32` and `f64`.
 //!
 //! How it works: the `#[panic_handler]` below calls `indi_core_step_reachable_panic`, an
-//! `extern "C"` function that no object file defines. The two `#[no_mangle]` entry points run
-//! one step on a controller, measurement and reference that the optimiser cannot see through
-//! (`core::hint::black_box`), and `_start` calls them. With `panic = "abort"`, fat LTO and
-//! opt-level 3, a panic path that survives optimisation (an `unwrap`, an out-of-bounds index,
-//! an integer overflow check, a `slice::copy_from_slice` length check, ...) keeps a call to the
-//! panic handler, so the final link fails with an undefined reference. A clean link means no
-//! panic is reachable from `step` for any input and any controller state.
+//! `extern "C"` function that no object file defines. The `#[no_mangle]` entry points run
+//! `step` and `reset` on a controller, measurement and reference hidden from the optimiser by
+//! `core::hint::black_box`, and `_start` calls them. With `panic = "abort"`, fat LTO and
+//! opt-level 3, every panic path the optimiser cannot prove dead (an `unwrap`, an out-of-bounds
+//! index, an `assert!` in a dependency, ...) keeps a call to the panic handler, so the final
+//! link fails with an undefined reference to that symbol. A clean link therefore means that no
+//! code reachable from `step` or `reset` can panic, whatever the inputs and controller state
+//! (to the extent that `black_box` hides them, which it does for these by-reference values).
 //!
-//! Running it is not needed; if run, it performs one step of each type and exits with status 0.
+//! Build: `cargo build --release --locked --manifest-path ci/nopanic-check/Cargo.toml`
+//! (scripts/test.sh). Linux x86_64 only (`_start` below, `-nostartfiles` in build.rs). Running
+//! it is not needed; if run, it performs one step and one reset of each type and exits 0.
 #![no_std]
 #![no_main]
 

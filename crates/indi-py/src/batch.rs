@@ -18,7 +18,7 @@ use std::num::NonZeroUsize;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use indi_sim::{Flight, Lissajous as CoreLissajous, Scenario, SimError};
+use indi_sim::{Flight, Metrics, Scenario, SimError, Trajectory};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -28,19 +28,26 @@ use crate::errors::sim_error;
 use crate::model::{gains_from_py, quad_from_py};
 use crate::plant::plant_from_py;
 use crate::sim::{flight_to_dict, metrics_to_dict};
-use crate::trajectory::Lissajous;
+use crate::trajectory::{Lissajous, Polynomial};
 
 /// One flight, fully converted from Python.
 struct Job {
     scenario: Scenario,
-    trajectory: CoreLissajous,
+    /// A copy of the native trajectory (`Lissajous` or `Polynomial`).
+    trajectory: Box<dyn Trajectory + Send + Sync>,
     duration_s: Option<f64>,
     seed: u64,
 }
 
 /// What one job gave.
 enum Outcome {
-    Flew(Result<Flight, SimError>),
+    /// The whole log.
+    Flight(Box<Flight>),
+    /// Only the metrics (`metrics_only`: the log is dropped in the worker thread that filled
+    /// it, so a large sweep holds one log per worker, not one per flight).
+    Metrics(Metrics),
+    /// The error `simulate` returned.
+    Failed(SimError),
     /// The simulator panicked (a bug): the message.
     Panicked(String),
 }
@@ -65,13 +72,19 @@ impl Job {
                      seed, rate_hz, options) as for _core.simulate ({e})"
                 ))
             })?;
-        let Ok(l) = trajectory.cast::<Lissajous>() else {
-            return Err(PyTypeError::new_err(format!(
-                "jobs[{index}]: simulate_many flies native trajectories only (indiquad.trajectories.\
-                 Lissajous), got {}; fly Python trajectories with simulate",
-                trajectory.get_type().name()?
-            )));
-        };
+        let native: Box<dyn Trajectory + Send + Sync> =
+            if let Ok(l) = trajectory.cast::<Lissajous>() {
+                Box::new(l.get().inner)
+            } else if let Ok(p) = trajectory.cast::<Polynomial>() {
+                Box::new(p.get().inner.clone())
+            } else {
+                return Err(PyTypeError::new_err(format!(
+                    "jobs[{index}]: simulate_many flies native trajectories only (indiquad.\
+                     trajectories.Lissajous, Polynomial), got {}; fly Python trajectories with \
+                     simulate",
+                    trajectory.get_type().name()?
+                )));
+            };
         let q = quad_from_py(py, &quad)?;
         let g = gains_from_py(py, &gains)?;
         let spec = plant_from_py(py, &plant)?;
@@ -85,18 +98,20 @@ impl Job {
                 plant: spec.options,
                 perturbation: spec.perturbation,
             },
-            trajectory: l.get().inner,
+            trajectory: native,
             duration_s,
             seed,
         })
     }
 
-    fn fly(&self) -> Outcome {
+    fn fly(&self, metrics_only: bool) -> Outcome {
         match catch_unwind(AssertUnwindSafe(|| {
             self.scenario
-                .simulate(&self.trajectory, self.duration_s, self.seed)
+                .simulate(&*self.trajectory, self.duration_s, self.seed)
         })) {
-            Ok(r) => Outcome::Flew(r),
+            Ok(Ok(f)) if metrics_only => Outcome::Metrics(f.metrics),
+            Ok(Ok(f)) => Outcome::Flight(Box::new(f)),
+            Ok(Err(e)) => Outcome::Failed(e),
             Err(p) => Outcome::Panicked(
                 p.downcast_ref::<&str>()
                     .map(|s| s.to_string())
@@ -108,10 +123,10 @@ impl Job {
 }
 
 /// Flies every job on `workers` threads (the calling thread alone if 1); results in job order.
-fn fly_all(jobs: &[Job], workers: usize) -> Vec<Outcome> {
+fn fly_all(jobs: &[Job], workers: usize, metrics_only: bool) -> Vec<Outcome> {
     let workers = workers.clamp(1, jobs.len().max(1));
     if workers == 1 {
-        return jobs.iter().map(Job::fly).collect();
+        return jobs.iter().map(|j| j.fly(metrics_only)).collect();
     }
     let next = AtomicUsize::new(0);
     let mut slots: Vec<Option<Outcome>> = (0..jobs.len()).map(|_| None).collect();
@@ -123,7 +138,7 @@ fn fly_all(jobs: &[Job], workers: usize) -> Vec<Outcome> {
                     loop {
                         let i = next.fetch_add(1, Ordering::Relaxed);
                         let Some(job) = jobs.get(i) else { break };
-                        done.push((i, job.fly()));
+                        done.push((i, job.fly(metrics_only)));
                     }
                     done
                 })
@@ -147,7 +162,7 @@ fn fly_all(jobs: &[Job], workers: usize) -> Vec<Outcome> {
 
 /// Flies `jobs` (a sequence of `_core.simulate` argument tuples
 /// `(trajectory, quad, gains, plant, duration_s, seed, rate_hz, options)` with native
-/// `Lissajous` trajectories) on `workers` threads (None: one per available CPU) with the GIL
+/// `Lissajous` or `Polynomial` trajectories) on `workers` threads (None: one per available CPU) with the GIL
 /// released. Returns a list in job order: the flight log dict (as `_core.simulate` returns it),
 /// or only its metrics dict with `metrics_only`, or the exception that `_core.simulate` would
 /// have raised for that job (returned, not raised, so one failed flight does not lose the
@@ -169,13 +184,13 @@ pub fn simulate_many<'py>(
     for (i, j) in jobs.try_iter()?.enumerate() {
         parsed.push(Job::from_py(py, i, &j?)?);
     }
-    let outcomes = py.detach(|| fly_all(&parsed, workers));
+    let outcomes = py.detach(|| fly_all(&parsed, workers, metrics_only));
     let out = PyList::empty(py);
     for o in outcomes {
         let item = match o {
-            Outcome::Flew(Ok(f)) if metrics_only => metrics_to_dict(py, &f.metrics)?.into_any(),
-            Outcome::Flew(Ok(f)) => flight_to_dict(py, &f)?.into_any(),
-            Outcome::Flew(Err(e)) => sim_error(py, e).into_value(py).into_bound(py).into_any(),
+            Outcome::Flight(f) => flight_to_dict(py, &f)?.into_any(),
+            Outcome::Metrics(m) => metrics_to_dict(py, &m)?.into_any(),
+            Outcome::Failed(e) => sim_error(py, e).into_value(py).into_bound(py).into_any(),
             Outcome::Panicked(msg) => PyRuntimeError::new_err(format!("simulator panicked: {msg}"))
                 .into_value(py)
                 .into_bound(py)

@@ -33,6 +33,7 @@ impl PlantSpec {
 /// vector length.
 macro_rules! plant_fields {
     ($m:ident, $s:ident, $($extra:tt)*) => {
+        $m!($s, $($extra)* gravity_m_s2, f64, options.gravity_m_s2);
         $m!($s, $($extra)* plant_rate_hz, f64, options.plant_rate_hz);
         $m!($s, $($extra)* imu_rate_hz, f64, options.imu_rate_hz);
         $m!($s, $($extra)* mocap_rate_hz, f64, options.mocap_rate_hz);
@@ -60,6 +61,9 @@ macro_rules! plant_fields {
         $m!($s, $($extra)* accel_noise_density_m_s2_sqrt_hz, f64, options.imu.accel_noise_density_m_s2_sqrt_hz);
         $m!($s, $($extra)* gyro_bias_sigma_rad_s, f64, options.imu.gyro_bias_sigma_rad_s);
         $m!($s, $($extra)* accel_bias_sigma_m_s2, f64, options.imu.accel_bias_sigma_m_s2);
+        $m!($s, $($extra)* imu_dropout_start_s, f64, options.imu.dropout_start_s);
+        $m!($s, $($extra)* imu_dropout_duration_s, f64, options.imu.dropout_duration_s);
+        $m!($s, $($extra)* encoder_edge_jitter_s, f64, options.encoder.edge_jitter_s);
         $m!($s, $($extra)* mocap_position_noise_m, f64, options.mocap.position_noise_m);
         $m!($s, $($extra)* mocap_attitude_noise_rad, f64, options.mocap.attitude_noise_rad);
         $m!($s, $($extra)* mocap_velocity_noise_m_s, f64, options.mocap.velocity_noise_m_s);

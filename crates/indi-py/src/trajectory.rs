@@ -100,6 +100,10 @@ fn to_py_flat<'py>(py: Python<'py>, f: &FlatOutput<f64>) -> PyResult<Bound<'py, 
     ))
 }
 
+/// `(breaks, xyz coefficients per segment, yaw coefficients per segment)`: the constructor's
+/// arguments, for pickling.
+type PolynomialArgs = (Vec<f64>, Vec<Vec<Vec<f64>>>, Vec<Vec<f64>>);
+
 /// Piecewise polynomials per axis and yaw (C⁴ position, C² yaw checked), evaluated natively.
 /// `coefficients[i][axis]` are the ascending-power coefficients of x, y, z in the local time
 /// t − breaks[i]; `yaw_coefficients[i]` likewise for ψ (default: ψ = 0).
@@ -113,16 +117,29 @@ pub struct Polynomial {
 impl Polynomial {
     #[new]
     #[pyo3(signature = (breaks, coefficients, yaw_coefficients = None))]
-    fn new(py: Python<'_>, breaks: Vec<f64>, coefficients: Vec<Vec<Vec<f64>>>, yaw_coefficients: Option<Vec<Vec<f64>>>) -> PyResult<Self> {
+    fn new(
+        py: Python<'_>,
+        breaks: Vec<f64>,
+        coefficients: Vec<Vec<Vec<f64>>>,
+        yaw_coefficients: Option<Vec<Vec<f64>>>,
+    ) -> PyResult<Self> {
         let m = coefficients.len();
         let yaw = yaw_coefficients.unwrap_or_else(|| vec![vec![0.0]; m]);
         if yaw.len() != m {
-            return Err(crate::errors::shape_error(py, "yaw_coefficients", format!("expected {m} segments, got {}", yaw.len())));
+            return Err(crate::errors::shape_error(
+                py,
+                "yaw_coefficients",
+                format!("expected {m} segments, got {}", yaw.len()),
+            ));
         }
         let mut segs = Vec::with_capacity(m);
         for (i, (c, y)) in coefficients.into_iter().zip(yaw).enumerate() {
             let [x, yy, z]: [Vec<f64>; 3] = c.try_into().map_err(|c: Vec<Vec<f64>>| {
-                crate::errors::shape_error(py, "coefficients", format!("segment {i}: expected 3 axes, got {}", c.len()))
+                crate::errors::shape_error(
+                    py,
+                    "coefficients",
+                    format!("segment {i}: expected 3 axes, got {}", c.len()),
+                )
             })?;
             segs.push([x, yy, z, y]);
         }
@@ -147,21 +164,30 @@ impl Polynomial {
         to_py_flat(py, &self.inner.flat_output(t))
     }
 
-    fn __getnewargs__(&self) -> (Vec<f64>, Vec<Vec<Vec<f64>>>, Vec<Vec<f64>>) {
+    fn __getnewargs__(&self) -> PolynomialArgs {
         let c = self.inner.coefficients();
         (
             self.inner.breaks_s().to_vec(),
-            c.iter().map(|s| vec![s[0].clone(), s[1].clone(), s[2].clone()]).collect(),
+            c.iter()
+                .map(|s| vec![s[0].clone(), s[1].clone(), s[2].clone()])
+                .collect(),
             c.iter().map(|s| s[3].clone()).collect(),
         )
     }
 
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
-        other.cast::<Polynomial>().map(|o| o.get().inner == self.inner).unwrap_or(false)
+        other
+            .cast::<Polynomial>()
+            .map(|o| o.get().inner == self.inner)
+            .unwrap_or(false)
     }
 
     fn __repr__(&self) -> String {
-        format!("Polynomial(segments={}, duration_s={})", self.inner.coefficients().len(), self.inner.duration_s())
+        format!(
+            "Polynomial(segments={}, duration_s={})",
+            self.inner.coefficients().len(),
+            self.inner.duration_s()
+        )
     }
 }
 

@@ -46,20 +46,32 @@ impl Polynomial {
     /// derivatives 0..=4 and yaw derivatives 0..=2 at interior knots above `1e-6`.
     pub fn new(breaks_s: Vec<f64>, coeffs: Vec<[Vec<f64>; 4]>) -> Result<Self, SimError> {
         if breaks_s.len() < 2 || coeffs.len() != breaks_s.len() - 1 {
-            return Err(SimError::InvalidArgument { name: "breaks/coefficients: segment count", value: coeffs.len() as f64 });
+            return Err(SimError::InvalidArgument {
+                name: "breaks/coefficients: segment count",
+                value: coeffs.len() as f64,
+            });
         }
         for w in breaks_s.windows(2) {
             if !(w[0].is_finite() && w[1].is_finite() && w[1] > w[0]) {
-                return Err(SimError::InvalidArgument { name: "breaks (must increase strictly)", value: w[1] });
+                return Err(SimError::InvalidArgument {
+                    name: "breaks (must increase strictly)",
+                    value: w[1],
+                });
             }
         }
         for seg in &coeffs {
             for c in seg {
                 if c.is_empty() || c.len() > MAX_DEGREE + 1 {
-                    return Err(SimError::InvalidArgument { name: "coefficients (count per polynomial)", value: c.len() as f64 });
+                    return Err(SimError::InvalidArgument {
+                        name: "coefficients (count per polynomial)",
+                        value: c.len() as f64,
+                    });
                 }
                 if let Some(&x) = c.iter().find(|x| !x.is_finite()) {
-                    return Err(SimError::InvalidArgument { name: "coefficients (non-finite)", value: x });
+                    return Err(SimError::InvalidArgument {
+                        name: "coefficients (non-finite)",
+                        value: x,
+                    });
                 }
             }
         }
@@ -112,16 +124,30 @@ impl Trajectory for Polynomial {
     fn flat_output(&self, t_s: f64) -> FlatOutput<f64> {
         let t_end = self.breaks_s[self.breaks_s.len() - 1];
         let hold = t_s > t_end;
-        let (i, tau) = if hold { self.locate(t_end) } else { self.locate(t_s) };
+        let (i, tau) = if hold {
+            self.locate(t_end)
+        } else {
+            self.locate(t_s)
+        };
         let seg = &self.coeffs[i];
         let d = |n: usize| {
             if hold && n > 0 {
                 Vector3::zeros()
             } else {
-                Vector3::new(poly_deriv(&seg[0], n, tau), poly_deriv(&seg[1], n, tau), poly_deriv(&seg[2], n, tau))
+                Vector3::new(
+                    poly_deriv(&seg[0], n, tau),
+                    poly_deriv(&seg[1], n, tau),
+                    poly_deriv(&seg[2], n, tau),
+                )
             }
         };
-        let y = |n: usize| if hold && n > 0 { 0.0 } else { poly_deriv(&seg[3], n, tau) };
+        let y = |n: usize| {
+            if hold && n > 0 {
+                0.0
+            } else {
+                poly_deriv(&seg[3], n, tau)
+            }
+        };
         FlatOutput {
             position_m: d(0),
             velocity_m_s: d(1),
@@ -152,7 +178,14 @@ mod tests {
         let c2: Vec<f64> = (0..c1.len())
             .map(|k| (k..c1.len()).map(|j| binom(j, k) * c1[j]).sum())
             .collect();
-        let seg = |c: &Vec<f64>| [c.clone(), c.iter().map(|x| 2.0 * x).collect(), c.iter().map(|x| -x).collect(), c.clone()];
+        let seg = |c: &Vec<f64>| {
+            [
+                c.clone(),
+                c.iter().map(|x| 2.0 * x).collect(),
+                c.iter().map(|x| -x).collect(),
+                c.clone(),
+            ]
+        };
         let p = Polynomial::new(vec![0.0, 1.0, 2.5], vec![seg(&c1), seg(&c2)]).unwrap();
         let h = 1e-4;
         for &t in &[0.3, 0.999, 1.0, 1.7] {
@@ -161,7 +194,10 @@ mod tests {
             let fm = p.flat_output(t - h);
             assert!(((fp.position_m - fm.position_m) / (2.0 * h) - f.velocity_m_s).norm() < 1e-6);
             assert!(((fp.jerk_m_s3 - fm.jerk_m_s3) / (2.0 * h) - f.snap_m_s4).norm() < 1e-5);
-            assert!(((fp.yaw_rate_rad_s - fm.yaw_rate_rad_s) / (2.0 * h) - f.yaw_acc_rad_s2).abs() < 1e-6);
+            assert!(
+                ((fp.yaw_rate_rad_s - fm.yaw_rate_rad_s) / (2.0 * h) - f.yaw_acc_rad_s2).abs()
+                    < 1e-6
+            );
         }
         assert_eq!(p.lap_time_s(), Some(2.5));
     }
@@ -174,15 +210,26 @@ mod tests {
     fn refuses_discontinuity_and_bad_breaks() {
         let a = [vec![0.0, 1.0], vec![0.0], vec![0.0], vec![0.0]];
         let b = [vec![0.5, 1.0], vec![0.0], vec![0.0], vec![0.0]];
-        assert!(matches!(Polynomial::new(vec![0.0, 1.0, 2.0], vec![a.clone(), b]), Err(SimError::Discontinuous { field: "x", .. })));
+        assert!(matches!(
+            Polynomial::new(vec![0.0, 1.0, 2.0], vec![a.clone(), b]),
+            Err(SimError::Discontinuous { field: "x", .. })
+        ));
         assert!(Polynomial::new(vec![0.0, 0.0], vec![a.clone()]).is_err());
-        assert!(Polynomial::new(vec![0.0, 1.0], vec![[vec![f64::NAN], vec![0.0], vec![0.0], vec![0.0]]]).is_err());
+        assert!(Polynomial::new(
+            vec![0.0, 1.0],
+            vec![[vec![f64::NAN], vec![0.0], vec![0.0], vec![0.0]]]
+        )
+        .is_err());
         assert!(Polynomial::new(vec![0.0, 1.0, 2.0], vec![a]).is_err());
     }
 
     #[test]
     fn holds_after_the_end() {
-        let p = Polynomial::new(vec![0.0, 1.0], vec![[vec![1.0, 2.0], vec![3.0], vec![-1.0], vec![0.5]]]).unwrap();
+        let p = Polynomial::new(
+            vec![0.0, 1.0],
+            vec![[vec![1.0, 2.0], vec![3.0], vec![-1.0], vec![0.5]]],
+        )
+        .unwrap();
         let f = p.flat_output(5.0);
         assert_eq!(f.position_m, Vector3::new(3.0, 3.0, -1.0));
         assert_eq!(f.velocity_m_s, Vector3::zeros());

@@ -33,8 +33,20 @@ fn main() {
     let it = match args.first().map(String::as_str) {
         Some("f32") => run::<f32>(n),
         Some("f64") => run::<f64>(n),
+        Some("sim") => {
+            // `step_count sim <N>`: one closed-loop flight of N controller steps in the
+            // realistic plant (profile with callgrind_annotate to split its cost).
+            let traj = indiquad_benches::trajectory();
+            let f = indi_sim::Scenario::default()
+                .simulate(&traj, Some(n as f64 / 500.0), indiquad_benches::SEED)
+                .unwrap_or_else(|e| panic!("simulate: {e}"));
+            f.status_newton_iterations
+                .iter()
+                .map(|&i| usize::from(i))
+                .sum()
+        }
         _ => {
-            eprintln!("usage: step_count <f32|f64> <N>");
+            eprintln!("usage: step_count <f32|f64|sim> <N>");
             std::process::exit(2);
         }
     };

@@ -33,6 +33,12 @@ pub struct ImuOptions {
     pub gyro_bias_sigma_rad_s: f64,
     /// Standard deviation of the constant accelerometer bias, per axis \[m/s²\].
     pub accel_bias_sigma_m_s2: f64,
+    /// Start of a dropout \[s\]: from `dropout_start_s` for `dropout_duration_s` the IMU delivers
+    /// no new samples and the last one stays held (stale data, as a flight computer sees a
+    /// stalled sensor bus).
+    pub dropout_start_s: f64,
+    /// Length of the dropout \[s\] (0: none).
+    pub dropout_duration_s: f64,
 }
 
 impl Default for ImuOptions {
@@ -42,6 +48,8 @@ impl Default for ImuOptions {
             accel_noise_density_m_s2_sqrt_hz: 175e-6 * 9.80665,
             gyro_bias_sigma_rad_s: 3e-3,
             accel_bias_sigma_m_s2: 0.05,
+            dropout_start_s: 0.0,
+            dropout_duration_s: 0.0,
         }
     }
 }
@@ -59,7 +67,16 @@ impl ImuOptions {
         )?;
         non_negative("imu.gyro_bias_sigma_rad_s", self.gyro_bias_sigma_rad_s)?;
         non_negative("imu.accel_bias_sigma_m_s2", self.accel_bias_sigma_m_s2)?;
+        non_negative("imu.dropout_start_s", self.dropout_start_s)?;
+        non_negative("imu.dropout_duration_s", self.dropout_duration_s)?;
         Ok(())
+    }
+}
+
+impl ImuOptions {
+    /// `true` while the configured dropout lasts.
+    pub fn in_dropout(&self, t_s: f64) -> bool {
+        t_s >= self.dropout_start_s && t_s < self.dropout_start_s + self.dropout_duration_s
     }
 }
 

@@ -21,6 +21,8 @@ use crate::rng::{NoiseStream, Source};
 #[derive(Debug, Clone)]
 pub struct SensorSuite {
     imu: Imu,
+    /// The IMU's options, for its dropout window.
+    imu_options: ImuOptions,
     mocap: Mocap,
     encoders: Encoders,
 }
@@ -50,6 +52,7 @@ impl SensorSuite {
         )?;
         let mut s = SensorSuite {
             imu,
+            imu_options: o.imu,
             mocap,
             encoders,
         };
@@ -67,7 +70,7 @@ impl SensorSuite {
     pub fn update(&mut self, plant: &Plant) {
         let t = plant.time_s();
         let x = plant.state();
-        if self.imu.due(t) {
+        if self.imu.due(t) && !self.imu_options.in_dropout(t) {
             self.imu
                 .sample(&x.body_rate_rad_s, &plant.specific_force_body_m_s2());
         }

@@ -1,0 +1,141 @@
+"""Fault flights (``indiquad.faults``, ``indiquad faults``): a fast subset.
+
+Six faults flown for 10 s (``quick=True``) on two seeds, with the full controller and the
+INDI-off baseline. Asserted only what was measured to hold (seed 0, 10 s; INDI / baseline
+RMS and max position error in cm):
+
+    none                        1.31 / 2.77     3.03 / 5.99
+    steady wind 5 m/s           1.31 / 2.69     7.16 / 12.15
+    rope pull 5 N in flight     1.94 / 7.38     7.05 / 15.64
+    rope pull 5 N in hover      1.34 / 6.50     6.62 / 15.26
+    inertia −30 %               1.31 / 2.75     3.04 / 6.03
+    far start, 1.25 s blend     1.66 / 4.48     3.10 / 5.99
+
+Not asserted, because it does not hold everywhere: mass −20 % diverges with the full controller
+on some seeds (1 and 4 of 0–5 over a full lap), and the far start with a 1.0 s blend diverges
+for both controllers.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+import indiquad as iq
+from indiquad import faults as F
+
+SEEDS = (0, 1)
+QUICK = {f.name: f for f in F.FAULTS if f.quick}
+
+
+@pytest.fixture(scope="module")
+def flights() -> dict[tuple[str, str, int], F.Result]:
+    out = {}
+    for name, fault in QUICK.items():
+        for s in SEEDS:
+            out[(name, "full", s)] = F.fly(fault, F.FULL, s, quick=True)
+            out[(name, "base", s)] = F.fly(fault, F.BASELINE, s, quick=True)
+    return out
+
+
+def test_quick_subset_is_the_documented_one() -> None:
+    assert len(QUICK) == 6
+    assert {f.trajectory for f in QUICK.values()} == {"lissajous", "hover", "far_start"}
+
+
+@pytest.mark.parametrize("name", sorted(QUICK))
+@pytest.mark.parametrize("seed", SEEDS)
+def test_full_controller_stays_within_the_safety_bound(flights: dict, name: str, seed: int) -> None:
+    r = flights[(name, "full", seed)]
+    assert r.completed and r.finite and not r.failsafe, r
+    assert r.max_pos_err_m < F.SAFE_MAX_POS_ERR_M, r
+    assert r.safe
+    # Converged: the last 2 s are back at the no-fault level (max ≈ 2.6–2.9 cm there).
+    assert r.end_max_pos_err_m < 0.05, r
+
+
+@pytest.mark.parametrize("name", ["steady wind 5 m/s (+x)", "rope pull 5 N, 2 s, in flight", "rope pull 5 N, 2 s, in hover"])
+@pytest.mark.parametrize("seed", SEEDS)
+def test_indi_beats_the_baseline_under_wind_and_rope_pull(flights: dict, name: str, seed: int) -> None:
+    full, base = flights[(name, "full", seed)], flights[(name, "base", seed)]
+    assert base.completed
+    # Measured: RMS ratio 0.18–0.28, max ratio 0.22–0.48.
+    assert full.rms_pos_err_m < 0.5 * base.rms_pos_err_m, (full, base)
+    assert full.max_pos_err_m < 0.75 * base.max_pos_err_m, (full, base)
+
+
+def test_rope_pull_is_the_largest_error_of_the_hover_flight(flights: dict) -> None:
+    # The 5 N pull is what the hover flight reacts to: without it the hover error is mm-level.
+    hover = F.Fault("hover, no fault", lambda p: p, "hover")
+    calm = F.fly(hover, F.FULL, 0, quick=True)
+    pulled = flights[("rope pull 5 N, 2 s, in hover", "full", 0)]
+    assert calm.max_pos_err_m < 0.01
+    assert pulled.max_pos_err_m > 3 * calm.max_pos_err_m
+
+
+def test_every_fault_is_flown_and_the_dropout_freezes_the_imu() -> None:
+    assert all(f.change is not None for f in F.FAULTS) and not F.UNSUPPORTED
+    plant = iq.Plant.default().replace(imu_dropout_start_s=1.0, imu_dropout_duration_s=0.05)
+    f = iq.simulate(iq.trajectories.Lissajous(0.9), plant=plant, duration_s=2.0, seed=0)
+    inside = (f.time_s >= 1.0 + 0.01) & (f.time_s < 1.05)
+    gyro = f.meas_gyro_rad_s[inside]
+    assert len(gyro) > 10 and np.all(gyro == gyro[0])  # one stale sample held throughout
+    before = f.meas_gyro_rad_s[(f.time_s > 0.5) & (f.time_s < 0.55)]
+    assert len(np.unique(before[:, 0])) >= 4  # normally a new sample every 10 ms
+    jitter = iq.Plant.default().replace(encoder_edge_jitter_s=1e-4)
+    a = iq.simulate(iq.trajectories.Lissajous(0.9), duration_s=1.0, seed=0)
+    b = iq.simulate(iq.trajectories.Lissajous(0.9), plant=jitter, duration_s=1.0, seed=0)
+    da = np.std(a.meas_motor_speed_rad_s - a.motor_speed_rad_s)
+    db = np.std(b.meas_motor_speed_rad_s - b.motor_speed_rad_s)
+    assert db > 5 * da
+
+
+def test_blended_start_is_offset_then_exactly_eq36() -> None:
+    base = iq.trajectories.Lissajous(F.K_RAD_S)
+    tr = F.BlendedStart(base, blend_s=1.25)
+    f0, b0 = tr.flat_output(0.0), base.flat_output(0.0)
+    np.testing.assert_allclose(f0.position - b0.position, F.FAR_START_OFFSET_M, atol=1e-12)
+    assert math.isclose(f0.yaw - b0.yaw, math.radians(60.0), abs_tol=1e-12)
+    np.testing.assert_allclose(f0.velocity, b0.velocity, atol=1e-12)  # s'(0) = 0
+    for t in (1.25, 2.0, 7.3):
+        f, b = tr.flat_output(t), base.flat_output(t)
+        for k in ("position", "velocity", "acceleration", "jerk", "snap"):
+            np.testing.assert_allclose(getattr(f, k), getattr(b, k), atol=1e-12)
+        assert f.yaw == b.yaw and f.yaw_rate == b.yaw_rate and f.yaw_acc == b.yaw_acc
+
+
+def test_blended_start_derivatives_match_finite_differences() -> None:
+    tr = F.BlendedStart(iq.trajectories.Lissajous(F.K_RAD_S), blend_s=1.25)
+    h = 1e-5
+    chain = (("position", "velocity"), ("velocity", "acceleration"), ("acceleration", "jerk"), ("jerk", "snap"))
+    for t in (0.1, 0.4, 0.625, 1.0, 1.2):
+        lo, hi, mid = tr.flat_output(t - h), tr.flat_output(t + h), tr.flat_output(t)
+        for val, der in chain:
+            fd = (getattr(hi, val) - getattr(lo, val)) / (2 * h)
+            np.testing.assert_allclose(fd, getattr(mid, der), rtol=1e-5, atol=1e-4 * (1 + np.abs(getattr(mid, der)).max()))
+        assert math.isclose((hi.yaw - lo.yaw) / (2 * h), mid.yaw_rate, rel_tol=1e-6, abs_tol=1e-6)
+        assert math.isclose((hi.yaw_rate - lo.yaw_rate) / (2 * h), mid.yaw_acc, rel_tol=1e-6, abs_tol=1e-5)
+
+
+def test_smoothstep9_is_flat_to_fourth_order_at_both_ends() -> None:
+    for u in (0.0, 1.0):
+        s = F.smoothstep9(u)
+        assert s[0] == u and s[1:] == (0.0, 0.0, 0.0, 0.0)
+    # Inside, the polynomial's own derivatives vanish at the ends too (continuity of the blend).
+    p = F._SMOOTHSTEP9
+    for k in range(1, 5):
+        p = p.deriv()
+        assert abs(p(0.0)) < 1e-9 and abs(p(1.0)) < 1e-9
+
+
+def test_cli_quick_prints_one_table(capsys: pytest.CaptureFixture[str]) -> None:
+    from indiquad.cli import main
+
+    assert main(["faults", "--quick"]) == 0
+    out = capsys.readouterr().out
+    assert out.count("Fault flights:") == 1
+    for f in F.FAULTS:
+        assert f.name in out
+    assert "in bound" in out

@@ -1,0 +1,457 @@
+"""indiquad in RotorPy 3 (an independent simulator): conventions, adapters, closed-loop flights,
+and a cross-validation of indiquad's own plant against RotorPy's.
+
+Skipped unless ``rotorpy`` is installed (``pip install indiquad[rotorpy]``).
+"""
+
+from __future__ import annotations
+
+import importlib
+import math
+import subprocess
+import sys
+from typing import Any
+
+import numpy as np
+import pytest
+
+rotorpy = pytest.importorskip("rotorpy")
+
+import indiquad as iq  # noqa: E402
+from indiquad.errors import ParameterError, RateMismatchError  # noqa: E402
+from indiquad.integrations import rotorpy as irp  # noqa: E402
+from rotorpy.controllers.quadrotor_control import SE3Control  # noqa: E402
+from rotorpy.environments import Environment  # noqa: E402
+from rotorpy.trajectories.circular_traj import ThreeDCircularTraj  # noqa: E402
+from rotorpy.vehicles.multirotor import Multirotor  # noqa: E402
+from rotorpy.wind.default_winds import ConstantWind, SinusoidWind  # noqa: E402
+from scipy.spatial.transform import Rotation  # noqa: E402
+
+F = np.diag([1.0, -1.0, -1.0])
+RATE_HZ = 500.0
+BUNDLED = ["px4_sihsim_quadx", "hummingbird", "crazyflie", "crazyfliebrushless"]
+
+# Eq. (36) scaled to px4_sihsim_quadx (1 kg, 4 k_eta ω_max² / m = 20 m/s² of specific thrust):
+# k = 0.7, r_xy = 1.5 m, r_z = 0.5 m peaks at ‖a − g‖ = 12.0 m/s² (60 % of the maximum; the
+# paper's flights use 52 % (k = 0.9) and 65 % (k = 1.125) of its vehicle's 29 m/s²), 5.1 m/s.
+K, R_XY, R_Z = 0.7, 1.5, 0.5
+
+
+def params(name: str) -> dict[str, Any]:
+    qp: dict[str, Any] = importlib.import_module(f"rotorpy.vehicles.{name}_params").quad_params
+    return qp
+
+
+class MeanPlusSinusoidWind:
+    """RotorPy's ConstantWind plus its SinusoidWind (the Dryden gust models need torch)."""
+
+    def __init__(self, mean: Any, amplitude: Any, frequency_hz: Any) -> None:
+        self.mean = ConstantWind(*mean)
+        self.gust = SinusoidWind(amplitudes=np.asarray(amplitude, float), frequencies=np.asarray(frequency_hz, float), phase=np.zeros(3))
+
+    def update(self, t: float, position: Any) -> Any:
+        return self.mean.update(t, position) + self.gust.update(t, position)
+
+
+def windy() -> MeanPlusSinusoidWind:
+    return MeanPlusSinusoidWind([1.5, -1.0, 0.0], [1.0, 1.0, 0.3], [0.3, 0.5, 0.7])
+
+
+def fly(qp: dict[str, Any], controller: Any, trajectory: Any, t_final: float, *, wind: Any = None, aero: bool = True, seed: int = 0) -> dict[str, Any]:
+    """One RotorPy flight starting on the reference; returns RotorPy's result dict."""
+    x0 = irp.reference_initial_state(qp, trajectory.update(0.0))
+    vehicle = Multirotor(qp, initial_state=x0, control_abstraction="cmd_motor_speeds", aero=aero)
+    np.random.seed(seed)
+    env = Environment(vehicle=vehicle, controller=controller, trajectory=trajectory, wind_profile=wind, sim_rate=RATE_HZ)
+    result: dict[str, Any] = env.run(t_final=t_final, terminate=False)
+    return result
+
+
+def rms_pos_err_m(result: dict[str, Any]) -> float:
+    e = np.linalg.norm(result["state"]["x"] - result["flat"]["x"], axis=1)
+    return float(np.sqrt(np.mean(e**2)))
+
+
+def heading_up(q_xyzw: Any) -> float:
+    r = Rotation.from_quat(q_xyzw).as_matrix()
+    return float(np.arctan2(r[1, 0], r[0, 0]))
+
+
+def plus_frame() -> dict[str, Any]:
+    """A synthetic square "+" quadrotor (px4 vehicle with its arms on the body axes)."""
+    qp = dict(params("px4_sihsim_quadx"))
+    d = 0.24
+    qp["rotor_pos"] = {"front": np.array([d, 0, 0]), "left": np.array([0, d, 0]), "back": np.array([-d, 0, 0]), "right": np.array([0, -d, 0])}
+    qp["rotor_directions"] = np.array([1, -1, 1, -1])
+    qp["Ixx"], qp["Iyy"] = 0.02, 0.03  # unequal, so the rotated inertia has products
+    return qp
+
+
+def reversed_x_frame() -> dict[str, Any]:
+    """px4 vehicle with every spin reversed and longer lateral arms (needs a 90° frame offset)."""
+    qp = dict(params("px4_sihsim_quadx"))
+    qp["rotor_directions"] = -np.asarray(qp["rotor_directions"])
+    qp["rotor_pos"] = {k: v * np.array([1.0, 1.3, 1.0]) for k, v in qp["rotor_pos"].items()}
+    return qp
+
+
+# ------------------------------------------------------------------------------------------
+# Packaging
+# ------------------------------------------------------------------------------------------
+
+
+def test_import_indiquad_does_not_import_rotorpy() -> None:
+    code = "import sys, indiquad, indiquad.integrations.rotorpy; assert 'rotorpy' not in sys.modules, 'imported'"
+    subprocess.run([sys.executable, "-c", code], check=True)
+
+
+# ------------------------------------------------------------------------------------------
+# Frame conversions
+# ------------------------------------------------------------------------------------------
+
+
+def test_quaternion_conversions_match_scipy_and_round_trip() -> None:
+    rng = np.random.default_rng(1)
+    for q in rng.normal(size=(200, 4)):
+        q /= np.linalg.norm(q)
+        r = irp.quat_xyzw_to_matrix(q)
+        np.testing.assert_allclose(r, Rotation.from_quat(q).as_matrix(), atol=1e-12)
+        back = irp.matrix_to_quat_xyzw(r)
+        np.testing.assert_allclose(back, q if q[3] >= 0 else -q, atol=1e-12)
+
+
+def test_rotation_up_down_round_trip_and_euler_signs() -> None:
+    rng = np.random.default_rng(2)
+    for q in rng.normal(size=(50, 4)):
+        r = irp.quat_xyzw_to_matrix(q)
+        np.testing.assert_allclose(irp.rotation_up_to_down(irp.rotation_up_to_down(r)), r, atol=1e-14)
+        d = irp.rotation_up_to_down(r)
+        np.testing.assert_allclose(d.T @ d, np.eye(3), atol=1e-12)
+        assert np.linalg.det(d) == pytest.approx(1.0)
+    # Body x keeps its direction up to the world flip; roll keeps its sign, pitch and yaw flip.
+    for axis, sign in (("x", 1.0), ("y", -1.0), ("z", -1.0)):
+        d = irp.rotation_up_to_down(Rotation.from_euler(axis, 0.3).as_matrix())
+        np.testing.assert_allclose(d, Rotation.from_euler(axis, sign * 0.3).as_matrix(), atol=1e-14)
+    # Yaw: heading 30° left of x (z-up) is ψ = −30° in indiquad's z-down ZYX.
+    d = irp.rotation_up_to_down(Rotation.from_euler("z", math.radians(30)).as_matrix())
+    assert math.degrees(math.atan2(d[1, 0], d[0, 0])) == pytest.approx(-30.0)
+
+
+def test_flat_output_round_trip_and_signs() -> None:
+    flat = {
+        "x": np.array([1.0, 2.0, 3.0]),
+        "x_dot": np.array([0.1, -0.2, 0.3]),
+        "x_ddot": np.array([1.0, 0.0, -1.0]),
+        "x_dddot": np.array([-2.0, 5.0, 0.5]),
+        "x_ddddot": np.array([3.0, -1.0, 2.0]),
+        "yaw": 0.4,
+        "yaw_dot": -0.3,
+        "yaw_ddot": 0.2,
+    }
+    f = irp.to_indiquad_flat_output(flat)
+    np.testing.assert_array_equal(f.position, [1.0, -2.0, -3.0])
+    np.testing.assert_array_equal(f.snap, [3.0, 1.0, -2.0])
+    assert (f.yaw, f.yaw_rate, f.yaw_acc) == (-0.4, 0.3, -0.2)
+    back = irp.to_rotorpy_flat_output(f)
+    assert set(back) == set(flat)
+    for k, v in flat.items():
+        np.testing.assert_array_equal(back[k], v)
+    # Missing higher derivatives are zero; numpy scalars and ints are accepted.
+    g = irp.to_indiquad_flat_output({"x": [0, 0, 1], "yaw": np.float64(0.0), "x_dot": np.zeros(3)})
+    np.testing.assert_array_equal(g.jerk, np.zeros(3))
+    with pytest.raises(iq.ArgumentTypeError):
+        irp.to_indiquad_flat_output({"x_dot": np.zeros(3)})
+
+
+# ------------------------------------------------------------------------------------------
+# Vehicle mapping: G1 of eq. (6) against RotorPy's own wrench model
+# ------------------------------------------------------------------------------------------
+
+
+def assert_g1_matches_rotorpy(qp: dict[str, Any]) -> irp.RotorLayout:
+    quad, layout = irp.quadrotor_from_params(qp)
+    vehicle = Multirotor(qp, aero=False)
+    perm = list(layout.permutation)
+    to_ctrl = F @ layout.offset_rotation.T
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        w = rng.uniform(0.2, 1.0, 4) * qp["rotor_speed_max"]
+        force_b, moment_b = vehicle.compute_body_wrench(np.zeros(3), w, np.zeros(3))
+        expect = np.concatenate([to_ctrl @ moment_b, [-force_b[2]]])
+        np.testing.assert_allclose(quad.g1() @ w[perm] ** 2, expect, rtol=1e-10, atol=1e-12 * np.abs(expect).max())
+        np.testing.assert_allclose(force_b[:2], 0.0, atol=1e-12)
+    return layout
+
+
+@pytest.mark.parametrize("name", BUNDLED)
+def test_bundled_vehicle_g1_matches_rotorpy_wrench(name: str) -> None:
+    layout = assert_g1_matches_rotorpy(params(name))
+    assert layout.frame_offset_rad == 0.0
+    expected = {"px4_sihsim_quadx": (2, 0, 3, 1)}.get(name, (0, 1, 2, 3))
+    assert layout.permutation == expected
+
+
+def test_px4_mapping_values() -> None:
+    qp = params("px4_sihsim_quadx")
+    quad, layout = irp.quadrotor_from_params(qp)
+    assert layout.rotor_keys == ("r3", "r1", "r4", "r2")  # PX4 order: 1 FR, 2 RL, 3 FL, 4 RR
+    assert (quad.mass_kg, quad.l_x_m, quad.l_y_m) == (1.0, 0.17, 0.17)
+    np.testing.assert_allclose(quad.inertia_kg_m2, np.diag([0.025, 0.025, 0.030]))
+    assert (quad.k_tau, quad.k_mu_z, quad.j_rz_kg_m2) == (5e-6, 1e-7, 0.0)
+    assert (quad.omega_min_rad_s, quad.omega_max_rad_s, quad.motor_time_constant_s) == (0.0, 1000.0, 0.05)
+    np.testing.assert_array_equal(quad.g2(), np.zeros((4, 4)))
+
+
+@pytest.mark.parametrize("make, alpha_deg", [(plus_frame, -45.0), (reversed_x_frame, 90.0)])
+def test_rotated_frames_g1_matches_rotorpy_wrench(make: Any, alpha_deg: float) -> None:
+    qp = make()
+    layout = assert_g1_matches_rotorpy(qp)
+    assert math.degrees(layout.frame_offset_rad) == pytest.approx(alpha_deg)
+    qp2 = dict(qp)
+    qp2["rotor_directions"] = -np.asarray(qp["rotor_directions"])
+    layout2 = assert_g1_matches_rotorpy(qp2)
+    assert layout2.frame_offset_rad != layout.frame_offset_rad
+
+
+def test_unrepresentable_vehicles_are_refused() -> None:
+    base = params("px4_sihsim_quadx")
+    asym = dict(base)
+    asym["rotor_pos"] = dict(base["rotor_pos"], r1=base["rotor_pos"]["r1"] * 1.1)
+    same_spin = dict(base)
+    same_spin["rotor_directions"] = np.array([1, -1, 1, -1])  # neighbours, not diagonals, alike
+    hexa = dict(base)
+    hexa["num_rotors"] = 6
+    for qp in (asym, same_spin, hexa):
+        with pytest.raises(irp.UnsupportedVehicleError) as info:
+            irp.IndiController(qp, rate_hz=RATE_HZ)
+        assert isinstance(info.value, ParameterError) and isinstance(info.value, ValueError)
+        assert info.value.param is not None and info.value.param.startswith("quad_params")
+    assert "arms are not symmetric" in str(pytest.raises(irp.UnsupportedVehicleError, irp.rotor_layout, asym).value)
+    missing = {k: v for k, v in base.items() if k != "k_m"}
+    with pytest.raises(ParameterError, match="k_m"):
+        irp.quadrotor_from_params(missing)
+
+
+# ------------------------------------------------------------------------------------------
+# Trajectory adapters against eq. (36)
+# ------------------------------------------------------------------------------------------
+
+
+def eq36_up(t: float, k: float, r_xy: float, r_z: float, yaw_rate: float) -> tuple[np.ndarray, float]:
+    """Eq. (36) written out (inertial z down), then mapped to RotorPy's z-up world."""
+    x = r_xy * (math.sin(k * t) + math.cos(k * t) - math.cos(2 * k * t))
+    y = r_xy * (math.cos(k * t) - math.cos(2 * k * t) + math.cos(2 * k * t / 3) - 1)
+    z = r_z * (math.cos(2 * k * t) + math.sin(k * t) - 1)
+    return np.array([x, -y, -z]), -yaw_rate * t
+
+
+def test_as_rotorpy_trajectory_is_eq36_in_z_up() -> None:
+    lis = iq.trajectories.Lissajous(k=0.9, yaw_rate=0.5, r_xy=1.5, r_z=0.5)
+    rp = irp.as_rotorpy_trajectory(lis)
+    h = 1e-4
+    for t in np.linspace(0.0, 20.0, 23):
+        out = rp.update(t)
+        assert set(out) == {"x", "x_dot", "x_ddot", "x_dddot", "x_ddddot", "yaw", "yaw_dot", "yaw_ddot"}
+        x, yaw = eq36_up(t, 0.9, 1.5, 0.5, 0.5)
+        np.testing.assert_allclose(out["x"], x, atol=1e-12)
+        assert out["yaw"] == pytest.approx(yaw, abs=1e-12)
+        assert (out["yaw_dot"], out["yaw_ddot"]) == (-0.5, 0.0)
+        # Each derivative is the central difference of the one before it (z-up throughout).
+        lo, hi = rp.update(t - h), rp.update(t + h)
+        for a, b in (("x", "x_dot"), ("x_dot", "x_ddot"), ("x_ddot", "x_dddot"), ("x_dddot", "x_ddddot")):
+            np.testing.assert_allclose((hi[a] - lo[a]) / (2 * h), out[b], rtol=1e-6, atol=1e-6)
+    nan = rp.update(math.inf)
+    assert np.all(np.isnan(nan["x"])) and math.isnan(nan["yaw"])
+
+
+def test_from_rotorpy_trajectory_round_trip_and_native() -> None:
+    lis = iq.trajectories.Lissajous(k=1.125, yaw_rate=math.pi)
+    back = irp.from_rotorpy_trajectory(irp.as_rotorpy_trajectory(lis))
+    assert back.lap_time_s is None
+    for t in np.linspace(0.0, 16.0, 17):
+        a, b = lis.flat_output(t), back.flat_output(t)
+        assert isinstance(b, iq.FlatOutput)
+        for name in ("position", "velocity", "acceleration", "jerk", "snap"):
+            np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+        assert (a.yaw, a.yaw_rate, a.yaw_acc) == (b.yaw, b.yaw_rate, b.yaw_acc)
+    # A RotorPy trajectory (circle in z-up) comes out z-down with eq. (8) derivatives.
+    circ = ThreeDCircularTraj(center=np.array([0.0, 0.0, 1.0]), radius=np.array([1.0, 1.0, 0.5]), freq=np.array([0.2, 0.2, 0.1]))
+    f = irp.from_rotorpy_trajectory(circ).flat_output(1.3)
+    d = circ.update(1.3)
+    np.testing.assert_allclose(f.position, F @ d["x"])
+    np.testing.assert_allclose(f.snap, F @ d["x_ddddot"])
+    assert f.position[2] < 0.0  # 1 m up is z = −1 m
+
+
+# ------------------------------------------------------------------------------------------
+# Measurements
+# ------------------------------------------------------------------------------------------
+
+
+def test_accelerometer_from_differenced_velocity_matches_rotorpy_imu_ground_truth() -> None:
+    """The reading made from RotorPy's velocity (noise off) against RotorPy's own noise-free IMU
+    (which uses the plant's true v̇). Our difference quotient is the mean acceleration over the
+    last step, rotated with the current attitude, so both are compared in the world frame, ours
+    with the mean of RotorPy's readings at the two ends of the step."""
+    qp = params("px4_sihsim_quadx")
+    traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=K, yaw_rate=1.0, r_xy=R_XY, r_z=R_Z))
+    ctrl = irp.IndiController(qp, rate_hz=RATE_HZ, imu_noise=False)
+    readings = []
+    update = ctrl.update
+
+    def logged(t: float, state: Any, flat: Any) -> dict[str, Any]:
+        out = update(t, state, flat)
+        assert ctrl.last_measurement is not None
+        readings.append(np.array(ctrl.last_measurement.accel))
+        return out
+
+    ctrl.update = logged  # type: ignore[method-assign]
+    res = fly(qp, ctrl, traj, 1.0, wind=windy())
+    r_up = np.array([irp.quat_xyzw_to_matrix(q) for q in res["state"]["q"]])
+    gt_world = np.einsum("kij,kj->ki", r_up, res["imu_gt"]["accel"])
+    ours_world = np.einsum("kij,kj->ki", r_up[1:], (F @ np.array(readings)[1:].T).T)  # FRD → FLU → world
+    assert np.max(np.abs(ours_world - 0.5 * (gt_world[:-1] + gt_world[1:]))) < 5e-4  # measured 5.2e-5 m/s²
+    assert float(np.median(np.linalg.norm(ours_world, axis=1))) > 9.0  # |a − g| ≈ 10.8 m/s²
+    # Gyro: the true body rate, FLU → FRD.
+    assert ctrl.last_measurement is not None
+    np.testing.assert_allclose(ctrl.last_measurement.gyro, F @ res["state"]["w"][-1], atol=1e-12)
+
+
+def test_rate_mismatch_and_missing_rotor_speeds_are_reported() -> None:
+    qp = params("hummingbird")
+    ctrl = irp.IndiController(qp, rate_hz=100.0)
+    state = {"x": np.zeros(3), "v": np.zeros(3), "q": np.array([0, 0, 0, 1.0]), "w": np.zeros(3), "rotor_speeds": np.full(4, 470.0)}
+    flat = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=0.5)).update(0.0)
+    out = ctrl.update(0.0, state, flat)
+    assert set(out) == {"cmd_motor_speeds", "cmd_motor_thrusts", "cmd_thrust", "cmd_moment", "cmd_q", "f_ext_est", "saturated", "failsafe"}
+    with pytest.raises(RateMismatchError, match="sim_rate"):
+        ctrl.update(0.002, state, flat)
+    ctrl.update(0.0, state, flat)  # t going back starts a new run
+    assert set(ctrl.update(0.01, state, flat)) == set(out)
+    with pytest.raises(irp.RotorPyStateError, match="rotor_speeds"):
+        ctrl.update(0.02, {k: v for k, v in state.items() if k != "rotor_speeds"}, flat)
+
+
+# ------------------------------------------------------------------------------------------
+# Closed-loop flights in RotorPy
+# ------------------------------------------------------------------------------------------
+
+
+@pytest.fixture(scope="module")
+def px4_flights() -> dict[str, dict[str, Any]]:
+    qp = params("px4_sihsim_quadx")
+    traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=K, r_xy=R_XY, r_z=R_Z))
+    return {
+        "indi": fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), traj, 6.0, wind=windy()),
+        "se3": fly(qp, SE3Control(qp), traj, 6.0, wind=windy()),
+    }
+
+
+def test_px4_trajectory_is_within_limits() -> None:
+    qp = params("px4_sihsim_quadx")
+    lis = iq.trajectories.Lissajous(k=K, r_xy=R_XY, r_z=R_Z)
+    t = np.linspace(0.0, lis.lap_time_s or 0.0, 2000)
+    acc = np.array([lis.flat_output(s).acceleration for s in t])
+    peak = float(np.max(np.linalg.norm(acc - [0.0, 0.0, irp.ROTORPY_GRAVITY_M_S2], axis=1)))
+    limit = 4 * qp["k_eta"] * qp["rotor_speed_max"] ** 2 / qp["mass"]
+    assert 0.55 * limit < peak < 0.65 * limit  # 12.0 of 20 m/s²
+
+
+def test_px4_indi_beats_se3_with_aero_and_wind(px4_flights: dict[str, dict[str, Any]]) -> None:
+    """Measured (6 s, seed 0; seeds 1, 2 within 1 %): indiquad 0.20 cm RMS, SE3 8.38 cm, ratio 42."""
+    indi, se3 = (rms_pos_err_m(px4_flights[k]) for k in ("indi", "se3"))
+    for r in px4_flights.values():
+        assert r["exit"].name == "TIMEOUT"
+    assert indi < 0.005
+    assert se3 / indi > 30.0
+    control = px4_flights["indi"]["control"]
+    assert not control["failsafe"].any() and not control["saturated"].any()
+
+
+def test_hummingbird_smoke() -> None:
+    """Rotor drag, translational lift and 5 ms motors (measured: 0.45 cm RMS over 2 s; 0.67 cm over 6 s)."""
+    qp = params("hummingbird")
+    traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=K, r_xy=R_XY, r_z=R_Z))
+    res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), traj, 2.0, wind=windy())
+    assert rms_pos_err_m(res) < 0.02
+    assert not res["control"]["failsafe"].any()
+
+
+def px4_frame() -> dict[str, Any]:
+    return params("px4_sihsim_quadx")
+
+
+@pytest.mark.parametrize("make", [px4_frame, plus_frame, reversed_x_frame])
+def test_controller_frames_fly_track_yaw_and_report_commands(make: Any) -> None:
+    """Measured over 1.5 s: 0.023 cm RMS, yaw 0.05° RMS (rotated frames); cmd_q within 0.3° of
+    the attitude; cmd_thrust / cmd_moment equal to RotorPy's wrench of cmd_motor_speeds."""
+    qp = make()
+    traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=0.5, yaw_rate=0.5, r_xy=1.0, r_z=0.3))
+    res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), traj, 1.5)
+    assert rms_pos_err_m(res) < 0.005
+    yaw_err = [math.remainder(heading_up(q) - y, 2 * math.pi) for q, y in zip(res["state"]["q"], res["flat"]["yaw"])]
+    assert math.degrees(float(np.sqrt(np.mean(np.square(yaw_err))))) < 2.0
+    control = res["control"]
+    angles = [(Rotation.from_quat(a).inv() * Rotation.from_quat(c)).magnitude() for a, c in zip(res["state"]["q"], control["cmd_q"])]
+    assert math.degrees(max(angles)) < 2.0
+    force_b, moment_b = Multirotor(qp, aero=False).compute_body_wrench(np.zeros(3), control["cmd_motor_speeds"][-1], np.zeros(3))
+    assert control["cmd_thrust"][-1] == pytest.approx(force_b[2], rel=1e-6)
+    np.testing.assert_allclose(control["cmd_moment"][-1], moment_b, rtol=1e-5, atol=1e-7)
+
+
+# ------------------------------------------------------------------------------------------
+# indiquad's plant against RotorPy's
+# ------------------------------------------------------------------------------------------
+
+
+def test_indiquad_plant_matches_rotorpy_plant_on_the_same_motor_inputs() -> None:
+    """indiquad's plant cannot be driven open-loop from Python, so: fly eq. (36) closed-loop in
+    indiquad's plant (ideal, plus isotropic body drag and constant wind to match px4's RotorPy
+    aero model), then replay its motor-speed inputs (ESC targets p⁻¹(ζ) = ζ ω_max) open-loop
+    into RotorPy's plant from the same initial state, with RotorPy's g set to indiquad's
+    9.80665. Measured over 3 s (6.6 m flown): positions within 1.9e-9 m, attitudes 2.6e-10 rad,
+    motor speeds 5.8e-8 rad/s."""
+    qp = params("px4_sihsim_quadx")
+    quad, layout = irp.quadrotor_from_params(qp)
+    perm = list(layout.permutation)
+    wind_up = np.array([1.5, -1.0, 0.3])
+    plant = iq.Plant.ideal()
+    plant = plant.replace(body_drag=True, body_cd_a_m2=2 * qp["c_Dx"] / plant.air_density_kg_m3, constant_wind=True, wind_mean_m_s=F @ wind_up)
+    flight = iq.simulate(iq.trajectories.Lissajous(k=K, r_xy=R_XY, r_z=R_Z), quad=quad, plant=plant, duration_s=3.0, rate_hz=RATE_HZ)
+
+    def r_down(q_wxyz: Any) -> np.ndarray:
+        w, x, y, z = q_wxyz
+        return irp.quat_xyzw_to_matrix([x, y, z, w])
+
+    speeds = np.empty(4)
+    speeds[perm] = flight.motor_speed_rad_s[0]
+    state = {
+        "x": F @ flight.position_m[0],
+        "v": F @ flight.velocity_m_s[0],
+        "q": irp.matrix_to_quat_xyzw(irp.rotation_up_to_down(r_down(flight.quaternion_wxyz[0]))),
+        "w": F @ flight.body_rate_rad_s[0],
+        "wind": wind_up,
+        "rotor_speeds": speeds,
+    }
+    vehicle = Multirotor(qp, initial_state=state, control_abstraction="cmd_motor_speeds", aero=True)
+    vehicle.g = iq.STANDARD_GRAVITY_M_S2
+    vehicle.weight = np.array([0.0, 0.0, -vehicle.mass * vehicle.g])
+    dt = float(flight.time_s[1] - flight.time_s[0])
+    worst = np.zeros(3)
+    for k in range(len(flight.time_s) - 1):
+        cmd = np.empty(4)
+        cmd[perm] = np.clip(flight.cmd_pwm[k] * quad.omega_max_rad_s, 0.0, quad.omega_max_rad_s)
+        state["wind"] = wind_up
+        state = vehicle.step(state, {"cmd_motor_speeds": cmd}, dt)
+        d = r_down(flight.quaternion_wxyz[k + 1]).T @ irp.rotation_up_to_down(irp.quat_xyzw_to_matrix(state["q"]))
+        att = 0.5 * np.linalg.norm([d[2, 1] - d[1, 2], d[0, 2] - d[2, 0], d[1, 0] - d[0, 1]])
+        errs = [
+            np.linalg.norm(F @ state["x"] - flight.position_m[k + 1]),
+            att,
+            np.max(np.abs(state["rotor_speeds"][perm] - flight.motor_speed_rad_s[k + 1])),
+        ]
+        worst = np.maximum(worst, errs)
+    travelled = np.sum(np.linalg.norm(np.diff(flight.position_m, axis=0), axis=1))
+    assert travelled > 6.0  # 6.56 m
+    print("worst position, attitude, motor-speed difference:", worst)
+    assert worst[0] < 1e-6 and worst[1] < 1e-6 and worst[2] < 1e-4
