@@ -139,3 +139,18 @@ def test_arbitrary_sensor_values_never_crash_or_emit_nan(
     if o.invalid_input:
         assert o.invalid_count == steps
         assert o.failsafe == (steps >= 25)
+
+
+def test_step_with_measured_dt() -> None:
+    q = iq.Quadrotor.default()
+    m = hover_measurement(q)
+    r = iq.FlatOutput.hover([0.0, 0.0, -0.1])  # 10 cm above: the integrator moves
+    a, b = iq.Controller(q), iq.Controller(q)
+    assert not a.step(m, r, dt_s=0.002).dt_rejected
+    b.step(m, r, dt_s=0.004)
+    assert b.motor_integrals[0] == pytest.approx(2 * a.motor_integrals[0], rel=1e-9)
+    for bad in (0.0, -1.0, float("nan"), 5.0):
+        o = iq.Controller(q).step(m, r, dt_s=bad)
+        assert o.dt_rejected and np.all(np.isfinite(o.pwm))
+    with pytest.raises(iq.ArgumentTypeError, match="dt_s"):
+        iq.Controller(q).step(m, r, dt_s="2 ms")  # type: ignore[arg-type]

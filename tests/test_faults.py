@@ -12,8 +12,7 @@ RMS and max position error in cm):
     far start, 1.25 s blend     1.66 / 4.48     3.10 / 5.99
 
 Not asserted, because it does not hold everywhere: mass −20 % diverges with the full controller
-on some seeds (1 and 4 of 0–5 over a full lap), and the far start with a 1.0 s blend diverges
-for both controllers.
+on some seeds (1 and 4 of 0–5 over a full lap).
 """
 
 from __future__ import annotations
@@ -139,3 +138,14 @@ def test_cli_quick_prints_one_table(capsys: pytest.CaptureFixture[str]) -> None:
     for f in F.FAULTS:
         assert f.name in out
     assert "in bound" in out
+
+
+def test_too_fast_far_start_is_refused_before_flight() -> None:
+    """The 1.0 s blend needs more roll/pitch moment than the rotors give (it used to tumble)."""
+    tr = F.BlendedStart(iq.trajectories.Lissajous(F.K_RAD_S), blend_s=1.0)
+    with pytest.raises(iq.errors.InfeasibleTrajectoryError) as e:
+        iq.simulate(tr, seed=0)
+    assert e.value.quantity is not None and "moment" in e.value.quantity
+    assert e.value.peak is not None and e.value.limit is not None and e.value.peak > e.value.limit
+    r = F.fly(F.Fault("far start 1.0 s", lambda p: p, "far_start", blend_s=1.0), F.FULL)
+    assert r.refused and not r.safe

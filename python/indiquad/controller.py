@@ -102,11 +102,19 @@ class Controller:
         self.options = options.with_changes(**option_changes)
         self._native = _core.Controller(quad, gains, self.rate_hz, self.options.to_native())
 
-    def step(self, measurement: Measurement, reference: FlatOutput) -> ControlOutput:
-        """Runs Table I once: eqs. (16)–(35). Returns the commands and status."""
+    def step(self, measurement: Measurement, reference: FlatOutput, dt_s: float | None = None) -> ControlOutput:
+        """Runs Table I once: eqs. (16)–(35). Returns the commands and status.
+
+        ``dt_s``: the measured time since the previous step [s] (default: the nominal period).
+        The eq. (35) integrator uses it; the filters keep their design period. A dt that is not
+        finite, ≤ 0 or above 10× the period is replaced by the period and flagged in
+        ``dt_rejected``.
+        """
         require_type("measurement", measurement, Measurement)
         require_type("reference", reference, FlatOutput)
-        return self._native.step(measurement, reference)
+        if dt_s is None:
+            return self._native.step(measurement, reference)
+        return self._native.step(measurement, reference, as_float("dt_s", dt_s))
 
     def reset(self) -> None:
         """Back to the freshly constructed state (filters, integrators, held inputs)."""

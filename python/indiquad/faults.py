@@ -34,7 +34,7 @@ import numpy as np
 
 from ._model import Features, FlatOutput
 from ._table import render
-from .errors import FlightDivergedError, IndiquadError
+from .errors import FlightDivergedError, IndiquadError, InfeasibleTrajectoryError
 from .simulation import Disturbance, Flight, Plant, simulate
 from .trajectories import Lissajous
 
@@ -200,6 +200,7 @@ class Result:
     finite: bool
     diverged_at_s: float | None = None
     end_max_pos_err_m: float = math.inf  # max ‖x − x_ref‖ over the last 2 s
+    refused: bool = False  # the pre-flight feasibility check refused the reference
 
     @property
     def safe(self) -> bool:
@@ -280,6 +281,8 @@ def fly(fault: Fault, features: Features, seed: int = 0, *, quick: bool = False)
     traj = _trajectory(fault.trajectory, fault.blend_s)
     try:
         f = simulate(traj, plant=plant, seed=seed, duration_s=duration_for(fault, quick), features=features)
+    except InfeasibleTrajectoryError:
+        return Result(False, math.nan, math.nan, math.nan, False, True, None, refused=True)
     except FlightDivergedError as e:
         log = e.log
         t = e.t_s
@@ -321,8 +324,10 @@ def run(faults: Sequence[Fault] = FAULTS, seeds: int = 3, quick: bool = False, p
 
 def _cells(results: list[Result]) -> list[object]:
     n = len(results)
+    if all(r.refused for r in results):
+        return ["—", "refused before flight", "—", "refused (not flown)"]
     ok = sum(r.safe for r in results)
-    div = [r for r in results if not r.completed]
+    div = [r for r in results if not r.completed and not r.refused]
     rms = [r.rms_pos_err_m for r in results if r.completed]
     mx = max(r.max_pos_err_m for r in results)
     sat = [r.saturated_fraction for r in results if math.isfinite(r.saturated_fraction)]
@@ -395,8 +400,8 @@ def notes(rows: Sequence[Row]) -> str:
     lines.append(
         f"far start: the reference starts {FAR_START_OFFSET_M} m and {math.degrees(FAR_START_YAW_RAD):.0f}° of yaw off eq. (36) and blends onto it "
         "within the blend time (degree-9 smoothstep, C⁴). simulate() starts the vehicle on the reference, so this is a large "
-        "reference transient tracked from zero initial error, not a recovery from an initial error. Both blends pass the "
-        "pre-flight feasibility check (thrust, tilt, body rate), which has no angular-acceleration limit."
+        "reference transient tracked from zero initial error, not a recovery from an initial error. The pre-flight check "
+        "refuses the 1.0 s blend: its roll/pitch moment needs 1.19× what the rotors give at that thrust (limit 0.9)."
     )
     for name, why in UNSUPPORTED.items():
         lines.append(f"{name}: {why}.")

@@ -47,7 +47,12 @@ pub mod priority {
 }
 
 /// The interval of s for which `lo ≤ base + s·dir ≤ hi` holds component-wise, if non-empty.
-fn feasible_interval<T: Real>(base: &Vector4<T>, dir: &Vector4<T>, lo: T, hi: T) -> Option<(T, T)> {
+pub fn feasible_interval<T: Real>(
+    base: &Vector4<T>,
+    dir: &Vector4<T>,
+    lo: T,
+    hi: T,
+) -> Option<(T, T)> {
     let big = T::max_value().unwrap_or(c::<T>(1e30));
     let (mut a, mut b) = (-big, big);
     for i in 0..4 {

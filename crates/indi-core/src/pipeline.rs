@@ -143,6 +143,8 @@ pub struct Status<T> {
     /// What the saturation priority of eq. (34) gave up (bits of
     /// [`crate::allocation::priority`]: 1 yaw, 2 thrust, 4 roll/pitch).
     pub allocation_priority: u8,
+    /// The dt given to [`Controller::step_dt`] was rejected and the nominal period used.
+    pub dt_rejected: bool,
 }
 
 /// Everything one step computes (commands, intermediate commands, estimates, status).
@@ -316,13 +318,29 @@ impl<T: Real> Controller<T> {
         bad
     }
 
-    /// One control step: Table I top to bottom. Never panics; every output is finite and
-    /// ζ ∈ [ζ_min, ζ_max]. See `docs/controller-step.md`.
+    /// One control step: Table I top to bottom, assuming the nominal period 1/rate_hz. Never
+    /// panics; every output is finite and ζ ∈ [ζ_min, ζ_max]. See `docs/controller-step.md`.
     pub fn step(
         &mut self,
         measurement: &Measurement<T>,
         reference: &FlatOutput<T>,
     ) -> ControlOutput<T> {
+        self.step_dt(measurement, reference, self.dt_s)
+    }
+
+    /// One control step with the measured time since the previous step `dt_s` (jitter, a
+    /// missed deadline). The eq. (35) integrator integrates over the measured dt; the filters
+    /// keep their design period (their coefficients are fixed, as on a flight computer).
+    /// A dt that is not finite, ≤ 0, or more than 10× the nominal period is rejected: the
+    /// nominal period is used and `Status::dt_rejected` is set.
+    pub fn step_dt(
+        &mut self,
+        measurement: &Measurement<T>,
+        reference: &FlatOutput<T>,
+        dt_s: T,
+    ) -> ControlOutput<T> {
+        let dt_ok = dt_s.is_finite() && dt_s > T::zero() && dt_s <= self.dt_s * c::<T>(10.0);
+        let dt_step = if dt_ok { dt_s } else { self.dt_s };
         let invalid = self.validate_inputs(measurement, reference);
         self.invalid_count = if invalid == 0 {
             0
@@ -335,7 +353,6 @@ impl<T: Real> Controller<T> {
         let q = &self.quad;
         let g = self.config.gravity_m_s2;
         let feat = self.config.features;
-        let dt = self.dt_s;
 
         // LPF: accelerometer, gyro and motor speeds through identical filters.
         let imu_in = SVector::<T, 6>::from_fn(|i, _| {
@@ -455,7 +472,7 @@ impl<T: Real> Controller<T> {
             gn.k_i_omega,
             &inv.omega_c,
             &m.motor_speeds_rad_s,
-            dt,
+            dt_step,
             integrate,
         );
 
@@ -491,6 +508,7 @@ impl<T: Real> Controller<T> {
                 failsafe,
                 flatness_degenerate: ff.degenerate,
                 allocation_priority: inv.priority,
+                dt_rejected: !dt_ok,
             },
         }
     }

@@ -245,3 +245,29 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn measured_dt_drives_the_integrator_and_bad_dt_is_rejected() {
+    let q = Quadrotor::paper_default();
+    let m = hover_measurement(&q);
+    // 10 cm below the reference: the command climbs, so ω_c > ω and the integrator moves.
+    let r = FlatOutput::hover(m.position_m + Vector3::new(0.0, 0.0, -0.1), 0.0);
+    // Same inputs, integrator over 2 ms vs 4 ms: the PWM correction doubles.
+    let mut a = controller_f64();
+    let mut b = controller_f64();
+    a.step_dt(&m, &r, 0.002);
+    b.step_dt(&m, &r, 0.004);
+    let (ia, ib) = (a.motor_integrals()[0], b.motor_integrals()[0]);
+    assert!(ia > 0.0 && (ib / ia - 2.0).abs() < 1e-9, "{ia} {ib}");
+    for bad in [0.0, -0.002, f64::NAN, f64::INFINITY, 1.0] {
+        let mut c = controller_f64();
+        let o = c.step_dt(&m, &r, bad);
+        assert!(o.status.dt_rejected, "{bad}");
+        assert!(
+            (c.motor_integrals()[0] - ia).abs() < 1e-15,
+            "{bad}: nominal dt used"
+        );
+        assert!(finite_and_bounded(&o));
+    }
+    assert!(!a.step_dt(&m, &r, 0.0021).status.dt_rejected);
+}

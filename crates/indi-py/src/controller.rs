@@ -122,15 +122,21 @@ impl Controller {
     }
 
     /// One control step; see `indiquad.Controller.step`.
+    #[pyo3(signature = (measurement, reference, dt_s = None))]
     fn step(
         &mut self,
         py: Python<'_>,
         measurement: &Bound<'_, PyAny>,
         reference: &Bound<'_, PyAny>,
+        dt_s: Option<f64>,
     ) -> PyResult<ControlOutput> {
         let m = measurement_from_py(py, measurement)?;
         let r = flat_output_from_py(py, reference)?;
-        Ok(ControlOutput::from(self.inner.step(&m, &r)))
+        let out = match dt_s {
+            Some(dt) => self.inner.step_dt(&m, &r, dt),
+            None => self.inner.step(&m, &r),
+        };
+        Ok(ControlOutput::from(out))
     }
 
     /// Back to the freshly constructed state.
@@ -203,6 +209,7 @@ const FIELDS: &[&str] = &[
     "failsafe",
     "flatness_degenerate",
     "allocation_priority",
+    "dt_rejected",
 ];
 
 #[pymethods]
@@ -328,6 +335,13 @@ impl ControlOutput {
     #[getter]
     fn allocation_priority(&self) -> u8 {
         self.inner.status.allocation_priority
+    }
+
+    /// The `dt_s` given to `step` was rejected (not finite, ≤ 0 or > 10× the period) and the
+    /// nominal period used.
+    #[getter]
+    fn dt_rejected(&self) -> bool {
+        self.inner.status.dt_rejected
     }
 
     /// All fields as a dict.

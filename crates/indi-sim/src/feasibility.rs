@@ -15,7 +15,12 @@
 //! 4. minimum specific thrust ≥ `min_specific_thrust_m_s2` (2 m/s²: no free fall, the thrust
 //!    direction — and so the attitude — stays defined);
 //! 5. peak tilt ≤ `max_tilt_deg` (80°);
-//! 6. peak ‖Ω_ref‖ ≤ `max_body_rate_rad_s` (25 rad/s, well inside a ±2000 °/s gyro range).
+//! 6. peak ‖Ω_ref‖ ≤ `max_body_rate_rad_s` (25 rad/s, well inside a ±2000 °/s gyro range);
+//! 7. the roll/pitch moment the reference needs, `J Ω̇_ref + Ω_ref × J Ω_ref` (Ω̇_ref by central
+//!    differences of Ω_ref), at the thrust it needs, uses at most `moment_fraction` (0.9) of what
+//!    the motors can give at that thrust (steady state: ω°² = G1⁻¹[μx, μy, 0, T] within
+//!    [ω_min², ω_max²]). A fast reference transient can pass checks 3–6 and still ask for more
+//!    angular acceleration than the rotors have.
 use indi_core::{FlatOutput, Quadrotor};
 
 use crate::error::{positive, SimError};
@@ -36,6 +41,8 @@ pub struct FeasibilityLimits {
     pub max_tilt_deg: f64,
     /// Largest allowed ‖Ω_ref‖ \[rad/s\].
     pub max_body_rate_rad_s: f64,
+    /// Largest fraction of the available roll/pitch moment the reference may need (check 7).
+    pub moment_fraction: f64,
 }
 
 impl Default for FeasibilityLimits {
@@ -46,6 +53,7 @@ impl Default for FeasibilityLimits {
             min_specific_thrust_m_s2: 2.0,
             max_tilt_deg: 80.0,
             max_body_rate_rad_s: 25.0,
+            moment_fraction: 0.9,
         }
     }
 }
@@ -73,6 +81,7 @@ impl FeasibilityLimits {
             });
         }
         positive("feasibility.max_body_rate_rad_s", self.max_body_rate_rad_s)?;
+        positive("feasibility.moment_fraction", self.moment_fraction)?;
         Ok(())
     }
 }
@@ -92,6 +101,8 @@ pub struct FeasibilityReport {
     pub peak_body_rate_rad_s: f64,
     /// Largest reference speed \[m/s\].
     pub peak_speed_m_s: f64,
+    /// Peak fraction of the available roll/pitch moment the reference needs (check 7).
+    pub peak_moment_usage: f64,
     /// Samples checked.
     pub samples: usize,
 }
@@ -220,8 +231,11 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
         peak_tilt_deg: 0.0,
         peak_body_rate_rad_s: 0.0,
         peak_speed_m_s: 0.0,
+        peak_moment_usage: 0.0,
         samples: samples.len(),
     };
+    let refs: Vec<_> = samples.iter().map(|f| reference_state(f, g_m_s2)).collect();
+    let mut t_moment = 0.0;
     let (mut t_thrust, mut t_min, mut t_tilt, mut t_rate) = (0.0, 0.0, 0.0, 0.0);
     for (k, f) in samples.iter().enumerate() {
         let t = k as f64 * h;
@@ -245,6 +259,14 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
             t_rate = t;
         }
         rep.peak_speed_m_s = rep.peak_speed_m_s.max(f.velocity_m_s.norm());
+        if k > 0 && k + 1 < refs.len() {
+            let w_dot = (refs[k + 1].body_rate_rad_s - refs[k - 1].body_rate_rad_s) / (2.0 * h);
+            let usage = moment_usage(quad, &w_dot, &r.body_rate_rad_s, r.specific_thrust_m_s2);
+            if usage > rep.peak_moment_usage {
+                rep.peak_moment_usage = usage;
+                t_moment = t;
+            }
+        }
     }
     let thrust_limit = limits.thrust_fraction * max_thrust;
     if rep.peak_specific_thrust_m_s2 > thrust_limit {
@@ -279,5 +301,33 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
             t_s: t_rate,
         });
     }
+    if rep.peak_moment_usage > limits.moment_fraction {
+        return Err(SimError::Infeasible {
+            quantity: "roll/pitch moment (fraction of what the rotors give at that thrust)",
+            peak: rep.peak_moment_usage,
+            limit: limits.moment_fraction,
+            t_s: t_moment,
+        });
+    }
     Ok(rep)
+}
+
+/// Check 7: the fraction of the available roll/pitch moment that `J Ω̇ + Ω × JΩ` needs at the
+/// specific thrust `tau` (∞ if the thrust alone is out of reach).
+fn moment_usage(
+    quad: &Quadrotor<f64>,
+    w_dot: &nalgebra::Vector3<f64>,
+    w: &nalgebra::Vector3<f64>,
+    tau: f64,
+) -> f64 {
+    let j = quad.inertia();
+    let mu = j * w_dot + w.cross(&(j * w));
+    let (w_min, w_max) = quad.omega_bounds();
+    let gi = quad.g1_inv();
+    let base = gi * nalgebra::Vector4::new(0.0, 0.0, 0.0, -quad.mass_kg() * tau);
+    let dir = gi * nalgebra::Vector4::new(mu[0], mu[1], 0.0, 0.0);
+    match indi_core::allocation::feasible_interval(&base, &dir, w_min * w_min, w_max * w_max) {
+        Some((_, s_max)) if s_max > 0.0 => 1.0 / s_max,
+        _ => f64::INFINITY,
+    }
 }
