@@ -142,6 +142,13 @@ def bench_native(duration, reps):
     return duration / t, f.metrics.rms_pos_err_m
 
 
+def bench_native_metrics_only(duration, reps):
+    """The same flight without turning its log into numpy arrays (one core)."""
+    sc = [dict(trajectory=Lissajous(K), duration_s=duration, seed=0)]
+    t, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=1, metrics_only=True))
+    return duration / t
+
+
 def bench_python_traj(duration, reps):
     t, f = best_of(reps, lambda: indiquad.simulate(PyEq36(K), duration_s=duration, seed=0))
     return duration / t, f.metrics.rms_pos_err_m
@@ -190,8 +197,10 @@ def bench_many(n_flights, duration, reps, metrics_only):
     """simulate_many on 1 and 2 Rust threads: (sim-s/wall-s on 1, on 2, speed-up)."""
     sc = many_scenarios(n_flights, duration)
     indiquad.simulate_many(sc[:2], workers=2, metrics_only=True)  # warm-up
-    t1, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=1, metrics_only=metrics_only))
-    t2, _ = best_of(reps, lambda: indiquad.simulate_many(sc, workers=2, metrics_only=metrics_only))
+    t1 = t2 = math.inf
+    for _ in range(reps):  # alternated, so that a burst of other load hits both alike
+        t1 = min(t1, best_of(1, lambda: indiquad.simulate_many(sc, workers=1, metrics_only=metrics_only))[0])
+        t2 = min(t2, best_of(1, lambda: indiquad.simulate_many(sc, workers=2, metrics_only=metrics_only))[0])
     total = n_flights * duration
     return total / t1, total / t2, t1 / t2
 
@@ -202,13 +211,14 @@ def bench_processes(n_flights, duration, reps):
     from concurrent.futures import ProcessPoolExecutor
 
     sc = many_scenarios(n_flights, duration)
-    times = []
-    for n in (1, 2):
-        with ProcessPoolExecutor(max_workers=n) as ex:
+    with ProcessPoolExecutor(max_workers=1) as e1, ProcessPoolExecutor(max_workers=2) as e2:
+        for ex, n in ((e1, 1), (e2, 2)):
             indiquad.simulate_many(sc[:n], executor=ex, metrics_only=True)  # start the workers
-            t, _ = best_of(reps, lambda: indiquad.simulate_many(sc, executor=ex, metrics_only=True))
-        times.append(t)
-    return times[0] / times[1]
+        t1 = t2 = math.inf
+        for _ in range(reps):
+            t1 = min(t1, best_of(1, lambda: indiquad.simulate_many(sc, executor=e1, metrics_only=True))[0])
+            t2 = min(t2, best_of(1, lambda: indiquad.simulate_many(sc, executor=e2, metrics_only=True))[0])
+    return t1 / t2
 
 
 # --------------------------------------------------------------------------------------------
@@ -222,13 +232,16 @@ def main():
     else:
         n_steps, reps, sim_s, rotorpy_s, many = 2000, 5, lap, lap, (8, 10.0)
 
+    # The scaling rows first and RotorPy (the long one) last: on a shared machine the 2-core
+    # figures are the most sensitive to other load.
+    m1, m2, speedup_m = bench_many(*many, reps, True)
+    speedup_p = bench_processes(*many, reps)
+    f1, f2, speedup_f = bench_many(*many, reps, False)
     step_py, step_raw, step_ref, dev = bench_controller(n_steps, reps)
-    native, native_err = bench_native(sim_s, reps)
+    native, native_err = bench_native(sim_s, 3 * reps)
+    native_m = bench_native_metrics_only(sim_s, 3 * reps)
     python, python_err = bench_python_traj(sim_s, max(1, reps // 2))
     rotorpy, rotorpy_err, rotorpy_note = bench_rotorpy(rotorpy_s)
-    m1, m2, speedup_m = bench_many(*many, reps, True)
-    f1, f2, speedup_f = bench_many(*many, reps, False)
-    speedup_p = bench_processes(*many, reps)
 
     rows = []  # (what, value, compared with, ratio, target, verdict)
 
@@ -261,6 +274,14 @@ def main():
         native >= 1000,
     )
     add(
+        "  same flight, metrics only (no numpy log), 1 core",
+        f"{native_m:.0f}x real time",
+        "",
+        "",
+        ">= 1000x",
+        native_m >= 1000,
+    )
+    add(
         f"simulate, Python-defined eq. (36) trajectory, {sim_s:.1f} s",
         f"{python:.0f}x real time",
         "native Lissajous",
@@ -269,7 +290,7 @@ def main():
         None,
     )
     if rotorpy is None:
-        add(f"RotorPy 3, same trajectory, 1 kHz", rotorpy_note, "", "", ">= 1000x", None)
+        add("RotorPy 3, same trajectory, 1 kHz", rotorpy_note, "", "", ">= 1000x", None)
     else:
         add(
             f"RotorPy 3, same trajectory (z up), 1 kHz, {rotorpy_s:.1f} s",
@@ -289,7 +310,7 @@ def main():
         speedup_m >= 1.8,
     )
     add(
-        f"  reference: same flights on 2 processes vs 1 (ProcessPoolExecutor)",
+        "  reference: same flights on 2 processes vs 1 (ProcessPoolExecutor)",
         "",
         "",
         f"{speedup_p:.2f}x",

@@ -23,17 +23,7 @@ import indiquad as iq
 from indiquad.integrations import rotorpy as irp
 
 
-class MeanPlusSinusoidWind:
-    """RotorPy's ConstantWind plus its SinusoidWind (RotorPy's Dryden gusts need torch)."""
-
-    def __init__(self, mean: Any, amplitude: Any, frequency_hz: Any) -> None:
-        from rotorpy.wind.default_winds import ConstantWind, SinusoidWind
-
-        self.mean = ConstantWind(*mean)
-        self.gust = SinusoidWind(amplitudes=np.asarray(amplitude, float), frequencies=np.asarray(frequency_hz, float), phase=np.zeros(3))
-
-    def update(self, t: float, position: Any) -> Any:
-        return self.mean.update(t, position) + self.gust.update(t, position)
+MeanPlusSinusoidWind = irp.MeanPlusSinusoidWind
 
 
 def fly(quad_params: dict[str, Any], controller: Any, trajectory: Any, t_final: float, rate_hz: float, seed: int) -> float:

@@ -40,7 +40,7 @@ def flights() -> dict[tuple[str, str, int], F.Result]:
 
 
 def test_quick_subset_is_the_documented_one() -> None:
-    assert len(QUICK) == 6
+    assert len(QUICK) == 7
     assert {f.trajectory for f in QUICK.values()} == {"lissajous", "hover", "far_start"}
 
 
@@ -149,3 +149,23 @@ def test_too_fast_far_start_is_refused_before_flight() -> None:
     assert e.value.peak is not None and e.value.limit is not None and e.value.peak > e.value.limit
     r = F.fly(F.Fault("far start 1.0 s", lambda p: p, "far_start", blend_s=1.0), F.FULL)
     assert r.refused and not r.safe
+
+
+def test_start_off_the_reference_converges_without_crashing() -> None:
+    """2 m and 60° of yaw off the reference at t = 0: the feedback limit of eq. (17) keeps the
+    command flyable, and the vehicle is back on the reference within 5 s."""
+    plant = iq.Plant.default().replace(initial_position_offset_m=[2.0, 0.0, 0.0], initial_yaw_offset_rad=math.radians(60))
+    f = iq.simulate(iq.trajectories.Lissajous(F.K_RAD_S), plant=plant, seed=0, duration_s=10.0)
+    e = np.linalg.norm(f.position_error_m, axis=1)
+    assert e[0] == pytest.approx(2.0, abs=1e-3)
+    assert e[f.time_s > 5.0].max() < 0.05
+    assert np.degrees(np.abs(f.yaw_error_rad[f.time_s > 5.0])).max() < 3.0
+    # Without the limit the same start tumbles.
+    with pytest.raises(iq.errors.FlightDivergedError):
+        iq.simulate(
+            iq.trajectories.Lissajous(F.K_RAD_S),
+            plant=plant,
+            seed=0,
+            duration_s=10.0,
+            controller_options=iq.ControllerOptions(max_feedback_accel_m_s2=math.inf),
+        )

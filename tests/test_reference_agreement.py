@@ -214,7 +214,8 @@ def make_pair(quad, gains, features=None, **kw):
                                newton_max_iter=kw.get("newton_max_iter", 8),
                                newton_tol=kw.get("newton_tol", None),
                                tau_min_m_s2=kw.get("tau_min_m_s2", 1.0),
-                               inversion_dt_s=kw.get("inversion_dt_s", None))
+                               inversion_dt_s=kw.get("inversion_dt_s", None),
+                               max_feedback_accel_m_s2=kw.get("max_feedback_accel_m_s2", 8.0))
     refc = ReferenceController(quad, gains, features=features, **kw)
     return ctrl, refc
 
@@ -288,6 +289,16 @@ def test_agreement_nondefault_vehicle_and_gains(priority):
                         nan_steps=(5, 77, 78), invalid_runs=((200, 14),))
     problems, n_failsafe = compare_runs(ctrl, refc, seq, label="[non-default]")
     assert n_failsafe == 14 - 10 + 1
+    assert_no_problems(problems)
+
+
+@pytest.mark.parametrize("limit", [math.inf, 1.0, 30.0])
+def test_agreement_feedback_limit(limit):
+    """The norm limit of eq. (17)'s feedback (docs step 3), off, tight and loose."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains, max_feedback_accel_m_s2=limit)
+    seq = make_sequence(np.random.default_rng(11), quad, 120, 1.0 / 500.0, p_near=0.3)
+    problems, _ = compare_runs(ctrl, refc, seq, label=f"[feedback limit {limit}]")
     assert_no_problems(problems)
 
 

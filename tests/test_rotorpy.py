@@ -24,7 +24,6 @@ from rotorpy.controllers.quadrotor_control import SE3Control  # noqa: E402
 from rotorpy.environments import Environment  # noqa: E402
 from rotorpy.trajectories.circular_traj import ThreeDCircularTraj  # noqa: E402
 from rotorpy.vehicles.multirotor import Multirotor  # noqa: E402
-from rotorpy.wind.default_winds import ConstantWind, SinusoidWind  # noqa: E402
 from scipy.spatial.transform import Rotation  # noqa: E402
 
 F = np.diag([1.0, -1.0, -1.0])
@@ -42,15 +41,7 @@ def params(name: str) -> dict[str, Any]:
     return qp
 
 
-class MeanPlusSinusoidWind:
-    """RotorPy's ConstantWind plus its SinusoidWind (the Dryden gust models need torch)."""
-
-    def __init__(self, mean: Any, amplitude: Any, frequency_hz: Any) -> None:
-        self.mean = ConstantWind(*mean)
-        self.gust = SinusoidWind(amplitudes=np.asarray(amplitude, float), frequencies=np.asarray(frequency_hz, float), phase=np.zeros(3))
-
-    def update(self, t: float, position: Any) -> Any:
-        return self.mean.update(t, position) + self.gust.update(t, position)
+MeanPlusSinusoidWind = irp.MeanPlusSinusoidWind
 
 
 def windy() -> MeanPlusSinusoidWind:

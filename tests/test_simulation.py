@@ -189,3 +189,26 @@ def test_cli_fly_writes_plots_and_log(tmp_path: object) -> None:
 def test_cli_reports_errors_cleanly() -> None:
     r = subprocess.run([sys.executable, "-m", "indiquad.cli", "fly", "--k", "3.0", "--no-plots"], capture_output=True, text=True)
     assert r.returncode == 2 and "InfeasibleTrajectoryError" in r.stderr
+
+
+def test_cli_sweep_writes_the_per_run_table(tmp_path: object) -> None:
+    import csv
+    import pathlib
+
+    out = pathlib.Path(str(tmp_path)) / "sweep.csv"
+    r = subprocess.run(
+        [sys.executable, "-m", "indiquad.cli", "sweep", "--runs", "6", "--laps", "0.25", "--csv", str(out)],
+        capture_output=True,
+        text=True,
+    )
+    assert r.returncode == 0, r.stderr
+    assert "median" in r.stdout and "p95" in r.stdout and "6 flew, 0 failed" in r.stdout
+    rows = list(csv.DictReader(out.open()))
+    assert len(rows) == 6 and {row["status"] for row in rows} == {"ok"}
+    assert len({row["mass_factor"] for row in rows}) == 6  # perturbed per run
+    # Each row is exactly the flight simulate() gives for the same arguments.
+    from indiquad import sweep as sw
+
+    args = sw.build_args(["--runs", "6", "--laps", "0.25"])
+    first = sw.scenarios(args)[0]
+    assert iq.simulate(**first).metrics.rms_pos_err_m == pytest.approx(float(rows[0]["rms_pos_err_m"]), rel=1e-12)

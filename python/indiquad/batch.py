@@ -8,11 +8,9 @@ from concurrent.futures import Executor
 from typing import Any, Union
 
 from . import _core
-from ._arrays import as_float, as_int, error, require_type
-from ._model import Gains, Quadrotor
-from .controller import ControllerOptions
-from .errors import ArgumentTypeError, NonPositiveParameterError
-from .simulation import Flight, Metrics, Plant, simulate
+from ._arrays import as_int, error
+from .errors import ArgumentTypeError
+from .simulation import Flight, Metrics, native_args, simulate
 
 __all__ = ["simulate_many"]
 
@@ -38,26 +36,8 @@ def _bind(index: int, scenario: Any) -> dict[str, Any]:
 
 def _native_job(a: dict[str, Any]) -> tuple[Any, ...]:
     """The ``_core.simulate`` arguments for bound :func:`simulate` arguments ``a``, prepared and
-    validated exactly as :func:`simulate` does (same defaults, same checks, same errors).
-
-    Keep in step with the body of :func:`indiquad.simulation.simulate`:
-    ``tests/test_batch.py`` checks bitwise identity with it for non-default options."""
-    trajectory = a["trajectory"]
-    quad = a["quad"] if a["quad"] is not None else Quadrotor.default()
-    require_type("quad", quad, Quadrotor)
-    gains = a["gains"] if a["gains"] is not None else Gains.default(quad)
-    require_type("gains", gains, Gains)
-    plant = a["plant"] if a["plant"] is not None else Plant.default()
-    require_type("plant", plant, Plant)
-    opts = a["controller_options"] if a["controller_options"] is not None else ControllerOptions()
-    require_type("controller_options", opts, ControllerOptions)
-    if a["features"] is not None:
-        opts = opts.with_changes(features=a["features"])
-    d = None if a["duration_s"] is None else as_float("duration_s", a["duration_s"], finite=True)
-    if d is not None and d <= 0.0:
-        raise error(NonPositiveParameterError, "duration_s", f"must be > 0, got {d}", d)
-    seed = as_int("seed", a["seed"], 0, 2**64 - 1)
-    return (trajectory, quad, gains, plant, d, seed, as_float("rate_hz", a["rate_hz"]), opts.to_native())
+    validated by the same code as :func:`simulate`."""
+    return native_args(**a)
 
 
 def _wrap(raw: Any, metrics_only: bool) -> Result | BaseException:

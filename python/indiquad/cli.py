@@ -3,6 +3,8 @@
     indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
     indiquad table2 [--seed 0] [--out DIR]
     indiquad ablation [--seeds 3]
+    indiquad faults [--seeds 3] [--quick]
+    indiquad sweep [--runs 64] [--csv sweep.csv]
     indiquad hover
 """
 
@@ -188,6 +190,9 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("ablation", help="switch parts of the controller off in turn")
     b.add_argument("--seeds", type=int, default=3)
     b.set_defaults(func=cmd_ablation)
+    from .sweep import add_parser as add_sweep
+
+    add_sweep(sub)
     h = sub.add_parser("hover", help="step the controller once at hover and print its output")
     h.set_defaults(func=cmd_hover)
     from .faults import cmd_faults

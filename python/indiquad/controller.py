@@ -26,6 +26,8 @@ class ControllerOptions:
         newton_max_iter: at most this many Newton iterations for eq. (34).
         newton_tol: tolerance on the scaled Newton residual (``None``: 1e-10).
         tau_min_m_s2: lower bound on |τ_ref| in the flatness feed-forward (free-fall guard).
+        max_feedback_accel_m_s2: norm limit of the feedback part of eq. (17) [m/s²] (not in the
+            paper; keeps a large initial error from commanding a crash; ``math.inf`` disables).
         inversion_dt_s: the Δt of eq. (34) [s] (``None``: ``quad.motor_time_constant_s``;
             ``1/rate_hz`` is the literal reading of the paper, unstable in yaw with slow motors).
     """
@@ -37,13 +39,14 @@ class ControllerOptions:
     newton_max_iter: int = 8
     newton_tol: float | None = None
     tau_min_m_s2: float = 1.0
+    max_feedback_accel_m_s2: float = 8.0
     inversion_dt_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.features is None:
             object.__setattr__(self, "features", Features())
         require_type("features", self.features, Features)
-        for name in ("filter_cutoff_rad_s", "gravity_m_s2", "tau_min_m_s2"):
+        for name in ("filter_cutoff_rad_s", "gravity_m_s2", "tau_min_m_s2", "max_feedback_accel_m_s2"):
             object.__setattr__(self, name, as_float(name, getattr(self, name)))
         for name in ("newton_tol", "inversion_dt_s"):
             v = getattr(self, name)

@@ -145,6 +145,7 @@ class Fault:
     trajectory: str = "lissajous"  # "lissajous", "far_start" or "hover"
     quick: bool = False  # part of the fast subset (tests/test_faults.py)
     blend_s: float = FAR_START_BLEND_S  # far start only: time to blend the offset out
+    settle_s: float = 0.0  # metrics over t >= settle_s (initial-offset start only)
 
 
 def _rope() -> tuple[Disturbance, ...]:
@@ -183,6 +184,12 @@ FAULTS: tuple[Fault, ...] = (
     Fault("IMU dropout 50 ms (at t = 5 s)", lambda p: p.replace(imu_dropout_start_s=5.0, imu_dropout_duration_s=0.050)),
     Fault("mocap latency +10 ms (13 ms)", lambda p: p.replace(mocap_latency_s=p.mocap_latency_s + 0.010)),
     Fault("encoder noise ×5", lambda p: p.replace(encoder_edge_jitter_s=5 * p.encoder_edge_jitter_s)),
+    Fault(
+        "start 2 m + 60° yaw off the reference (metrics after 5 s)",
+        lambda p: p.replace(initial_position_offset_m=[2.0, 0.0, 0.0], initial_yaw_offset_rad=math.radians(60.0)),
+        quick=True,
+        settle_s=5.0,
+    ),
     Fault("far start (2 m, 60° yaw), 1.25 s blend", lambda p: p, "far_start", quick=True, blend_s=1.25),
     Fault("far start (2 m, 60° yaw), 1.0 s blend", lambda p: p, "far_start", blend_s=1.0),
 )
@@ -247,8 +254,9 @@ def sensor_biases(plant: Plant, seed: int, g_m_s2: float = 9.80665) -> tuple[flo
     return float(np.linalg.norm(ba)), float(np.linalg.norm(bg))
 
 
-def _result(f: Flight, completed: bool, diverged_at: float | None = None) -> Result:
-    err = np.linalg.norm(np.asarray(f.position_m) - np.asarray(f.ref_position_m), axis=1)
+def _result(f: Flight, completed: bool, diverged_at: float | None = None, settle_s: float = 0.0) -> Result:
+    keep = np.asarray(f.time_s) >= settle_s if completed else np.ones(len(f.time_s), bool)
+    err = np.linalg.norm(np.asarray(f.position_m) - np.asarray(f.ref_position_m), axis=1)[keep]
     cmds = (f.cmd_pwm, f.cmd_motor_speed_rad_s, f.cmd_thrust_n, f.cmd_moment_nm)
     finite = all(bool(np.all(np.isfinite(np.asarray(c)))) for c in cmds)
     n = max(len(err), 1)
@@ -260,7 +268,7 @@ def _result(f: Flight, completed: bool, diverged_at: float | None = None) -> Res
         failsafe=bool(np.any(np.asarray(f.status_failsafe))),
         finite=finite,
         diverged_at_s=diverged_at,
-        end_max_pos_err_m=float(np.max(err[np.asarray(f.time_s) >= f.time_s[-1] - 2.0])) if len(err) else math.inf,
+        end_max_pos_err_m=float(np.max(err[np.asarray(f.time_s)[keep] >= f.time_s[-1] - 2.0])) if len(err) else math.inf,
     )
 
 
@@ -292,7 +300,7 @@ def fly(fault: Fault, features: Features, seed: int = 0, *, quick: bool = False)
             except (KeyError, TypeError, ValueError):
                 pass
         return Result(False, math.nan, math.inf, math.nan, False, True, t)
-    return _result(f, True)
+    return _result(f, True, settle_s=fault.settle_s)
 
 
 @dataclass

@@ -40,6 +40,7 @@ _VECTOR_FIELDS = {
     "k_tau_factors": (4,),
     "k_mu_z_factors": (4,),
     "com_offset_m": (3,),
+    "initial_position_offset_m": (3,),
 }
 
 
@@ -89,6 +90,8 @@ class Plant:
     mocap_attitude_noise_rad: float
     mocap_velocity_noise_m_s: float
     mocap_latency_s: float
+    initial_position_offset_m: np.ndarray
+    initial_yaw_offset_rad: float
     mass_factor: float
     inertia_factors: np.ndarray
     k_tau_factors: np.ndarray
@@ -256,7 +259,8 @@ def simulate(
 
     The flight starts on the reference state at t = 0 (position, velocity, attitude and body
     rates from flatness, motors at the speeds that give the required thrust and moment),
-    controller freshly reset. ``duration_s=None`` means one lap for periodic trajectories
+    controller freshly reset — moved by ``plant.initial_position_offset_m`` and turned by
+    ``plant.initial_yaw_offset_rad`` if those are set. ``duration_s=None`` means one lap for periodic trajectories
     (``lap_time_s``; 6π/k for :class:`~indiquad.trajectories.Lissajous`) and is required for
     others. The trajectory is checked for feasibility first (peak specific thrust, tilt, body
     rate against the vehicle); an infeasible one raises
@@ -264,6 +268,22 @@ def simulate(
     ``controller_options`` is a :class:`~indiquad.ControllerOptions`; ``features`` replaces its
     feature switches.
     """
+    return Flight(_core.simulate(*native_args(trajectory, quad, gains, plant, duration_s, seed, features, rate_hz, controller_options)))
+
+
+def native_args(
+    trajectory: TrajectoryLike,
+    quad: Quadrotor | None,
+    gains: Gains | None,
+    plant: Plant | None,
+    duration_s: float | None,
+    seed: int,
+    features: Features | None,
+    rate_hz: float,
+    controller_options: ControllerOptions | None,
+) -> tuple[Any, ...]:
+    """:func:`simulate`'s arguments checked, defaults filled in, in the order ``_core.simulate``
+    takes them (shared with :func:`indiquad.simulate_many`)."""
     if not hasattr(trajectory, "flat_output"):
         raise error(ArgumentTypeError, "trajectory", f"needs a flat_output(t) method, got {type(trajectory).__name__}", trajectory)
     quad = quad if quad is not None else Quadrotor.default()
@@ -280,5 +300,5 @@ def simulate(
     if d is not None and d <= 0.0:
         raise error(NonPositiveParameterError, "duration_s", f"must be > 0, got {d}", d)
     s = as_int("seed", seed, 0, 2**64 - 1)
-    log = _core.simulate(trajectory, quad, gains, plant, d, s, as_float("rate_hz", rate_hz), opts.to_native())
-    return Flight(log)
+    return (trajectory, quad, gains, plant, d, s, as_float("rate_hz", rate_hz), opts.to_native())
+

@@ -464,6 +464,7 @@ class ReferenceController:
         newton_tol=1e-10,
         tau_min_m_s2=1.0,
         inversion_dt_s=None,
+        max_feedback_accel_m_s2=8.0,
     ):
         self.quad = quad
         self.gains = gains
@@ -476,6 +477,7 @@ class ReferenceController:
         self.newton_max_iter = int(newton_max_iter)
         self.newton_tol = 1e-10 if newton_tol is None else float(newton_tol)
         self.tau_min = float(tau_min_m_s2)
+        self.max_fb = float(max_feedback_accel_m_s2)
 
         def feat(name):
             return True if features is None else bool(getattr(features, name))
@@ -628,12 +630,11 @@ class ReferenceController:
 
         # 3. Eq. (17)
         a_ref = ref["acceleration"]
-        a_c = (
-            self.k_x * (ref["position"] - x)
-            + self.k_v * (ref["velocity"] - v)
-            + self.k_a * (a_ref - a_f)
-            + a_ref
-        )
+        fb = self.k_x * (ref["position"] - x) + self.k_v * (ref["velocity"] - v) + self.k_a * (a_ref - a_f)
+        fb_norm = float(np.linalg.norm(fb))
+        if fb_norm > self.max_fb and math.isfinite(fb_norm):  # sat(): the feedback norm limit A
+            fb = fb * (self.max_fb / fb_norm)
+        a_c = fb + a_ref
 
         # 4. tau_f from row 4 of eq. (5) (row 4 of G2 is zero); eq. (18) diagnostic
         tau_f = float(self.G1[3] @ (w_f * w_f)) / m

@@ -79,6 +79,7 @@ fn stages<T: Real>(c: &mut Criterion, rec: &Recording, suffix: &str) {
                 &s.position_m,
                 &s.velocity_m_s,
                 &a_f,
+                cfg.max_feedback_accel_m_s2,
             )
         });
     });

@@ -39,6 +39,8 @@ pub struct ControllerConfig<T> {
     pub gravity_m_s2: T,
     /// Lower bound on |τ_ref| in the flatness feed-forward [m/s²] (free-fall guard).
     pub tau_min_m_s2: T,
+    /// Norm limit of the feedback part of eq. (17) [m/s²] (not in the paper; `∞` disables).
+    pub max_feedback_accel_m_s2: T,
     /// Consecutive steps with invalid input before the failsafe command.
     pub max_invalid_steps: u32,
     /// Newton iterations at most.
@@ -69,6 +71,7 @@ impl<T: Real> ControllerConfig<T> {
             filter_cutoff_rad_s: c::<T>(188.5),
             gravity_m_s2: c::<T>(crate::STANDARD_GRAVITY_M_S2),
             tau_min_m_s2: T::one(),
+            max_feedback_accel_m_s2: c::<T>(8.0),
             max_invalid_steps: 25,
             newton_max_iter: 8,
             newton_tol: tol,
@@ -81,6 +84,13 @@ impl<T: Real> ControllerConfig<T> {
         check::positive("rate_hz", self.rate_hz)?;
         check::positive("gravity_m_s2", self.gravity_m_s2)?;
         check::positive("tau_min_m_s2", self.tau_min_m_s2)?;
+        if self.max_feedback_accel_m_s2.is_nan_value() || self.max_feedback_accel_m_s2 <= T::zero()
+        {
+            return Err(ConfigError::NonPositive {
+                param: "max_feedback_accel_m_s2",
+                value: check::to_f64(self.max_feedback_accel_m_s2),
+            });
+        }
         check::positive("newton_tol", self.newton_tol)?;
         if let Some(dt) = self.inversion_dt_s {
             check::positive("inversion_dt_s", dt)?;
@@ -385,6 +395,7 @@ impl<T: Real> Controller<T> {
             &m.position_m,
             &m.velocity_m_s,
             &a_f,
+            self.config.max_feedback_accel_m_s2,
         );
 
         // Eqs. (5), (18)–(23).

@@ -64,6 +64,9 @@ pub fn config_from_py(
     if let Some(v) = get("gravity_m_s2")? {
         c.gravity_m_s2 = num("gravity_m_s2", &v)?;
     }
+    if let Some(v) = get("max_feedback_accel_m_s2")? {
+        c.max_feedback_accel_m_s2 = num("max_feedback_accel_m_s2", &v)?;
+    }
     if let Some(v) = get("tau_min_m_s2")? {
         c.tau_min_m_s2 = num("tau_min_m_s2", &v)?;
     }

@@ -68,6 +68,8 @@ macro_rules! plant_fields {
         $m!($s, $($extra)* mocap_attitude_noise_rad, f64, options.mocap.attitude_noise_rad);
         $m!($s, $($extra)* mocap_velocity_noise_m_s, f64, options.mocap.velocity_noise_m_s);
         $m!($s, $($extra)* mocap_latency_s, f64, options.mocap.latency_s);
+        $m!($s, $($extra)* initial_position_offset_m, 3, options.initial_position_offset_m);
+        $m!($s, $($extra)* initial_yaw_offset_rad, f64, options.initial_yaw_offset_rad);
         $m!($s, $($extra)* mass_factor, f64, perturbation.mass_factor);
         $m!($s, $($extra)* inertia_factors, 3, perturbation.inertia_factors);
         $m!($s, $($extra)* k_tau_factors, 4, perturbation.k_tau_factors);

@@ -7,6 +7,8 @@
 //! exactly the paper's model, eqs. (1)–(7), with first-order motors, an ESC equal to the
 //! controller's polynomial, a constant battery, no aerodynamics, and perfect sensors (still at
 //! their own rates, sample-and-hold).
+use nalgebra::Vector3;
+
 use crate::aero::AeroOptions;
 use crate::battery::BatteryOptions;
 use crate::disturbance::Disturbance;
@@ -78,6 +80,10 @@ pub struct PlantOptions {
     pub feasibility: FeasibilityLimits,
     /// Stop the flight (as [`SimError::Diverged`]) when the position error exceeds this \[m\] (5 m).
     pub abort_position_error_m: f64,
+    /// Start this far from the reference state at t = 0 \[m\] (default 0: on the reference).
+    pub initial_position_offset_m: Vector3<f64>,
+    /// Start with the heading turned by this much about the inertial z axis \[rad\] (default 0).
+    pub initial_yaw_offset_rad: f64,
 }
 
 impl Default for PlantOptions {
@@ -112,6 +118,8 @@ impl Default for PlantOptions {
             disturbances: Vec::new(),
             feasibility: FeasibilityLimits::default(),
             abort_position_error_m: 5.0,
+            initial_position_offset_m: Vector3::zeros(),
+            initial_yaw_offset_rad: 0.0,
         }
     }
 }
@@ -153,6 +161,23 @@ impl PlantOptions {
         positive("gravity_m_s2", self.gravity_m_s2)?;
         positive("plant_rate_hz", self.plant_rate_hz)?;
         positive("abort_position_error_m", self.abort_position_error_m)?;
+        for (name, x) in [
+            (
+                "initial_position_offset_m",
+                self.initial_position_offset_m.x,
+            ),
+            (
+                "initial_position_offset_m",
+                self.initial_position_offset_m.y,
+            ),
+            (
+                "initial_position_offset_m",
+                self.initial_position_offset_m.z,
+            ),
+            ("initial_yaw_offset_rad", self.initial_yaw_offset_rad),
+        ] {
+            crate::error::finite(name, x)?;
+        }
         for (name, r) in [
             ("plant_rate_hz/imu_rate_hz", self.imu_rate_hz),
             ("plant_rate_hz/mocap_rate_hz", self.mocap_rate_hz),

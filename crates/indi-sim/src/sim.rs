@@ -130,6 +130,18 @@ pub fn initial_state<Tr: Trajectory + ?Sized>(
     }
 }
 
+/// Moves the start away from the reference: position by `initial_position_offset_m`, heading by
+/// `initial_yaw_offset_rad` about the inertial z axis (velocity and body rates unchanged, so a
+/// vehicle starting on a moving reference keeps its speed).
+fn apply_initial_offset(x0: &mut PlantState, plant: &PlantOptions) {
+    x0.position_m += plant.initial_position_offset_m;
+    let q_yaw =
+        nalgebra::UnitQuaternion::from_axis_angle(&Vector3::z_axis(), plant.initial_yaw_offset_rad);
+    let q = q_yaw * nalgebra::UnitQuaternion::from_quaternion(x0.attitude);
+    x0.attitude = q.into_inner();
+    x0.velocity_m_s = q_yaw * x0.velocity_m_s;
+}
+
 fn check_rates(plant: &PlantOptions, ctrl: &ControllerConfig<f64>) -> Result<usize, SimError> {
     let fc = positive("controller.rate_hz", ctrl.rate_hz)?;
     if let Some(r) = plant.controller_rate_hz {
@@ -204,7 +216,8 @@ pub fn simulate<Tr: Trajectory + ?Sized>(
     let g = plant.gravity_m_s2;
     check_feasibility(traj, quad, g, duration_s, &plant.feasibility)?;
 
-    let x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
+    let mut x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
+    apply_initial_offset(&mut x0, plant);
     let mut p = Plant::new(params, plant, quad.params(), x0, seed)?;
     let mut sensors = SensorSuite::new(plant, seed, &p)?;
 

@@ -88,6 +88,7 @@ from ..controller import Controller, ControlOutput
 from ..errors import ArgumentTypeError, IndiquadError, ParameterError, RateMismatchError
 
 __all__ = [
+    "MeanPlusSinusoidWind",
     "ROTORPY_GRAVITY_M_S2",
     "IndiController",
     "IndiquadTrajectory",
@@ -674,6 +675,19 @@ def as_rotorpy_trajectory(traj: _IndiquadTrajectoryLike) -> RotorPyTrajectory:
 def from_rotorpy_trajectory(rotorpy_traj: Any) -> IndiquadTrajectory:
     """Wraps a RotorPy trajectory (``update(t)`` → flat-output dict) as an indiquad one."""
     return IndiquadTrajectory(rotorpy_traj)
+
+
+class MeanPlusSinusoidWind:
+    """A RotorPy wind profile: RotorPy's ``ConstantWind`` plus its ``SinusoidWind`` (RotorPy's
+    Dryden gust models need torch), with ``update(t, position)`` as RotorPy expects."""
+
+    def __init__(self, mean: Any, amplitude: Any, frequency_hz: Any) -> None:
+        winds = importlib.import_module("rotorpy.wind.default_winds")
+        self.mean = winds.ConstantWind(*mean)
+        self.gust = winds.SinusoidWind(amplitudes=np.asarray(amplitude, float), frequencies=np.asarray(frequency_hz, float), phase=np.zeros(3))
+
+    def update(self, t: float, position: Any) -> Any:
+        return self.mean.update(t, position) + self.gust.update(t, position)
 
 
 def reference_initial_state(

@@ -1,0 +1,137 @@
+"""``indiquad sweep``: a Monte-Carlo campaign over seeds and plant perturbations.
+
+Each run flies eq. (36) (one lap by default) in the realistic plant with a randomly perturbed
+true vehicle and wind: mass ×U(1 − m, 1 + m), inertia per axis ×U(1 − i, 1 + i), k_τ per
+motor ×U(1 − k, 1 + k), mean wind of random direction and speed U(0, w) m/s in the horizontal
+plane, and a fresh sensor/gust seed. The perturbations are drawn from ``--seed`` with numpy, so
+a campaign is reproducible. The flights run in parallel through
+:func:`indiquad.simulate_many` (metrics only).
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import dataclasses
+import math
+import sys
+import time
+from typing import Any
+
+import numpy as np
+
+from ._table import render
+from .batch import simulate_many
+from .simulation import Plant
+from .trajectories import Lissajous
+
+
+def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:
+    """The campaign's ``simulate`` arguments, one dict per run."""
+    rng = np.random.default_rng(args.seed)
+    base = Plant.default()
+    traj = Lissajous(args.k, args.yaw_rate)
+    out = []
+    for i in range(args.runs):
+        ang = rng.uniform(0, 2 * math.pi)
+        wind = rng.uniform(0, args.wind)
+        plant = base.replace(
+            mass_factor=base.mass_factor * rng.uniform(1 - args.mass, 1 + args.mass),
+            inertia_factors=np.asarray(base.inertia_factors) * rng.uniform(1 - args.inertia, 1 + args.inertia, 3),
+            k_tau_factors=np.asarray(base.k_tau_factors) * rng.uniform(1 - args.k_tau, 1 + args.k_tau, 4),
+            wind_mean_m_s=[wind * math.cos(ang), wind * math.sin(ang), 0.0],
+        )
+        out.append(dict(trajectory=traj, plant=plant, seed=args.seed * 100_003 + i, duration_s=args.laps * 6 * math.pi / args.k))
+    return out
+
+
+def cmd_sweep(args: argparse.Namespace) -> int:
+    sc = scenarios(args)
+    results: list[Any] = []
+    t0 = time.perf_counter()
+    chunk = max(1, min(16, args.runs // 20 or 1))
+    for start in range(0, len(sc), chunk):
+        results += simulate_many(sc[start : start + chunk], workers=args.workers, metrics_only=True, return_exceptions=True)
+        done = len(results)
+        bar = "#" * int(30 * done / len(sc))
+        print(f"\r[{bar:<30}] {done}/{len(sc)} flights, {time.perf_counter() - t0:.1f} s", end="", file=sys.stderr, flush=True)
+    print(file=sys.stderr)
+    rows = []
+    for s, r in zip(sc, results):
+        p: Plant = s["plant"]
+        base = {
+            "seed": s["seed"],
+            "mass_factor": p.mass_factor,
+            "inertia_x": p.inertia_factors[0],
+            "k_tau_min": float(np.min(p.k_tau_factors)),
+            "wind_m_s": float(np.linalg.norm(p.wind_mean_m_s)),
+        }
+        if isinstance(r, BaseException):
+            rows.append({**base, "status": type(r).__name__, **{k: math.nan for k in _METRIC_KEYS}})
+        else:
+            rows.append({**base, "status": "ok", **dataclasses.asdict(r)})
+    with open(args.csv, "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        w.writeheader()
+        w.writerows(rows)
+    ok = [r for r in rows if r["status"] == "ok"]
+    rms = np.array([r["rms_pos_err_m"] for r in ok]) * 100
+    mx = np.array([r["max_pos_err_m"] for r in ok]) * 100
+    table = [
+        ["RMS ‖x − x_ref‖ [cm]", *_dist(rms)],
+        ["max ‖x − x_ref‖ [cm]", *_dist(mx)],
+    ]
+    title = (
+        f"Monte-Carlo sweep: {args.runs} flights of eq. (36), k = {args.k}, {args.laps:g} lap(s); mass ±{args.mass:.0%}, "
+        f"inertia ±{args.inertia:.0%}, k_τ ±{args.k_tau:.0%} per motor, wind up to {args.wind:g} m/s"
+    )
+    print(render(["metric", "median", "p95", "worst"], table, title=title))
+    failed = len(rows) - len(ok)
+    print(f"\n{len(ok)} flew, {failed} failed (see 'status' in {args.csv}); {time.perf_counter() - t0:.1f} s wall")
+    return 0 if failed == 0 else 1
+
+
+_METRIC_KEYS = (
+    "rms_pos_err_m",
+    "max_pos_err_m",
+    "rms_yaw_err_deg",
+    "max_yaw_err_deg",
+    "rms_speed_m_s",
+    "max_speed_m_s",
+    "rms_thrust_acc_m_s2",
+    "max_thrust_acc_m_s2",
+)
+
+
+def _dist(x: np.ndarray) -> list[object]:
+    if x.size == 0:
+        return ["—", "—", "—"]
+    return [float(np.median(x)), float(np.percentile(x, 95)), float(np.max(x))]
+
+
+def build_args(argv: list[str]) -> argparse.Namespace:
+    """The parsed ``indiquad sweep`` arguments for ``argv`` (for scripts and tests)."""
+    p = argparse.ArgumentParser(prog="indiquad sweep")
+    _add_arguments(p)
+    return p.parse_args(argv)
+
+
+def add_parser(sub: Any) -> None:
+    """Registers ``indiquad sweep``."""
+    s = sub.add_parser("sweep", help="Monte-Carlo campaign over seeds and plant perturbations")
+    _add_arguments(s)
+    s.set_defaults(func=cmd_sweep)
+
+
+def _add_arguments(s: argparse.ArgumentParser) -> None:
+    s.add_argument("--runs", type=int, default=64, help="number of flights (default 64)")
+    s.add_argument("--k", type=float, default=0.9, help="eq. (36) speed parameter (default 0.9)")
+    s.add_argument("--yaw-rate", type=float, default=0.0)
+    s.add_argument("--laps", type=float, default=1.0)
+    s.add_argument("--mass", type=float, default=0.1, help="± relative mass error (default 0.1)")
+    s.add_argument("--inertia", type=float, default=0.2, help="± relative inertia error per axis (default 0.2)")
+    s.add_argument("--k-tau", type=float, default=0.05, help="± relative k_τ error per motor (default 0.05)")
+    s.add_argument("--wind", type=float, default=3.0, help="largest mean wind speed [m/s] (default 3)")
+    s.add_argument("--seed", type=int, default=0, help="seed of the campaign")
+    s.add_argument("--workers", type=int, default=None, help="threads (default: one per CPU)")
+    s.add_argument("--csv", default="sweep.csv", help="per-run table (default sweep.csv)")
