@@ -170,6 +170,7 @@ fn f32_and_f64_agree() {
                 < 1e-3 * (1.0 + o64.moment_cmd_nm.amax())
         );
     }
+    eprintln!("f32 vs f64: worst speed difference / ω_max {worst_w:.2e}, worst PWM difference {worst_pwm:.2e}");
     assert!(
         worst_w < 1e-3 && worst_pwm < 1e-3,
         "worst relative speed {worst_w}, pwm {worst_pwm}"
