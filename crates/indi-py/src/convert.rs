@@ -1,5 +1,5 @@
 //! numpy / attribute ↔ nalgebra conversions with shape checks naming the argument.
-use nalgebra::{Matrix3, Matrix4, SVector};
+use nalgebra::{Matrix3, SMatrix, SVector};
 use numpy::{PyArray1, PyArray2, PyReadonlyArrayDyn, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
@@ -83,18 +83,13 @@ pub fn to_py1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)
 }
 
-/// A numpy 2-D array from a 4×4 matrix.
-pub fn to_py4x4<'py>(py: Python<'py>, m: &Matrix4<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = (0..4)
-        .map(|i| (0..4).map(|j| m[(i, j)]).collect())
-        .collect();
-    Ok(PyArray2::from_vec2(py, &rows)?)
-}
-
-/// A numpy 2-D array from a 3×3 matrix.
-pub fn to_py3x3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> PyResult<Bound<'py, PyArray2<f64>>> {
-    let rows: Vec<Vec<f64>> = (0..3)
-        .map(|i| (0..3).map(|j| m[(i, j)]).collect())
+/// A numpy 2-D array (row-major, as numpy indexes) from an R×C matrix.
+pub fn to_py_matrix<'py, const R: usize, const C: usize>(
+    py: Python<'py>,
+    m: &SMatrix<f64, R, C>,
+) -> PyResult<Bound<'py, PyArray2<f64>>> {
+    let rows: Vec<Vec<f64>> = (0..R)
+        .map(|i| (0..C).map(|j| m[(i, j)]).collect())
         .collect();
     Ok(PyArray2::from_vec2(py, &rows)?)
 }

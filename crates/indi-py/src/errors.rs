@@ -58,17 +58,8 @@ pub fn config_error(py: Python<'_>, prefix: &str, e: ConfigError) -> PyErr {
     } else {
         format!("{prefix}: {e}")
     };
-    let value_obj: Py<PyAny> = match value {
-        Some(v) => v
-            .into_pyobject(py)
-            .map(|b| b.into_any().unbind())
-            .unwrap_or_else(|_| py.None()),
-        None => py.None(),
-    };
-    let param_obj: Py<PyAny> = param
-        .into_pyobject(py)
-        .map(|b| b.into_any().unbind())
-        .unwrap_or_else(|_| py.None());
+    let value_obj = value.map_or_else(|| py.None(), |v| obj(py, v));
+    let param_obj = obj(py, param);
     raise(
         py,
         class_of(&e),
@@ -79,15 +70,11 @@ pub fn config_error(py: Python<'_>, prefix: &str, e: ConfigError) -> PyErr {
 
 /// A shape/type problem with argument `name`.
 pub fn shape_error(py: Python<'_>, name: &str, detail: String) -> PyErr {
-    let n: Py<PyAny> = name
-        .into_pyobject(py)
-        .map(|b| b.into_any().unbind())
-        .unwrap_or_else(|_| py.None());
     raise(
         py,
         "ShapeError",
         format!("{name}: {detail}"),
-        &[("param", n)],
+        &[("param", obj(py, name))],
     )
 }
 

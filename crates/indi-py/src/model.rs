@@ -7,7 +7,7 @@ use nalgebra::Vector1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{attr_f64, attr_vector, matrix3, to_py1, to_py3x3, to_py4x4, vector};
+use crate::convert::{attr_f64, attr_vector, matrix3, to_py1, to_py_matrix, vector};
 use crate::errors::config_error;
 
 /// Reads an `indiquad.Quadrotor` (or any object with its attributes) and validates it.
@@ -89,7 +89,7 @@ pub fn default_quadrotor(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     let p = QuadrotorParams::paper_default();
     let d = PyDict::new(py);
     d.set_item("mass_kg", p.mass_kg)?;
-    d.set_item("inertia_kg_m2", to_py3x3(py, &p.inertia_kg_m2)?)?;
+    d.set_item("inertia_kg_m2", to_py_matrix(py, &p.inertia_kg_m2)?)?;
     d.set_item("l_x_m", p.l_x_m)?;
     d.set_item("l_y_m", p.l_y_m)?;
     d.set_item("k_tau", p.k_tau_n_s2_rad2)?;
@@ -145,8 +145,8 @@ pub fn effectiveness<'py>(
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let q = quad_from_py(py, quad)?;
     Ok((
-        to_py4x4(py, q.g1())?.into_any(),
-        to_py4x4(py, q.g2())?.into_any(),
+        to_py_matrix(py, q.g1())?.into_any(),
+        to_py_matrix(py, q.g2())?.into_any(),
     ))
 }
 

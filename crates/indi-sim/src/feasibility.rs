@@ -269,44 +269,50 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
         }
     }
     let thrust_limit = limits.thrust_fraction * max_thrust;
-    if rep.peak_specific_thrust_m_s2 > thrust_limit {
+    // (quantity, peak or minimum, limit, time, violated?) in the order of the module docs.
+    let checks = [
+        (
+            "specific thrust ||a - g i_z|| (m/s^2)",
+            rep.peak_specific_thrust_m_s2,
+            thrust_limit,
+            t_thrust,
+            rep.peak_specific_thrust_m_s2 > thrust_limit,
+        ),
+        (
+            "minimum specific thrust ||a - g i_z|| (m/s^2, free fall)",
+            rep.min_specific_thrust_m_s2,
+            limits.min_specific_thrust_m_s2,
+            t_min,
+            rep.min_specific_thrust_m_s2 < limits.min_specific_thrust_m_s2,
+        ),
+        (
+            "tilt (deg)",
+            rep.peak_tilt_deg,
+            limits.max_tilt_deg,
+            t_tilt,
+            rep.peak_tilt_deg > limits.max_tilt_deg,
+        ),
+        (
+            "body rate ||Omega_ref|| (rad/s)",
+            rep.peak_body_rate_rad_s,
+            limits.max_body_rate_rad_s,
+            t_rate,
+            rep.peak_body_rate_rad_s > limits.max_body_rate_rad_s,
+        ),
+        (
+            "roll/pitch moment (fraction of what the rotors give at that thrust)",
+            rep.peak_moment_usage,
+            limits.moment_fraction,
+            t_moment,
+            rep.peak_moment_usage > limits.moment_fraction,
+        ),
+    ];
+    if let Some(&(quantity, peak, limit, t_s, _)) = checks.iter().find(|c| c.4) {
         return Err(SimError::Infeasible {
-            quantity: "specific thrust ||a - g i_z|| (m/s^2)",
-            peak: rep.peak_specific_thrust_m_s2,
-            limit: thrust_limit,
-            t_s: t_thrust,
-        });
-    }
-    if rep.min_specific_thrust_m_s2 < limits.min_specific_thrust_m_s2 {
-        return Err(SimError::Infeasible {
-            quantity: "minimum specific thrust ||a - g i_z|| (m/s^2, free fall)",
-            peak: rep.min_specific_thrust_m_s2,
-            limit: limits.min_specific_thrust_m_s2,
-            t_s: t_min,
-        });
-    }
-    if rep.peak_tilt_deg > limits.max_tilt_deg {
-        return Err(SimError::Infeasible {
-            quantity: "tilt (deg)",
-            peak: rep.peak_tilt_deg,
-            limit: limits.max_tilt_deg,
-            t_s: t_tilt,
-        });
-    }
-    if rep.peak_body_rate_rad_s > limits.max_body_rate_rad_s {
-        return Err(SimError::Infeasible {
-            quantity: "body rate ||Omega_ref|| (rad/s)",
-            peak: rep.peak_body_rate_rad_s,
-            limit: limits.max_body_rate_rad_s,
-            t_s: t_rate,
-        });
-    }
-    if rep.peak_moment_usage > limits.moment_fraction {
-        return Err(SimError::Infeasible {
-            quantity: "roll/pitch moment (fraction of what the rotors give at that thrust)",
-            peak: rep.peak_moment_usage,
-            limit: limits.moment_fraction,
-            t_s: t_moment,
+            quantity,
+            peak,
+            limit,
+            t_s,
         });
     }
     Ok(rep)

@@ -4,6 +4,9 @@
 //! Euler angles ξ = \[φ θ ψ\] with `R = Rz(ψ) Ry(θ) Rx(φ)`. Quaternions are `nalgebra`
 //! `Quaternion`s `w + xi + yj + zk` representing the same body → inertial rotation. The plant
 //! never integrates Euler angles; they are only computed for logs and metrics.
+//!
+//! `wrap_pi`, `euler_zyx` and `rotation_zyx` deliberately do not call indi-core's
+//! `kinematics` twins: the logs and metrics that judge the controller must not share its code.
 use core::f64::consts::PI;
 
 use nalgebra::{Matrix3, Quaternion, Rotation3, UnitQuaternion, Vector3};
