@@ -66,6 +66,28 @@ def test_metrics_only(sequential):
     assert got == [f.metrics for f in sequential]
 
 
+def test_metrics_only_divergence_keeps_the_metrics_up_to_the_stop():
+    """A start 2 m off the reference without the eq. (17) feedback limit tumbles (see
+    test_faults): metrics-only flights stop at the same instant with the same metrics, and
+    carry no rows."""
+    plant = indiquad.Plant.default().replace(initial_position_offset_m=[2.0, 0.0, 0.0], initial_yaw_offset_rad=1.0)
+    sc = dict(
+        trajectory=Lissajous(k=0.9),
+        plant=plant,
+        seed=0,
+        duration_s=10.0,
+        controller_options=indiquad.ControllerOptions(max_feedback_accel_m_s2=np.inf),
+    )
+    with pytest.raises(indiquad.errors.FlightDivergedError) as full:
+        indiquad.simulate(**sc)
+    (only,) = indiquad.simulate_many([sc], metrics_only=True, return_exceptions=True)
+    assert isinstance(only, indiquad.errors.FlightDivergedError)
+    assert only.t_s == full.value.t_s and only.position_error_m == full.value.position_error_m
+    assert len(full.value.log["time_s"]) > 0 and len(only.log["time_s"]) == 0
+    assert only.log["metrics"] == full.value.log["metrics"]
+    assert only.log["metrics"]["max_pos_err_m"] > 5.0
+
+
 def test_more_workers_than_jobs_and_empty():
     sc = scenarios()[:1]
     [f] = indiquad.simulate_many(sc, workers=16)

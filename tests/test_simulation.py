@@ -67,6 +67,32 @@ def test_flight_is_deterministic_and_seed_dependent() -> None:
     assert a.position_m.shape == (1000, 3) and a.time_s.shape == (1000,)
 
 
+def test_log_arrays_are_plain_owned_numpy_arrays() -> None:
+    """The log's buffers move from Rust into numpy without a copy: the arrays must still be
+    ordinary C-contiguous, writeable arrays of the documented dtypes that outlive the Flight,
+    with row k matching the row-major layout (quaternion w first, unit norm)."""
+    f = iq.simulate(Lissajous(0.9), duration_s=1.0, seed=2)
+    arrays = f.arrays()
+    kinds = {str(a.dtype) for a in arrays.values()}
+    assert kinds == {"float64", "int64", "bool"}
+    for name, a in arrays.items():
+        assert a.flags.c_contiguous and a.flags.writeable, name
+        assert a.shape[0] == 500, name
+    assert f.status_newton_iterations.dtype == np.int64 and f.status_failsafe.dtype == np.bool_
+    q = f.quaternion_wxyz
+    np.testing.assert_allclose(np.linalg.norm(q, axis=1), 1.0, atol=1e-12)
+    assert q[0, 0] > 0.9  # w first: the flight starts near level (tilt < 25 deg)
+    np.testing.assert_array_equal(f.time_s, np.arange(500) / 500.0)
+    pos = f.position_m
+    copy = pos.copy()
+    del f, arrays
+    import gc
+
+    gc.collect()
+    np.testing.assert_array_equal(pos, copy)
+    pos[0, 0] = 1.0  # writeable, and owned by the array now
+
+
 def test_metrics_recomputed_from_the_log() -> None:
     f = iq.simulate(Lissajous(0.9, math.pi / 2), duration_s=6.0, seed=1)
     e = np.linalg.norm(f.position_m - f.ref_position_m, axis=1)

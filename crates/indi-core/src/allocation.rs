@@ -2,6 +2,8 @@
 //! speeds by projected Newton iteration with the analytic Jacobian.
 //!
 //! `F(ω) = G1 ω°² + Δt⁻¹ G2 (ω − ω_f) − [μ_c; T_c]`, `∂F/∂ω = 2 G1 diag(ω) + Δt⁻¹ G2`.
+//! The Newton step `(∂F/∂ω)⁻¹ F` is applied in closed form (Sherman–Morrison on the rank-one
+//! G2, see `newton_step`), not by a 4×4 elimination.
 //! Iterates start at the filtered speeds ω_f and are clamped to [ω_min, ω_max] after every
 //! step. Convergence is judged on the scaled residual `maxᵢ |Fᵢ| / sᵢ` with
 //! `sᵢ = Σⱼ |G1ᵢⱼ| ω_max²` (each row's largest possible magnitude), so moments and thrust are
@@ -180,51 +182,32 @@ pub fn invert<T: Real>(
     second
 }
 
-/// Solves `a x = b` by Gaussian elimination with partial pivoting (the same elimination as
-/// nalgebra's `LU`), written on fixed-size arrays so that no index check or panic path is left
-/// after optimisation (`ci/nopanic-check`; nalgebra's `lu()` keeps several). `None` if a pivot
-/// is zero or not finite.
-#[allow(clippy::needless_range_loop)] // explicit fixed ranges: the bounds checks fold away
-fn solve4<T: Real>(a: &nalgebra::Matrix4<T>, b: &Vector4<T>) -> Option<Vector4<T>> {
-    let mut m = [[T::zero(); 4]; 4];
-    let mut x = [T::zero(); 4];
-    for i in 0..4 {
-        for j in 0..4 {
-            m[i][j] = a[(i, j)];
-        }
-        x[i] = b[i];
+/// The Newton step `δ = Jac⁻¹ F` for the Jacobian of eq. (34), `Jac = G1 D + Δt⁻¹ G2` with
+/// `D = diag(2ω)` (ω already floored, so D is invertible).
+///
+/// G2 of eq. (7) has one non-zero row, the yaw row g₂ᵀ = J_rz [−1 1 −1 1], so
+/// `Jac = G1 D (I + u vᵀ)` with `v = g₂ / Δt` and `u = D⁻¹ G1⁻¹ e₃`, and Sherman–Morrison gives,
+/// with the G1⁻¹ that [`Quadrotor`] precomputes,
+///
+/// `δ = y − u (vᵀ y) / (1 + vᵀ u)`, `y = D⁻¹ G1⁻¹ F`.
+///
+/// No elimination, no pivot search, no branch: ~40 multiply-adds instead of a 4×4 LU. For the
+/// eq. (6) layout G1⁻¹ e₃ = [−1 1 −1 1] / (4 k_μz), so `vᵀu = Σᵢ J_rz / (8 k_μz ωᵢ Δt) ≥ 0`
+/// and the denominator is ≥ 1 (= 1 without rotor inertia). `None` if the step is not finite.
+fn newton_step<T: Real>(
+    g1_inv: &nalgebra::Matrix4<T>,
+    g2_yaw_dt: &Vector4<T>,
+    two_w: &Vector4<T>,
+    f: &Vector4<T>,
+) -> Option<Vector4<T>> {
+    let y = (g1_inv * f).component_div(two_w);
+    let u = g1_inv.column(2).component_div(two_w);
+    let step = y - u * (g2_yaw_dt.dot(&y) / (T::one() + g2_yaw_dt.dot(&u)));
+    if crate::all_finite(&step) {
+        Some(step)
+    } else {
+        None
     }
-    for k in 0..4 {
-        let mut p = k;
-        for i in k + 1..4 {
-            if m[i][k].abs() > m[p][k].abs() {
-                p = i;
-            }
-        }
-        let piv = m[p][k];
-        if piv == T::zero() || !piv.is_finite() {
-            return None;
-        }
-        m.swap(k, p);
-        x.swap(k, p);
-        for i in k + 1..4 {
-            let l = m[i][k] / piv;
-            for j in k..4 {
-                let v = m[k][j];
-                m[i][j] -= l * v;
-            }
-            let v = x[k];
-            x[i] -= l * v;
-        }
-    }
-    for k in (0..4).rev() {
-        let mut s = x[k];
-        for j in k + 1..4 {
-            s -= m[k][j] * x[j];
-        }
-        x[k] = s / m[k][k];
-    }
-    Some(Vector4::new(x[0], x[1], x[2], x[3]))
 }
 
 /// Projected Newton iteration for eq. (34) (no prioritisation).
@@ -237,8 +220,8 @@ fn newton<T: Real>(
     settings: &NewtonSettings<T>,
 ) -> Inversion<T> {
     let (w_min, w_max) = quad.omega_bounds();
-    let g1 = quad.g1();
-    let g2_dt = quad.g2() / dt_s;
+    let (g1, g1_inv) = (quad.g1(), quad.g1_inv());
+    let g2_yaw_dt = quad.g2().row(2).transpose() / dt_s;
     let target = Vector4::new(mu[0], mu[1], mu[2], thrust);
     let w_max2 = w_max * w_max;
     let scale = Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2);
@@ -253,7 +236,11 @@ fn newton<T: Real>(
         })
     };
 
-    let residual_at = |w: &Vector4<T>| g1 * w.component_mul(w) + g2_dt * (w - omega_f) - target;
+    let residual_at = |w: &Vector4<T>| {
+        let mut f = g1 * w.component_mul(w) - target;
+        f.z += g2_yaw_dt.dot(&(w - omega_f));
+        f
+    };
     let mut w = clamp(*omega_f);
     let mut f = residual_at(&w);
     let mut r = scaled_residual(&f, &scale);
@@ -265,11 +252,9 @@ fn newton<T: Real>(
     let mut iterations = 0u8;
     let done = |r: T| r < settings.tol; // false for NaN: keep iterating
     while iterations < max_iter && (!settings.full_newton || !done(r)) {
-        let w_j = w.map(|x| x.max(w_floor));
-        let jac = g1 * nalgebra::Matrix4::from_diagonal(&(w_j * c::<T>(2.0))) + g2_dt;
-        let step = match solve4(&jac, &f) {
-            Some(s) if crate::all_finite(&s) => s,
-            _ => break,
+        let two_w = w.map(|x| x.max(w_floor) * c::<T>(2.0));
+        let Some(step) = newton_step(g1_inv, &g2_yaw_dt, &two_w, &f) else {
+            break;
         };
         w = clamp(w - step);
         f = residual_at(&w);

@@ -43,8 +43,9 @@ struct Job {
 enum Outcome {
     /// The whole log.
     Flight(Box<Flight>),
-    /// Only the metrics (`metrics_only`: the log is dropped in the worker thread that filled
-    /// it, so a large sweep holds one log per worker, not one per flight).
+    /// Only the metrics (`metrics_only`: flown by `indi_sim::simulate_metrics`, which keeps no
+    /// log at all, so a flight allocates nothing per step and a sweep's memory does not grow
+    /// with flight length or count).
     Metrics(Metrics),
     /// The error `simulate` returned.
     Failed(SimError),
@@ -105,12 +106,19 @@ impl Job {
     }
 
     fn fly(&self, metrics_only: bool) -> Outcome {
+        let (traj, d, seed) = (&*self.trajectory, self.duration_s, self.seed);
         match catch_unwind(AssertUnwindSafe(|| {
-            self.scenario
-                .simulate(&*self.trajectory, self.duration_s, self.seed)
+            if metrics_only {
+                self.scenario
+                    .simulate_metrics(traj, d, seed)
+                    .map(Outcome::Metrics)
+            } else {
+                self.scenario
+                    .simulate(traj, d, seed)
+                    .map(|f| Outcome::Flight(Box::new(f)))
+            }
         })) {
-            Ok(Ok(f)) if metrics_only => Outcome::Metrics(f.metrics),
-            Ok(Ok(f)) => Outcome::Flight(Box::new(f)),
+            Ok(Ok(o)) => o,
             Ok(Err(e)) => Outcome::Failed(e),
             Err(p) => Outcome::Panicked(
                 p.downcast_ref::<&str>()
@@ -188,7 +196,7 @@ pub fn simulate_many<'py>(
     let out = PyList::empty(py);
     for o in outcomes {
         let item = match o {
-            Outcome::Flight(f) => flight_to_dict(py, &f)?.into_any(),
+            Outcome::Flight(f) => flight_to_dict(py, *f)?.into_any(),
             Outcome::Metrics(m) => metrics_to_dict(py, &m)?.into_any(),
             Outcome::Failed(e) => sim_error(py, e).into_value(py).into_bound(py).into_any(),
             Outcome::Panicked(msg) => PyRuntimeError::new_err(format!("simulator panicked: {msg}"))

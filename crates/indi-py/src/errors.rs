@@ -161,7 +161,7 @@ pub fn sim_error(py: Python<'_>, e: indi_sim::SimError) -> PyErr {
             position_error_m,
             flight,
         } => {
-            let log = crate::sim::flight_to_dict(py, &flight)
+            let log = crate::sim::flight_to_dict(py, *flight)
                 .map(|d| d.into_any().unbind())
                 .unwrap_or_else(|_| py.None());
             raise(

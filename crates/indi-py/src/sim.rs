@@ -13,24 +13,24 @@ use crate::model::{gains_from_py, quad_from_py};
 use crate::plant::plant_from_py;
 use crate::trajectory::{Lissajous, Polynomial, PyTrajectory};
 
-fn rows<'py, const N: usize>(py: Python<'py>, v: &[[f64; N]]) -> PyResult<Bound<'py, PyAny>> {
-    let flat: Vec<f64> = v.iter().flat_map(|r| r.iter().copied()).collect();
-    Ok(PyArray1::from_vec(py, flat)
-        .reshape([v.len(), N])?
+// The log's columns move into numpy without a copy: `PyArray1::from_vec` hands the Vec's
+// buffer to the array (freed when the array is), `into_flattened` reinterprets `Vec<[f64; N]>`
+// as `Vec<f64>` in place, and the reshape of a contiguous array is a view.
+
+fn rows<const N: usize>(py: Python<'_>, v: Vec<[f64; N]>) -> PyResult<Bound<'_, PyAny>> {
+    let n = v.len();
+    Ok(PyArray1::from_vec(py, v.into_flattened())
+        .reshape([n, N])?
         .into_any())
 }
 
-fn col<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyAny> {
-    PyArray1::from_slice(py, v).into_any()
+fn col<T: numpy::Element>(py: Python<'_>, v: Vec<T>) -> Bound<'_, PyAny> {
+    PyArray1::from_vec(py, v).into_any()
 }
 
-fn col_int<'py, T: Copy + Into<i64>>(py: Python<'py>, v: &[T]) -> Bound<'py, PyAny> {
-    let x: Vec<i64> = v.iter().map(|&a| a.into()).collect();
-    PyArray1::from_vec(py, x).into_any()
-}
-
-fn col_bool<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyAny> {
-    PyArray1::from_slice(py, v).into_any()
+/// Integer status columns as int64 (numpy's default integer, what users compare against).
+fn col_int<T: Copy + Into<i64>>(py: Python<'_>, v: Vec<T>) -> Bound<'_, PyAny> {
+    col(py, v.into_iter().map(Into::into).collect::<Vec<i64>>())
 }
 
 /// The Table II metrics as a dict.
@@ -47,68 +47,69 @@ pub fn metrics_to_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py,
     Ok(d)
 }
 
-/// The whole log as a dict of numpy arrays (one row per controller step) plus `metrics`.
-pub fn flight_to_dict<'py>(py: Python<'py>, f: &Flight) -> PyResult<Bound<'py, PyDict>> {
+/// The whole log as a dict of numpy arrays (one row per controller step) plus `metrics`; the
+/// arrays take over the log's buffers.
+pub fn flight_to_dict(py: Python<'_>, f: Flight) -> PyResult<Bound<'_, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("controller_rate_hz", f.controller_rate_hz)?;
     d.set_item("plant_rate_hz", f.plant_rate_hz)?;
     d.set_item("duration_s", f.duration_s)?;
     d.set_item("seed", f.seed)?;
-    d.set_item("time_s", col(py, &f.time_s))?;
-    d.set_item("ref_position_m", rows(py, &f.ref_position_m)?)?;
-    d.set_item("ref_velocity_m_s", rows(py, &f.ref_velocity_m_s)?)?;
-    d.set_item("ref_acceleration_m_s2", rows(py, &f.ref_acceleration_m_s2)?)?;
-    d.set_item("ref_yaw_rad", col(py, &f.ref_yaw_rad))?;
-    d.set_item("position_m", rows(py, &f.position_m)?)?;
-    d.set_item("velocity_m_s", rows(py, &f.velocity_m_s)?)?;
-    d.set_item("quaternion_wxyz", rows(py, &f.quaternion_wxyz)?)?;
-    d.set_item("euler_rad", rows(py, &f.euler_rad)?)?;
-    d.set_item("body_rate_rad_s", rows(py, &f.body_rate_rad_s)?)?;
-    d.set_item("acceleration_m_s2", rows(py, &f.acceleration_m_s2)?)?;
-    d.set_item("motor_speed_rad_s", rows(py, &f.motor_speed_rad_s)?)?;
-    d.set_item("battery_voltage_v", col(py, &f.battery_voltage_v))?;
-    d.set_item("wind_m_s", rows(py, &f.wind_m_s)?)?;
-    d.set_item("meas_position_m", rows(py, &f.meas_position_m)?)?;
-    d.set_item("meas_velocity_m_s", rows(py, &f.meas_velocity_m_s)?)?;
-    d.set_item("meas_euler_rad", rows(py, &f.meas_euler_rad)?)?;
-    d.set_item("meas_gyro_rad_s", rows(py, &f.meas_gyro_rad_s)?)?;
-    d.set_item("meas_accel_m_s2", rows(py, &f.meas_accel_m_s2)?)?;
+    d.set_item("time_s", col(py, f.time_s))?;
+    d.set_item("ref_position_m", rows(py, f.ref_position_m)?)?;
+    d.set_item("ref_velocity_m_s", rows(py, f.ref_velocity_m_s)?)?;
+    d.set_item("ref_acceleration_m_s2", rows(py, f.ref_acceleration_m_s2)?)?;
+    d.set_item("ref_yaw_rad", col(py, f.ref_yaw_rad))?;
+    d.set_item("position_m", rows(py, f.position_m)?)?;
+    d.set_item("velocity_m_s", rows(py, f.velocity_m_s)?)?;
+    d.set_item("quaternion_wxyz", rows(py, f.quaternion_wxyz)?)?;
+    d.set_item("euler_rad", rows(py, f.euler_rad)?)?;
+    d.set_item("body_rate_rad_s", rows(py, f.body_rate_rad_s)?)?;
+    d.set_item("acceleration_m_s2", rows(py, f.acceleration_m_s2)?)?;
+    d.set_item("motor_speed_rad_s", rows(py, f.motor_speed_rad_s)?)?;
+    d.set_item("battery_voltage_v", col(py, f.battery_voltage_v))?;
+    d.set_item("wind_m_s", rows(py, f.wind_m_s)?)?;
+    d.set_item("meas_position_m", rows(py, f.meas_position_m)?)?;
+    d.set_item("meas_velocity_m_s", rows(py, f.meas_velocity_m_s)?)?;
+    d.set_item("meas_euler_rad", rows(py, f.meas_euler_rad)?)?;
+    d.set_item("meas_gyro_rad_s", rows(py, f.meas_gyro_rad_s)?)?;
+    d.set_item("meas_accel_m_s2", rows(py, f.meas_accel_m_s2)?)?;
     d.set_item(
         "meas_motor_speed_rad_s",
-        rows(py, &f.meas_motor_speed_rad_s)?,
+        rows(py, f.meas_motor_speed_rad_s)?,
     )?;
-    d.set_item("cmd_pwm", rows(py, &f.cmd_pwm)?)?;
-    d.set_item("cmd_motor_speed_rad_s", rows(py, &f.cmd_motor_speed_rad_s)?)?;
-    d.set_item("cmd_thrust_n", col(py, &f.cmd_thrust_n))?;
-    d.set_item("cmd_moment_nm", rows(py, &f.cmd_moment_nm)?)?;
-    d.set_item("cmd_accel_m_s2", rows(py, &f.cmd_accel_m_s2)?)?;
-    d.set_item("cmd_attitude_rad", rows(py, &f.cmd_attitude_rad)?)?;
+    d.set_item("cmd_pwm", rows(py, f.cmd_pwm)?)?;
+    d.set_item("cmd_motor_speed_rad_s", rows(py, f.cmd_motor_speed_rad_s)?)?;
+    d.set_item("cmd_thrust_n", col(py, f.cmd_thrust_n))?;
+    d.set_item("cmd_moment_nm", rows(py, f.cmd_moment_nm)?)?;
+    d.set_item("cmd_accel_m_s2", rows(py, f.cmd_accel_m_s2)?)?;
+    d.set_item("cmd_attitude_rad", rows(py, f.cmd_attitude_rad)?)?;
     d.set_item(
         "cmd_angular_accel_rad_s2",
-        rows(py, &f.cmd_angular_accel_rad_s2)?,
+        rows(py, f.cmd_angular_accel_rad_s2)?,
     )?;
-    d.set_item("f_ext_est_n", rows(py, &f.f_ext_est_n)?)?;
+    d.set_item("f_ext_est_n", rows(py, f.f_ext_est_n)?)?;
     d.set_item(
         "status_saturated_motors",
-        col_int(py, &f.status_saturated_motors),
+        col_int(py, f.status_saturated_motors),
     )?;
-    d.set_item("status_pwm_saturated", col_int(py, &f.status_pwm_saturated))?;
+    d.set_item("status_pwm_saturated", col_int(py, f.status_pwm_saturated))?;
     d.set_item(
         "status_newton_iterations",
-        col_int(py, &f.status_newton_iterations),
+        col_int(py, f.status_newton_iterations),
     )?;
     d.set_item(
         "status_newton_converged",
-        col_bool(py, &f.status_newton_converged),
+        col(py, f.status_newton_converged),
     )?;
     d.set_item(
         "status_invalid_inputs",
-        col_int(py, &f.status_invalid_inputs),
+        col_int(py, f.status_invalid_inputs),
     )?;
-    d.set_item("status_failsafe", col_bool(py, &f.status_failsafe))?;
+    d.set_item("status_failsafe", col(py, f.status_failsafe))?;
     d.set_item(
         "status_flatness_degenerate",
-        col_bool(py, &f.status_flatness_degenerate),
+        col(py, f.status_flatness_degenerate),
     )?;
     d.set_item("metrics", metrics_to_dict(py, &f.metrics)?)?;
     Ok(d)
@@ -165,7 +166,7 @@ pub fn simulate<'py>(
         r
     };
     match result {
-        Ok(f) => flight_to_dict(py, &f),
+        Ok(f) => flight_to_dict(py, f),
         Err(e) => Err(sim_error(py, e)),
     }
 }

@@ -237,9 +237,8 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
     let refs: Vec<_> = samples.iter().map(|f| reference_state(f, g_m_s2)).collect();
     let mut t_moment = 0.0;
     let (mut t_thrust, mut t_min, mut t_tilt, mut t_rate) = (0.0, 0.0, 0.0, 0.0);
-    for (k, f) in samples.iter().enumerate() {
+    for (k, (f, r)) in samples.iter().zip(&refs).enumerate() {
         let t = k as f64 * h;
-        let r = reference_state(f, g_m_s2);
         if r.specific_thrust_m_s2 > rep.peak_specific_thrust_m_s2 {
             rep.peak_specific_thrust_m_s2 = r.specific_thrust_m_s2;
             t_thrust = t;

@@ -33,7 +33,7 @@ pub struct Metrics {
 }
 
 /// Running RMS and max of |x|.
-#[derive(Default, Clone, Copy)]
+#[derive(Debug, Default, Clone, Copy)]
 struct Acc {
     sum_sq: f64,
     max: f64,
@@ -59,8 +59,75 @@ fn norm(a: &[f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// The Table II metrics accumulated row by row, without a log: what
+/// [`crate::simulate_metrics`] keeps instead of a [`crate::Flight`]. Pushing the rows of a log
+/// in order gives bit for bit [`Metrics::of_flight`] of that log (that function is this
+/// accumulator run over the log's columns).
+#[derive(Debug, Clone, Copy, Default)]
+pub struct MetricsAccumulator {
+    gravity_m_s2: f64,
+    pos: Acc,
+    yaw: Acc,
+    speed: Acc,
+    thrust_acc: Acc,
+}
+
+impl MetricsAccumulator {
+    /// No rows yet, under gravity `gravity_m_s2` (for ‖a − g i_z‖).
+    pub fn new(gravity_m_s2: f64) -> Self {
+        MetricsAccumulator {
+            gravity_m_s2,
+            ..Default::default()
+        }
+    }
+
+    /// One row: reference and true position \[m\], reference yaw and true ZYX yaw \[rad\], true
+    /// velocity \[m/s\] and acceleration v̇ \[m/s²\].
+    pub fn push(
+        &mut self,
+        ref_position_m: &[f64; 3],
+        position_m: &[f64; 3],
+        ref_yaw_rad: f64,
+        yaw_rad: f64,
+        velocity_m_s: &[f64; 3],
+        acceleration_m_s2: &[f64; 3],
+    ) {
+        let (r, x, a) = (ref_position_m, position_m, acceleration_m_s2);
+        self.pos
+            .push(norm(&[r[0] - x[0], r[1] - x[1], r[2] - x[2]]));
+        self.yaw.push(wrap_pi(ref_yaw_rad - yaw_rad).to_degrees());
+        self.speed.push(norm(velocity_m_s));
+        self.thrust_acc
+            .push(norm(&[a[0], a[1], a[2] - self.gravity_m_s2]));
+    }
+
+    /// Rows pushed.
+    pub fn len(&self) -> usize {
+        self.pos.n
+    }
+
+    /// `true` before the first row.
+    pub fn is_empty(&self) -> bool {
+        self.pos.n == 0
+    }
+
+    /// The metrics of the rows pushed so far (all zero before the first row).
+    pub fn metrics(&self) -> Metrics {
+        Metrics {
+            rms_pos_err_m: self.pos.rms(),
+            max_pos_err_m: self.pos.max,
+            rms_yaw_err_deg: self.yaw.rms(),
+            max_yaw_err_deg: self.yaw.max,
+            rms_speed_m_s: self.speed.rms(),
+            max_speed_m_s: self.speed.max,
+            rms_thrust_acc_m_s2: self.thrust_acc.rms(),
+            max_thrust_acc_m_s2: self.thrust_acc.max,
+        }
+    }
+}
+
 impl Metrics {
-    /// Metrics of time-aligned columns (all the same length; extra elements are ignored).
+    /// Metrics of time-aligned columns: rows `0 .. n` with n the length of the shortest column.
     pub fn compute(
         ref_position_m: &[[f64; 3]],
         position_m: &[[f64; 3]],
@@ -70,34 +137,29 @@ impl Metrics {
         acceleration_m_s2: &[[f64; 3]],
         gravity_m_s2: f64,
     ) -> Metrics {
-        let (mut pos, mut yaw, mut spd, mut acc) = (
-            Acc::default(),
-            Acc::default(),
-            Acc::default(),
-            Acc::default(),
-        );
-        for (r, x) in ref_position_m.iter().zip(position_m) {
-            pos.push(norm(&[r[0] - x[0], r[1] - x[1], r[2] - x[2]]));
+        let n = [
+            ref_position_m.len(),
+            position_m.len(),
+            ref_yaw_rad.len(),
+            euler_rad.len(),
+            velocity_m_s.len(),
+            acceleration_m_s2.len(),
+        ]
+        .into_iter()
+        .min()
+        .unwrap_or(0);
+        let mut acc = MetricsAccumulator::new(gravity_m_s2);
+        for k in 0..n {
+            acc.push(
+                &ref_position_m[k],
+                &position_m[k],
+                ref_yaw_rad[k],
+                euler_rad[k][2],
+                &velocity_m_s[k],
+                &acceleration_m_s2[k],
+            );
         }
-        for (r, e) in ref_yaw_rad.iter().zip(euler_rad) {
-            yaw.push(wrap_pi(r - e[2]).to_degrees());
-        }
-        for v in velocity_m_s {
-            spd.push(norm(v));
-        }
-        for a in acceleration_m_s2 {
-            acc.push(norm(&[a[0], a[1], a[2] - gravity_m_s2]));
-        }
-        Metrics {
-            rms_pos_err_m: pos.rms(),
-            max_pos_err_m: pos.max,
-            rms_yaw_err_deg: yaw.rms(),
-            max_yaw_err_deg: yaw.max,
-            rms_speed_m_s: spd.rms(),
-            max_speed_m_s: spd.max,
-            rms_thrust_acc_m_s2: acc.rms(),
-            max_thrust_acc_m_s2: acc.max,
-        }
+        acc.metrics()
     }
 
     /// Metrics of a flight log under gravity `gravity_m_s2`.

@@ -15,7 +15,9 @@
 //! Controller step k at `t_k = k / f_c`, k = 0 .. N−1, `N = round(duration · f_c)`; its PWM is
 //! held for the `f_plant / f_c` plant steps to t_{k+1} (no computation delay). Sensors sample at
 //! plant instants. One log row per controller step ([`Flight`]).
-use indi_core::{Controller, ControllerConfig, FlatOutput, Gains, Quadrotor};
+use indi_core::{
+    ControlOutput, Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor,
+};
 use nalgebra::Vector3;
 
 use crate::dynamics::PlantState;
@@ -23,7 +25,7 @@ use crate::error::{positive, SimError};
 use crate::feasibility::check_feasibility;
 use crate::flight::Flight;
 use crate::math::{euler_zyx, quaternion_of_rotation};
-use crate::metrics::Metrics;
+use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::options::PlantOptions;
 use crate::params::{Perturbation, PlantParams};
 use crate::plant::Plant;
@@ -82,10 +84,7 @@ impl Scenario {
         duration_s: Option<f64>,
         seed: u64,
     ) -> Result<Flight, SimError> {
-        let d = match duration_s {
-            Some(d) => d,
-            None => traj.lap_time_s().ok_or(SimError::MissingDuration)?,
-        };
+        let d = self.duration(traj, duration_s)?;
         simulate(
             traj,
             &self.quad,
@@ -96,6 +95,37 @@ impl Scenario {
             d,
             seed,
         )
+    }
+
+    /// The same flight as [`Scenario::simulate`], keeping only its metrics ([`simulate_metrics`]).
+    pub fn simulate_metrics<Tr: Trajectory + ?Sized>(
+        &self,
+        traj: &Tr,
+        duration_s: Option<f64>,
+        seed: u64,
+    ) -> Result<Metrics, SimError> {
+        simulate_metrics(
+            traj,
+            &self.quad,
+            &self.gains,
+            &self.controller,
+            &self.plant,
+            &self.perturbation,
+            self.duration(traj, duration_s)?,
+            seed,
+        )
+    }
+
+    /// `duration_s`, or one lap of a periodic trajectory.
+    fn duration<Tr: Trajectory + ?Sized>(
+        &self,
+        traj: &Tr,
+        duration_s: Option<f64>,
+    ) -> Result<f64, SimError> {
+        match duration_s {
+            Some(d) => Ok(d),
+            None => traj.lap_time_s().ok_or(SimError::MissingDuration),
+        }
     }
 }
 
@@ -199,108 +229,230 @@ pub fn simulate<Tr: Trajectory + ?Sized>(
     duration_s: f64,
     seed: u64,
 ) -> Result<Flight, SimError> {
-    plant.validate()?;
-    positive("duration_s", duration_s)?;
-    let sub = check_rates(plant, ctrl)?;
-    let fc = ctrl.rate_hz;
-    let steps = (duration_s * fc).round().max(1.0);
-    if steps > MAX_STEPS as f64 {
-        return Err(SimError::InvalidArgument {
-            name: "duration_s",
-            value: duration_s,
-        });
+    let run = Run::prepare(traj, quad, gains, ctrl, plant, perturb, duration_s, seed)?;
+    let mut log = Flight::with_capacity(run.steps);
+    run.header(&mut log);
+    let diverged = run.fly(traj, &mut log);
+    log.metrics = Metrics::of_flight(&log, plant.gravity_m_s2);
+    match diverged {
+        None => Ok(log),
+        Some((t_s, position_error_m)) => Err(SimError::Diverged {
+            t_s,
+            position_error_m,
+            flight: Box::new(log),
+        }),
     }
-    let steps = steps as usize;
-    let mut controller = Controller::new(*quad, *gains, *ctrl)?;
-    let params = PlantParams::new(quad.params(), perturb)?;
-    let g = plant.gravity_m_s2;
-    check_feasibility(traj, quad, g, duration_s, &plant.feasibility)?;
-
-    let mut x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
-    apply_initial_offset(&mut x0, plant);
-    let mut p = Plant::new(params, plant, quad.params(), x0, seed)?;
-    let mut sensors = SensorSuite::new(plant, seed, &p)?;
-
-    let mut log = Flight::with_capacity(steps);
-    log.controller_rate_hz = fc;
-    log.plant_rate_hz = plant.plant_rate_hz;
-    log.duration_s = duration_s;
-    log.seed = seed;
-
-    for k in 0..steps {
-        let t = k as f64 / fc;
-        let flat = traj.flat_output(t);
-        let meas = sensors.measurement();
-        let out = controller.step(&meas, &flat);
-        let x = *p.state();
-        let pos_err = (flat.position_m - x.position_m).norm();
-        record(&mut log, t, &flat, &p, &meas, &out);
-        if !x.is_finite() || !pos_err.is_finite() || pos_err > plant.abort_position_error_m {
-            log.metrics = Metrics::of_flight(&log, g);
-            return Err(SimError::Diverged {
-                t_s: t,
-                position_error_m: pos_err,
-                flight: Box::new(log),
-            });
-        }
-        for _ in 0..sub {
-            p.step(&out.pwm);
-            sensors.update(&p);
-        }
-    }
-    log.metrics = Metrics::of_flight(&log, g);
-    Ok(log)
 }
 
-/// Appends one row to the log.
-fn record(
-    log: &mut Flight,
+/// [`simulate`] without the log: the same flight (bit for bit: same checks, same start, same
+/// random streams, same steps), of which only the Table II [`Metrics`] are accumulated row by
+/// row ([`MetricsAccumulator`]), so a flight of any length allocates nothing per step — what
+/// Monte-Carlo sweeps need. The metrics equal `simulate(..)?.metrics` exactly. On divergence the
+/// [`SimError::Diverged`] flight has no rows; its `metrics` are those up to the stop.
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_metrics<Tr: Trajectory + ?Sized>(
+    traj: &Tr,
+    quad: &Quadrotor<f64>,
+    gains: &Gains<f64>,
+    ctrl: &ControllerConfig<f64>,
+    plant: &PlantOptions,
+    perturb: &Perturbation,
+    duration_s: f64,
+    seed: u64,
+) -> Result<Metrics, SimError> {
+    let run = Run::prepare(traj, quad, gains, ctrl, plant, perturb, duration_s, seed)?;
+    let mut acc = MetricsAccumulator::new(plant.gravity_m_s2);
+    let mut header = Flight::default();
+    run.header(&mut header);
+    let diverged = run.fly(traj, &mut acc);
+    match diverged {
+        None => Ok(acc.metrics()),
+        Some((t_s, position_error_m)) => Err(SimError::Diverged {
+            t_s,
+            position_error_m,
+            flight: Box::new(Flight {
+                metrics: acc.metrics(),
+                ..header
+            }),
+        }),
+    }
+}
+
+/// What the closed loop hands to a [`Recorder`] after each controller step (the row of
+/// [`Flight`] at t_k).
+struct Row<'a> {
     t_s: f64,
-    flat: &FlatOutput<f64>,
-    p: &Plant,
-    meas: &indi_core::Measurement<f64>,
-    out: &indi_core::ControlOutput<f64>,
-) {
-    let x = p.state();
-    let r = x.rotation();
-    let q = &x.attitude;
-    log.time_s.push(t_s);
-    log.ref_position_m.push(v3(&flat.position_m));
-    log.ref_velocity_m_s.push(v3(&flat.velocity_m_s));
-    log.ref_acceleration_m_s2.push(v3(&flat.acceleration_m_s2));
-    log.ref_yaw_rad.push(flat.yaw_rad);
-    log.position_m.push(v3(&x.position_m));
-    log.velocity_m_s.push(v3(&x.velocity_m_s));
-    log.quaternion_wxyz.push([q.w, q.i, q.j, q.k]);
-    log.euler_rad.push(v3(&euler_zyx(&r)));
-    log.body_rate_rad_s.push(v3(&x.body_rate_rad_s));
-    log.acceleration_m_s2.push(v3(&p.acceleration_m_s2()));
-    log.motor_speed_rad_s.push(v4(&x.motor_speed_rad_s));
-    log.battery_voltage_v.push(p.battery_voltage_v());
-    log.wind_m_s.push(v3(&p.wind_m_s()));
-    log.meas_position_m.push(v3(&meas.position_m));
-    log.meas_velocity_m_s.push(v3(&meas.velocity_m_s));
-    log.meas_euler_rad.push(v3(&euler_zyx(&meas.rotation)));
-    log.meas_gyro_rad_s.push(v3(&meas.gyro_rad_s));
-    log.meas_accel_m_s2.push(v3(&meas.accel_m_s2));
-    log.meas_motor_speed_rad_s
-        .push(v4(&meas.motor_speeds_rad_s));
-    log.cmd_pwm.push(v4(&out.pwm));
-    log.cmd_motor_speed_rad_s
-        .push(v4(&out.motor_speed_cmd_rad_s));
-    log.cmd_thrust_n.push(out.thrust_cmd_n);
-    log.cmd_moment_nm.push(v3(&out.moment_cmd_nm));
-    log.cmd_accel_m_s2.push(v3(&out.accel_cmd_m_s2));
-    log.cmd_attitude_rad.push(v3(&out.attitude_cmd_rad));
-    log.cmd_angular_accel_rad_s2
-        .push(v3(&out.angular_accel_cmd_rad_s2));
-    log.f_ext_est_n.push(v3(&out.f_ext_est_n));
-    let s = &out.status;
-    log.status_saturated_motors.push(s.saturated_motors);
-    log.status_pwm_saturated.push(s.pwm_saturated);
-    log.status_newton_iterations.push(s.newton_iterations);
-    log.status_newton_converged.push(s.newton_converged);
-    log.status_invalid_inputs.push(s.invalid_inputs);
-    log.status_failsafe.push(s.failsafe);
-    log.status_flatness_degenerate.push(s.flatness_degenerate);
+    flat: &'a FlatOutput<f64>,
+    plant: &'a Plant,
+    meas: &'a Measurement<f64>,
+    out: &'a ControlOutput<f64>,
+}
+
+/// Where the rows of a flight go: a whole log ([`Flight`]) or only its metrics.
+trait Recorder {
+    fn record(&mut self, row: &Row<'_>);
+}
+
+impl Recorder for MetricsAccumulator {
+    fn record(&mut self, row: &Row<'_>) {
+        let x = row.plant.state();
+        self.push(
+            &v3(&row.flat.position_m),
+            &v3(&x.position_m),
+            row.flat.yaw_rad,
+            euler_zyx(&x.rotation())[2],
+            &v3(&x.velocity_m_s),
+            &v3(&row.plant.acceleration_m_s2()),
+        );
+    }
+}
+
+/// A flight set up and checked, not flown yet.
+struct Run {
+    controller: Controller<f64>,
+    plant: Plant,
+    sensors: SensorSuite,
+    steps: usize,
+    sub: usize,
+    rate_hz: f64,
+    plant_rate_hz: f64,
+    abort_m: f64,
+    duration_s: f64,
+    seed: u64,
+}
+
+impl Run {
+    /// The checks and the start of [`simulate`].
+    #[allow(clippy::too_many_arguments)]
+    fn prepare<Tr: Trajectory + ?Sized>(
+        traj: &Tr,
+        quad: &Quadrotor<f64>,
+        gains: &Gains<f64>,
+        ctrl: &ControllerConfig<f64>,
+        plant: &PlantOptions,
+        perturb: &Perturbation,
+        duration_s: f64,
+        seed: u64,
+    ) -> Result<Run, SimError> {
+        plant.validate()?;
+        positive("duration_s", duration_s)?;
+        let sub = check_rates(plant, ctrl)?;
+        let fc = ctrl.rate_hz;
+        let steps = (duration_s * fc).round().max(1.0);
+        if steps > MAX_STEPS as f64 {
+            return Err(SimError::InvalidArgument {
+                name: "duration_s",
+                value: duration_s,
+            });
+        }
+        let controller = Controller::new(*quad, *gains, *ctrl)?;
+        let params = PlantParams::new(quad.params(), perturb)?;
+        let g = plant.gravity_m_s2;
+        check_feasibility(traj, quad, g, duration_s, &plant.feasibility)?;
+
+        let mut x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
+        apply_initial_offset(&mut x0, plant);
+        let p = Plant::new(params, plant, quad.params(), x0, seed)?;
+        let sensors = SensorSuite::new(plant, seed, &p)?;
+        Ok(Run {
+            controller,
+            plant: p,
+            sensors,
+            steps: steps as usize,
+            sub,
+            rate_hz: fc,
+            plant_rate_hz: plant.plant_rate_hz,
+            abort_m: plant.abort_position_error_m,
+            duration_s,
+            seed,
+        })
+    }
+
+    /// The log's rates, duration and seed.
+    fn header(&self, log: &mut Flight) {
+        log.controller_rate_hz = self.rate_hz;
+        log.plant_rate_hz = self.plant_rate_hz;
+        log.duration_s = self.duration_s;
+        log.seed = self.seed;
+    }
+
+    /// The closed loop; `Some((t, position error))` if it was stopped as diverged.
+    fn fly<Tr: Trajectory + ?Sized, R: Recorder>(
+        mut self,
+        traj: &Tr,
+        rec: &mut R,
+    ) -> Option<(f64, f64)> {
+        for k in 0..self.steps {
+            let t = k as f64 / self.rate_hz;
+            let flat = traj.flat_output(t);
+            let meas = self.sensors.measurement();
+            let out = self.controller.step(&meas, &flat);
+            let x = *self.plant.state();
+            let pos_err = (flat.position_m - x.position_m).norm();
+            rec.record(&Row {
+                t_s: t,
+                flat: &flat,
+                plant: &self.plant,
+                meas: &meas,
+                out: &out,
+            });
+            if !x.is_finite() || !pos_err.is_finite() || pos_err > self.abort_m {
+                return Some((t, pos_err));
+            }
+            for _ in 0..self.sub {
+                self.plant.step(&out.pwm);
+                self.sensors.update(&self.plant);
+            }
+        }
+        None
+    }
+}
+
+/// The whole log: one row per controller step.
+impl Recorder for Flight {
+    fn record(&mut self, row: &Row<'_>) {
+        let (log, flat, p, meas, out) = (self, row.flat, row.plant, row.meas, row.out);
+        let x = p.state();
+        let r = x.rotation();
+        let q = &x.attitude;
+        log.time_s.push(row.t_s);
+        log.ref_position_m.push(v3(&flat.position_m));
+        log.ref_velocity_m_s.push(v3(&flat.velocity_m_s));
+        log.ref_acceleration_m_s2.push(v3(&flat.acceleration_m_s2));
+        log.ref_yaw_rad.push(flat.yaw_rad);
+        log.position_m.push(v3(&x.position_m));
+        log.velocity_m_s.push(v3(&x.velocity_m_s));
+        log.quaternion_wxyz.push([q.w, q.i, q.j, q.k]);
+        log.euler_rad.push(v3(&euler_zyx(&r)));
+        log.body_rate_rad_s.push(v3(&x.body_rate_rad_s));
+        log.acceleration_m_s2.push(v3(&p.acceleration_m_s2()));
+        log.motor_speed_rad_s.push(v4(&x.motor_speed_rad_s));
+        log.battery_voltage_v.push(p.battery_voltage_v());
+        log.wind_m_s.push(v3(&p.wind_m_s()));
+        log.meas_position_m.push(v3(&meas.position_m));
+        log.meas_velocity_m_s.push(v3(&meas.velocity_m_s));
+        log.meas_euler_rad.push(v3(&euler_zyx(&meas.rotation)));
+        log.meas_gyro_rad_s.push(v3(&meas.gyro_rad_s));
+        log.meas_accel_m_s2.push(v3(&meas.accel_m_s2));
+        log.meas_motor_speed_rad_s
+            .push(v4(&meas.motor_speeds_rad_s));
+        log.cmd_pwm.push(v4(&out.pwm));
+        log.cmd_motor_speed_rad_s
+            .push(v4(&out.motor_speed_cmd_rad_s));
+        log.cmd_thrust_n.push(out.thrust_cmd_n);
+        log.cmd_moment_nm.push(v3(&out.moment_cmd_nm));
+        log.cmd_accel_m_s2.push(v3(&out.accel_cmd_m_s2));
+        log.cmd_attitude_rad.push(v3(&out.attitude_cmd_rad));
+        log.cmd_angular_accel_rad_s2
+            .push(v3(&out.angular_accel_cmd_rad_s2));
+        log.f_ext_est_n.push(v3(&out.f_ext_est_n));
+        let s = &out.status;
+        log.status_saturated_motors.push(s.saturated_motors);
+        log.status_pwm_saturated.push(s.pwm_saturated);
+        log.status_newton_iterations.push(s.newton_iterations);
+        log.status_newton_converged.push(s.newton_converged);
+        log.status_invalid_inputs.push(s.invalid_inputs);
+        log.status_failsafe.push(s.failsafe);
+        log.status_flatness_degenerate.push(s.flatness_degenerate);
+    }
 }

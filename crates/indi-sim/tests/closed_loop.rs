@@ -149,3 +149,72 @@ fn a_diverging_flight_is_reported_with_its_log() {
         other => panic!("{other:?}"),
     }
 }
+
+/// Bit patterns of every field of the metrics.
+fn metric_bits(m: &indi_sim::Metrics) -> [u64; 8] {
+    [
+        m.rms_pos_err_m,
+        m.max_pos_err_m,
+        m.rms_yaw_err_deg,
+        m.max_yaw_err_deg,
+        m.rms_speed_m_s,
+        m.max_speed_m_s,
+        m.rms_thrust_acc_m_s2,
+        m.max_thrust_acc_m_s2,
+    ]
+    .map(f64::to_bits)
+}
+
+#[test]
+fn metrics_only_flight_gives_the_logged_flights_metrics_bit_for_bit() {
+    let s = Scenario::default();
+    for (k, yaw_rate, seed) in [
+        (0.9, 0.0, 0),
+        (1.125, 0.0, 5),
+        (0.9, std::f64::consts::PI, 9),
+    ] {
+        let l = Lissajous::paper(k, yaw_rate).unwrap();
+        let full = s.simulate(&l, Some(3.0), seed).unwrap();
+        let only = s.simulate_metrics(&l, Some(3.0), seed).unwrap();
+        assert_eq!(metric_bits(&only), metric_bits(&full.metrics), "k {k}");
+        // ...and those are the metrics of the log's columns.
+        let again = indi_sim::Metrics::of_flight(&full, s.plant.gravity_m_s2);
+        assert_eq!(metric_bits(&again), metric_bits(&full.metrics));
+    }
+    // Another seed is another flight.
+    let l = Lissajous::paper(0.9, 0.0).unwrap();
+    let a = s.simulate_metrics(&l, Some(3.0), 1).unwrap();
+    let b = s.simulate_metrics(&l, Some(3.0), 2).unwrap();
+    assert_ne!(metric_bits(&a), metric_bits(&b));
+}
+
+#[test]
+fn metrics_only_divergence_reports_the_metrics_up_to_the_stop() {
+    let mut s = Scenario::default();
+    s.plant.abort_position_error_m = 1e-4;
+    let hover = Hover::new(Vector3::zeros(), 0.0);
+    let Err(SimError::Diverged {
+        flight: full,
+        t_s: t_full,
+        ..
+    }) = s.simulate(&hover, Some(2.0), 0)
+    else {
+        panic!("expected divergence")
+    };
+    match s.simulate_metrics(&hover, Some(2.0), 0) {
+        Err(SimError::Diverged { t_s, flight, .. }) => {
+            assert_eq!(t_s, t_full);
+            assert!(flight.is_empty());
+            assert_eq!(flight.seed, 0);
+            assert_eq!(flight.controller_rate_hz, 500.0);
+            assert_eq!(metric_bits(&flight.metrics), metric_bits(&full.metrics));
+            assert!(flight.metrics.max_pos_err_m > 1e-4);
+        }
+        other => panic!("{other:?}"),
+    }
+    // Errors before flight are the same as simulate's.
+    let e = s
+        .simulate_metrics(&Lissajous::paper(2.0, 0.0).unwrap(), None, 0)
+        .unwrap_err();
+    assert!(e.to_string().contains("specific thrust"), "{e}");
+}
