@@ -149,9 +149,34 @@ def bench_native_metrics_only(duration, reps):
     return duration / t
 
 
+class TimedPyEq36(PyEq36):
+    """PyEq36 that also adds up the wall time spent inside its own ``flat_output``."""
+
+    def __init__(self, k, yaw_rate=0.0):
+        super().__init__(k, yaw_rate)
+        self.calls, self.inside_s = 0, 0.0
+
+    def flat_output(self, t):
+        t0 = time.perf_counter()
+        out = super().flat_output(t)
+        self.inside_s += time.perf_counter() - t0
+        self.calls += 1
+        return out
+
+
 def bench_python_traj(duration, reps):
-    t, f = best_of(reps, lambda: indiquad.simulate(PyEq36(K), duration_s=duration, seed=0))
-    return duration / t, f.metrics.rms_pos_err_m
+    """(sim s per wall s, RMS error, share of the wall time inside the trajectory's Python
+    flat_output, its calls per flight) of the fastest of ``reps`` flights."""
+    best = (math.inf, None, None)
+    for _ in range(reps):
+        tr = TimedPyEq36(K)
+        t0 = time.perf_counter()
+        f = indiquad.simulate(tr, duration_s=duration, seed=0)
+        wall = time.perf_counter() - t0
+        if wall < best[0]:
+            best = (wall, f, tr)
+    wall, f, tr = best
+    return duration / wall, f.metrics.rms_pos_err_m, tr.inside_s / wall, tr.calls
 
 
 def bench_rotorpy(duration):
@@ -183,7 +208,7 @@ def bench_rotorpy(duration):
     wall = time.perf_counter() - t0
     flown = float(out["time"][-1])
     err = np.sqrt(np.mean(np.sum((out["state"]["x"] - out["flat"]["x"]) ** 2, axis=1)))
-    return flown / wall, float(err), f"hummingbird + SE3Control, {out['exit'].name}"
+    return flown / wall, float(err), f"hummingbird + SE3Control, ran to t = {flown:.1f} s (exit {out['exit'].name})"
 
 
 # --------------------------------------------------------------------------------------------
@@ -240,7 +265,7 @@ def main():
     step_py, step_raw, step_ref, dev = bench_controller(n_steps, reps)
     native, native_err = bench_native(sim_s, 3 * reps)
     native_m = bench_native_metrics_only(sim_s, 3 * reps)
-    python, python_err = bench_python_traj(sim_s, max(1, reps // 2))
+    python, python_err, python_share, python_calls = bench_python_traj(sim_s, max(1, reps // 2))
     rotorpy, rotorpy_err, rotorpy_note = bench_rotorpy(rotorpy_s)
 
     rows = []  # (what, value, compared with, ratio, target, verdict)
@@ -287,6 +312,14 @@ def main():
         "native Lissajous",
         f"{native / python:.1f}x slower",
         "(may be slower)",
+        None,
+    )
+    add(
+        f"  of which in the trajectory's own Python flat_output ({python_calls} calls)",
+        f"{python_share:.0%} of the wall time",
+        "",
+        "",
+        "",
         None,
     )
     if rotorpy is None:

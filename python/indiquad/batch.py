@@ -100,7 +100,14 @@ def simulate_many(
     Each scenario is a dict of :func:`~indiquad.simulate` keyword arguments plus
     ``trajectory``, e.g. ``dict(trajectory=Lissajous(k=0.9), seed=3, duration_s=5.0)``;
     scenarios may differ in anything (seeds, trajectories, plant perturbations, gains). Every
-    result is identical, bit for bit, to ``simulate(**scenario)``.
+    result is identical, bit for bit, to ``simulate(**scenario)`` (its ``.metrics`` with
+    ``metrics_only``).
+
+    ``metrics_only=True`` is the mode for sweeps: native flights then keep no log at all (the
+    Table II metrics are accumulated as they fly), so they allocate nothing per step and scale
+    across threads without contending for memory. A diverged flight's
+    :class:`~indiquad.errors.FlightDivergedError` then carries a log with no rows, only its
+    ``metrics`` up to the stop.
 
     * Without ``executor``: flights with a native trajectory
       (:class:`~indiquad.trajectories.Lissajous`, ``Polynomial``) run in Rust on ``workers``
