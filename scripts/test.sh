@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The whole test suite (README command 2): Rust formatting and lints, Rust tests, the
-# no_std/no-alloc build check, then pytest against the installed wheel.
+# The whole test suite (README command 2): Rust formatting and lints, Rust tests, the API
+# docs, the no_std/no-alloc and no-panic build checks, then pytest against the installed wheel.
 # Uses ./.venv (created, and the package installed from this checkout, if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,6 +16,9 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 
 step "cargo test"
 cargo test --workspace --locked
+
+step "cargo doc (broken intra-doc links are errors)"
+RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
 step "no_std + no-alloc check (staticlib with its own panic handler, outside the workspace)"
 cargo build --release --locked --manifest-path ci/nostd-check/Cargo.toml

@@ -138,7 +138,7 @@ pub struct Inversion<T> {
     pub priority: u8,
     /// The moment actually inverted (after prioritisation) [N·m].
     pub moment_nm: Vector3<T>,
-    /// The thrust actually inverted (after prioritisation) [N].
+    /// The thrust actually inverted (after prioritisation) \[N\].
     pub thrust_n: T,
 }
 
@@ -191,7 +191,7 @@ pub fn invert<T: Real>(
 ///
 /// `δ = y − u (vᵀ y) / (1 + vᵀ u)`, `y = D⁻¹ G1⁻¹ F`.
 ///
-/// No elimination, no pivot search, no branch: ~40 multiply-adds instead of a 4×4 LU. For the
+/// No elimination and no pivot search: ~40 multiply-adds instead of a 4×4 LU. For the
 /// eq. (6) layout G1⁻¹ e₃ = [−1 1 −1 1] / (4 k_μz), so `vᵀu = Σᵢ J_rz / (8 k_μz ωᵢ Δt) ≥ 0`
 /// and the denominator is ≥ 1 (= 1 without rotor inertia). `None` if the step is not finite.
 fn newton_step<T: Real>(

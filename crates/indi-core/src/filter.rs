@@ -39,7 +39,7 @@ pub struct Butterworth2Coeffs<T> {
 }
 
 impl<T: Real> Butterworth2Coeffs<T> {
-    /// Designs the filter for cutoff ω_c [rad/s] at sample rate [Hz]. Requires rate > 0 and
+    /// Designs the filter for cutoff ω_c [rad/s] at sample rate \[Hz\]. Requires rate > 0 and
     /// 0 < ω_c < π·rate (Nyquist).
     pub fn new(cutoff_rad_s: T, rate_hz: T) -> Result<Self, ConfigError> {
         check::positive("rate_hz", rate_hz)?;
@@ -81,7 +81,7 @@ impl<T: Real> Butterworth2Coeffs<T> {
     pub fn cutoff_rad_s(&self) -> T {
         self.cutoff_rad_s
     }
-    /// Sample rate [Hz].
+    /// Sample rate \[Hz\].
     pub fn rate_hz(&self) -> T {
         self.rate_hz
     }

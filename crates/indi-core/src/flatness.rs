@@ -6,7 +6,7 @@
 //! trajectory", and evaluating on the reference keeps measurement noise out of the feed-forward.
 //! Because the paper derives eq. (10) with f_ext "considered constant", the pipeline's thrust
 //! vector is `a_ref − g i_z − f̂_ext/m` with the INDI estimate of eq. (18)
-//! ([`crate::Features::flatness_with_f_ext`]); [`reference`] is the disturbance-free case.
+//! ([`crate::Features::flatness_with_f_ext`]); [`reference()`] is the disturbance-free case.
 use nalgebra::{Matrix3, Vector3};
 
 use crate::kinematics::{guard_cos, rotation_from_euler, s_dot, s_inv, skew};
@@ -16,7 +16,7 @@ use crate::{c, Real};
 /// Eq. (8) flat outputs σ_ref = [x_ref, ψ_ref] and their derivatives (x to 4th, ψ to 2nd order).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlatOutput<T> {
-    /// x_ref [m], inertial (z down).
+    /// x_ref \[m\], inertial (z down).
     pub position_m: Vector3<T>,
     /// v_ref [m/s].
     pub velocity_m_s: Vector3<T>,
@@ -26,7 +26,7 @@ pub struct FlatOutput<T> {
     pub jerk_m_s3: Vector3<T>,
     /// s_ref [m/s⁴].
     pub snap_m_s4: Vector3<T>,
-    /// ψ_ref [rad] (any real number; errors are wrapped).
+    /// ψ_ref \[rad\] (any real number; errors are wrapped).
     pub yaw_rad: T,
     /// ψ̇_ref [rad/s].
     pub yaw_rate_rad_s: T,
@@ -70,7 +70,7 @@ pub struct FlatnessReference<T> {
     pub tau_ref: T,
     /// τ̇_ref = b_zᵀ j_ref [m/s³].
     pub tau_ref_dot: T,
-    /// ξ_ref = [φ_ref, θ_ref, ψ_ref] [rad].
+    /// ξ_ref = [φ_ref, θ_ref, ψ_ref] \[rad\].
     pub xi_ref: Vector3<T>,
     /// Eq. (10): ξ̇_ref [rad/s].
     pub xi_ref_dot: Vector3<T>,
@@ -98,7 +98,7 @@ fn yaw_column<T: Real>(xi: &Vector3<T>, cos_phi: T) -> Vector3<T> {
 
 /// Eq. (14): C(φ, θ, ψ, τ) = [τ ∂b_z/∂φ, τ ∂b_z/∂θ, b_z], the Jacobian of τ b_z with respect
 /// to (φ, θ, τ). Used to state eq. (13); the step evaluates `diag(1,1,0) C⁻¹ e` through the
-/// equivalent rows of eq. (10) (see [`reference`]).
+/// equivalent rows of eq. (10) (see [`reference()`]).
 pub fn c_matrix<T: Real>(xi: &Vector3<T>, tau: T) -> Matrix3<T> {
     let (sf, cf) = xi[0].sin_cos();
     let (st, ct) = xi[1].sin_cos();
@@ -146,7 +146,7 @@ pub fn reference<T: Real>(
 }
 
 /// Eqs. (10), (13)–(15) at the specific-thrust vector `t_ref` = τ b_z (with ψ_ref, j_ref, s_ref
-/// of `r`): [`reference`] uses `a_ref − g i_z`; the pipeline may include the estimated
+/// of `r`): [`reference()`] uses `a_ref − g i_z`; the pipeline may include the estimated
 /// external force, which eq. (10) treats as constant.
 pub fn reference_at<T: Real>(
     t_ref: &Vector3<T>,

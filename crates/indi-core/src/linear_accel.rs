@@ -6,7 +6,7 @@ use crate::{c, Real};
 /// Below this norm [m/s²] a thrust vector is treated as zero and has no direction.
 pub const MIN_THRUST_VECTOR_M_S2: f64 = 1e-6;
 
-/// Eq. (18): external force estimate `f_ext = m (a_f − τ_f b_z − g i_z)` [N].
+/// Eq. (18): external force estimate `f_ext = m (a_f − τ_f b_z − g i_z)` \[N\].
 #[inline]
 pub fn external_force<T: Real>(
     mass_kg: T,
@@ -40,7 +40,7 @@ pub fn thrust_vector_model<T: Real>(a_c: &Vector3<T>, g_m_s2: T) -> Vector3<T> {
     t
 }
 
-/// Eq. (21): `T_c = −m ‖(τ b_z)_c‖` [N] (negative: thrust acts along −b_z).
+/// Eq. (21): `T_c = −m ‖(τ b_z)_c‖` \[N\] (negative: thrust acts along −b_z).
 #[inline]
 pub fn thrust_command<T: Real>(mass_kg: T, thrust_vector: &Vector3<T>) -> T {
     -mass_kg * thrust_vector.norm()
@@ -53,7 +53,7 @@ pub fn thrust_command<T: Real>(mass_kg: T, thrust_vector: &Vector3<T>) -> T {
 /// The paper prints (22) with `(τ b_z)_c` in place of n, which returns −φ because τ < 0
 /// (see docs/controller-step.md); (23) is a ratio and unaffected, and atan2 extends it past
 /// 90° tilt. If the thrust vector is shorter than [`MIN_THRUST_VECTOR_M_S2`], `fallback_b_z`
-/// is used as n. Returns `(φ, θ)` [rad].
+/// is used as n. Returns `(φ, θ)` \[rad\].
 pub fn tilt_from_thrust_vector<T: Real>(
     thrust_vector: &Vector3<T>,
     psi: T,

@@ -14,7 +14,7 @@ use crate::{ConfigError, Features, Gains, Quadrotor, Real};
 /// Sensor data for one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Measurement<T> {
-    /// x [m], inertial (motion capture).
+    /// x \[m\], inertial (motion capture).
     pub position_m: Vector3<T>,
     /// v [m/s], inertial.
     pub velocity_m_s: Vector3<T>,
@@ -31,7 +31,7 @@ pub struct Measurement<T> {
 /// Configuration of the controller beyond vehicle and gains.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControllerConfig<T> {
-    /// Control rate [Hz]; Δt = 1/rate is also the Δt of eq. (34).
+    /// Control rate \[Hz\]; Δt = 1/rate is also the Δt of eq. (34).
     pub rate_hz: T,
     /// Butterworth cutoff ω_c [rad/s] (paper: 188.5 rad/s = 30 Hz).
     pub filter_cutoff_rad_s: T,
@@ -49,7 +49,7 @@ pub struct ControllerConfig<T> {
     pub newton_tol: T,
     /// Feature switches (all on by default).
     pub features: Features,
-    /// The finite-difference interval Δt of eq. (34) [s]: the time over which the motors are
+    /// The finite-difference interval Δt of eq. (34) \[s\]: the time over which the motors are
     /// assumed to go from ω_f to ω_c. `None`: the vehicle's motor time constant τ_m. The
     /// literal reading of the paper, the control period, is `Some(1/rate_hz)`; it is unstable
     /// in yaw when τ_m ≫ 1/rate (see `docs/controller-step.md`, "Δt of eq. 34").
@@ -164,7 +164,7 @@ pub struct ControlOutput<T> {
     pub pwm: Vector4<T>,
     /// ω_c [rad/s] (eq. 34).
     pub motor_speed_cmd_rad_s: Vector4<T>,
-    /// T_c [N], negative (eq. 21).
+    /// T_c \[N\], negative (eq. 21).
     pub thrust_cmd_n: T,
     /// μ_c [N·m] (eq. 33).
     pub moment_cmd_nm: Vector3<T>,
@@ -172,7 +172,7 @@ pub struct ControlOutput<T> {
     pub accel_cmd_m_s2: Vector3<T>,
     /// (τ b_z)_c [m/s²] (eq. 20).
     pub thrust_vector_cmd_m_s2: Vector3<T>,
-    /// ξ_c = [φ_c, θ_c, ψ_ref] [rad] (eqs. 22, 23).
+    /// ξ_c = [φ_c, θ_c, ψ_ref] \[rad\] (eqs. 22, 23).
     pub attitude_cmd_rad: Vector3<T>,
     /// ξ̇_ref [rad/s] (eq. 10).
     pub xi_ref_dot_rad_s: Vector3<T>,
@@ -180,7 +180,7 @@ pub struct ControlOutput<T> {
     pub xi_ref_ddot_rad_s2: Vector3<T>,
     /// Ω̇_c [rad/s²] (eq. 30).
     pub angular_accel_cmd_rad_s2: Vector3<T>,
-    /// f_ext estimate [N] (eq. 18).
+    /// f_ext estimate \[N\] (eq. 18).
     pub f_ext_est_n: Vector3<T>,
     /// μ_ext estimate [N·m] (eq. 31).
     pub mu_ext_est_nm: Vector3<T>,

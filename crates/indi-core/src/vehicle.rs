@@ -24,13 +24,13 @@ use crate::{c, ConfigError, Real};
 /// Raw vehicle parameters, as a user writes them down. Validate with [`Quadrotor::new`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct QuadrotorParams<T> {
-    /// Vehicle mass m [kg].
+    /// Vehicle mass m \[kg\].
     pub mass_kg: T,
     /// Full inertia tensor J about the centre of mass in body axes [kg·m²]; symmetric positive definite.
     pub inertia_kg_m2: Matrix3<T>,
-    /// Moment arm l_x along b_x from the centre of mass to each rotor axis [m] (Fig. 1).
+    /// Moment arm l_x along b_x from the centre of mass to each rotor axis \[m\] (Fig. 1).
     pub l_x_m: T,
-    /// Moment arm l_y along b_y [m].
+    /// Moment arm l_y along b_y \[m\].
     pub l_y_m: T,
     /// Rotor thrust coefficient k_τ: thrust = k_τ ω² [N/(rad/s)²].
     pub k_tau_n_s2_rad2: T,
@@ -49,7 +49,7 @@ pub struct QuadrotorParams<T> {
     pub pwm_min: T,
     /// Highest PWM command ζ_max (normalised duty).
     pub pwm_max: T,
-    /// First-order time constant τ_m of the motors' speed response [s]. Used as the
+    /// First-order time constant τ_m of the motors' speed response \[s\]. Used as the
     /// finite-difference interval Δt of eq. (34) unless the controller configuration overrides
     /// it (see `docs/controller-step.md`, "Δt of eq. 34").
     pub motor_time_constant_s: T,
@@ -222,7 +222,7 @@ impl<T: Real> Quadrotor<T> {
     pub fn params(&self) -> &QuadrotorParams<T> {
         &self.params
     }
-    /// m [kg].
+    /// m \[kg\].
     pub fn mass_kg(&self) -> T {
         self.params.mass_kg
     }
@@ -251,7 +251,7 @@ impl<T: Real> Quadrotor<T> {
         (self.params.omega_min_rad_s, self.params.omega_max_rad_s)
     }
 
-    /// Eq. (5): `[μ; T] = G1 ω°² + G2 ω̇`. Returns (μ [N·m], T [N], negative upward).
+    /// Eq. (5): `[μ; T] = G1 ω°² + G2 ω̇`. Returns (μ [N·m], T \[N\], negative upward).
     pub fn wrench(
         &self,
         omega_rad_s: &Vector4<T>,

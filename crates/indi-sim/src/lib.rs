@@ -22,7 +22,8 @@
 //! [`PlantOptions::default`] is that realistic plant; [`PlantOptions::ideal`] switches every
 //! effect off. Trajectories implement [`Trajectory`]; [`Lissajous`] is the paper's eq. (36).
 //! [`simulate`] (or [`Scenario::simulate`]) checks feasibility, starts on the reference state,
-//! flies, and returns a [`Flight`] log with the Table II [`Metrics`].
+//! flies, and returns a [`Flight`] log with the Table II [`Metrics`]; [`simulate_metrics`]
+//! flies the same flight keeping only the metrics (no log, nothing allocated per step).
 //!
 //! Conventions (paper Sec. II): inertial frame z down, gravity +g i_z, body FRD, R body →
 //! inertial, thrust along −b_z, motor order of eq. (6). SI units; names carry them.

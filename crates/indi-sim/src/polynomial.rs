@@ -96,7 +96,7 @@ impl Polynomial {
         Ok(p)
     }
 
-    /// Knot times [s].
+    /// Knot times \[s\].
     pub fn breaks_s(&self) -> &[f64] {
         &self.breaks_s
     }
@@ -106,7 +106,7 @@ impl Polynomial {
         &self.coeffs
     }
 
-    /// t_M − t₀ [s].
+    /// t_M − t₀ \[s\].
     pub fn duration_s(&self) -> f64 {
         self.breaks_s[self.breaks_s.len() - 1] - self.breaks_s[0]
     }
