@@ -60,8 +60,14 @@ pub fn euler_zyx(r: &Matrix3<f64>) -> Vector3<f64> {
     Vector3::new(
         r[(2, 1)].atan2(r[(2, 2)]),
         -r[(2, 0)].clamp(-1.0, 1.0).asin(),
-        r[(1, 0)].atan2(r[(0, 0)]),
+        yaw_zyx(r),
     )
+}
+
+/// ψ of the ZYX Euler angles of `r` \[rad\] (the third element of [`euler_zyx`]).
+#[inline]
+pub fn yaw_zyx(r: &Matrix3<f64>) -> f64 {
+    r[(1, 0)].atan2(r[(0, 0)])
 }
 
 /// `R = Rz(ψ) Ry(θ) Rx(φ)` from ZYX Euler angles \[rad\].

@@ -24,7 +24,7 @@ use crate::dynamics::PlantState;
 use crate::error::{positive, SimError};
 use crate::feasibility::check_feasibility;
 use crate::flight::Flight;
-use crate::math::{euler_zyx, quaternion_of_rotation};
+use crate::math::{euler_zyx, quaternion_of_rotation, yaw_zyx};
 use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::options::PlantOptions;
 use crate::params::{Perturbation, PlantParams};
@@ -300,7 +300,7 @@ impl Recorder for MetricsAccumulator {
             &v3(&row.flat.position_m),
             &v3(&x.position_m),
             row.flat.yaw_rad,
-            euler_zyx(&x.rotation())[2],
+            yaw_zyx(&x.rotation()),
             &v3(&x.velocity_m_s),
             &v3(&row.plant.acceleration_m_s2()),
         );
