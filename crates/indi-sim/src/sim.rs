@@ -232,15 +232,11 @@ pub fn simulate<Tr: Trajectory + ?Sized>(
     let run = Run::prepare(traj, quad, gains, ctrl, plant, perturb, duration_s, seed)?;
     let mut log = Flight::with_capacity(run.steps);
     run.header(&mut log);
-    let diverged = run.fly(traj, &mut log);
+    let stop = run.fly(traj, &mut log);
     log.metrics = Metrics::of_flight(&log, plant.gravity_m_s2);
-    match diverged {
+    match stop {
         None => Ok(log),
-        Some((t_s, position_error_m)) => Err(SimError::Diverged {
-            t_s,
-            position_error_m,
-            flight: Box::new(log),
-        }),
+        Some(stop) => Err(stop.error(log)),
     }
 }
 
@@ -264,17 +260,29 @@ pub fn simulate_metrics<Tr: Trajectory + ?Sized>(
     let mut acc = MetricsAccumulator::new(plant.gravity_m_s2);
     let mut header = Flight::default();
     run.header(&mut header);
-    let diverged = run.fly(traj, &mut acc);
-    match diverged {
+    match run.fly(traj, &mut acc) {
         None => Ok(acc.metrics()),
-        Some((t_s, position_error_m)) => Err(SimError::Diverged {
-            t_s,
-            position_error_m,
-            flight: Box::new(Flight {
-                metrics: acc.metrics(),
-                ..header
-            }),
-        }),
+        Some(stop) => Err(stop.error(Flight {
+            metrics: acc.metrics(),
+            ..header
+        })),
+    }
+}
+
+/// Where and why [`Run::fly`] stopped a flight as diverged.
+struct Stop {
+    t_s: f64,
+    position_error_m: f64,
+}
+
+impl Stop {
+    /// [`SimError::Diverged`] carrying `flight` (the log, or only its header and metrics).
+    fn error(self, flight: Flight) -> SimError {
+        SimError::Diverged {
+            t_s: self.t_s,
+            position_error_m: self.position_error_m,
+            flight: Box::new(flight),
+        }
     }
 }
 
@@ -376,12 +384,8 @@ impl Run {
         log.seed = self.seed;
     }
 
-    /// The closed loop; `Some((t, position error))` if it was stopped as diverged.
-    fn fly<Tr: Trajectory + ?Sized, R: Recorder>(
-        mut self,
-        traj: &Tr,
-        rec: &mut R,
-    ) -> Option<(f64, f64)> {
+    /// The closed loop; `Some` if it was stopped as diverged.
+    fn fly<Tr: Trajectory + ?Sized, R: Recorder>(mut self, traj: &Tr, rec: &mut R) -> Option<Stop> {
         for k in 0..self.steps {
             let t = k as f64 / self.rate_hz;
             let flat = traj.flat_output(t);
@@ -397,7 +401,10 @@ impl Run {
                 out: &out,
             });
             if !x.is_finite() || !pos_err.is_finite() || pos_err > self.abort_m {
-                return Some((t, pos_err));
+                return Some(Stop {
+                    t_s: t,
+                    position_error_m: pos_err,
+                });
             }
             for _ in 0..self.sub {
                 self.plant.step(&out.pwm);
