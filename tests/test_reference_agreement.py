@@ -25,6 +25,8 @@ indiquad = pytest.importorskip("indiquad")
 RTOL = 1e-9
 ATOL = 1e-9
 
+TIMING = ("mocap_latency_s", "mocap_velocity_lag_s", "imu_delay_s", "encoder_delay_s")
+
 FLOAT_OUTPUTS = [
     "pwm",
     "motor_speed_cmd",
@@ -38,6 +40,8 @@ FLOAT_OUTPUTS = [
     "angular_accel_cmd",
     "f_ext_est",
     "mu_ext_est",
+    "position_est",
+    "velocity_est",
 ]
 EXACT_OUTPUTS = [
     "saturated_motors",
@@ -48,6 +52,7 @@ EXACT_OUTPUTS = [
     "invalid_inputs",
     "invalid_count",
     "failsafe",
+    "latency_uncompensated",
 ]
 # In failsafe the doc fixes the Newton diagnostics too (eq. (34) is not solved: iterations 0,
 # residual 0, converged false, saturation bits 0, priority 0), so every output is compared in
@@ -215,7 +220,8 @@ def make_pair(quad, gains, features=None, **kw):
                                newton_tol=kw.get("newton_tol", None),
                                tau_min_m_s2=kw.get("tau_min_m_s2", 1.0),
                                inversion_dt_s=kw.get("inversion_dt_s", None),
-                               max_feedback_accel_m_s2=kw.get("max_feedback_accel_m_s2", 8.0))
+                               max_feedback_accel_m_s2=kw.get("max_feedback_accel_m_s2", 8.0),
+                               **{k: kw.get(k, 0.0) for k in TIMING})
     refc = ReferenceController(quad, gains, features=features, **kw)
     return ctrl, refc
 
@@ -240,6 +246,41 @@ def test_agreement_random_sequence(disabled):
     problems, n_failsafe = compare_runs(ctrl, refc, seq, label=f"[{disabled} off]")
     assert n_failsafe == 32 - 25 + 1, n_failsafe  # failsafe from the 25th invalid step on
     assert_no_problems(problems)
+
+
+@pytest.mark.parametrize(
+    "timing",
+    [
+        # TCST-like: 18 ms mocap latency, 9 ms velocity lag, IMU 7.5 ms behind, encoders 4.6 ms.
+        {"mocap_latency_s": 0.018, "mocap_velocity_lag_s": 0.009, "imu_delay_s": 0.0075, "encoder_delay_s": 0.0046},
+        # Encoders later than the IMU: the IMU channels are delayed instead.
+        {"mocap_latency_s": 0.004, "mocap_velocity_lag_s": 0.0, "imu_delay_s": 0.001, "encoder_delay_s": 0.0063},
+    ],
+)
+def test_agreement_with_latency_compensation_and_alignment(timing):
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains, **timing)
+    rng = np.random.default_rng(33)
+    seq = make_sequence(rng, quad, 240, 1.0 / 500.0, nan_steps=(50, 51, 130))
+    ages = rng.uniform(0.0, 0.003, len(seq))
+    ages[[20, 90]] = [np.nan, -0.001]  # an unusable age: no propagation, flagged
+    ages[150] = 1.0  # older than the history: no propagation, flagged
+    seq = [({**m, "mocap_age_s": float(a)}, r) for (m, r), a in zip(seq, ages)]
+    problems, _ = compare_runs(ctrl, refc, seq, label=f"[{timing}]")
+    assert_no_problems(problems)
+    # The compensation is active (not a pass-through) on most steps and flagged on the bad ones.
+    flags = []
+    moved = 0
+    c2 = indiquad.Controller(quad, gains, **timing)
+    for m, r in seq:
+        mm, rr = to_indiquad(m, r)
+        o = c2.step(mm, rr)
+        flags.append(o.latency_uncompensated)
+        if np.all(np.isfinite(mm.position)):
+            moved += int(np.linalg.norm(o.position_est - mm.position) > 1e-6)
+    assert flags[20] and flags[90] and flags[150]
+    assert not any(flags[30:80])
+    assert moved > 150
 
 
 def test_agreement_after_reset():

@@ -133,6 +133,7 @@ fn run<T: Real>(data: &mut Bytes<'_>) {
                 data.value(w_h, 2500.0),
                 data.value(w_h, 2500.0),
             ),
+            mocap_age_s: data.value(0.0, 0.1),
         };
         let r = FlatOutput {
             position_m: data.vec3([0.0; 3], 10.0),

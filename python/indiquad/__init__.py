@@ -33,7 +33,7 @@ from .errors import (
 )
 from .inversion import Inversion, invert_wrench
 from .batch import simulate_many
-from .simulation import Disturbance, Flight, Metrics, Plant, simulate
+from .simulation import Disturbance, Flight, Metrics, Plant, nominal_timing, simulate
 
 __version__ = _native_version
 
@@ -70,6 +70,7 @@ __all__ = [
     "Metrics",
     "Plant",
     "simulate",
+    "nominal_timing",
     "simulate_many",
     "trajectories",
 ]

@@ -17,6 +17,8 @@ __all__ = [
     "simulate",
     "default_quadrotor",
     "default_gains",
+    "design_poles",
+    "gains_from_poles",
     "check_quadrotor",
     "check_gains",
     "effectiveness",
@@ -53,6 +55,10 @@ class ControlOutput:
     @property
     def mu_ext_est(self) -> _F64: ...
     @property
+    def position_est(self) -> _F64: ...
+    @property
+    def velocity_est(self) -> _F64: ...
+    @property
     def saturated_motors(self) -> int: ...
     @property
     def saturated(self) -> bool: ...
@@ -78,6 +84,8 @@ class ControlOutput:
     def allocation_priority(self) -> int: ...
     @property
     def dt_rejected(self) -> bool: ...
+    @property
+    def latency_uncompensated(self) -> bool: ...
     def to_dict(self) -> dict[str, Any]: ...
 
 @final
@@ -131,6 +139,27 @@ def simulate(
 ) -> dict[str, Any]: ...
 def default_quadrotor() -> dict[str, Any]: ...
 def default_gains(quad: Any, gravity_m_s2: float = ...) -> dict[str, Any]: ...
+def gains_from_poles(
+    quad: Any,
+    position_omega_rad_s: float,
+    position_zeta: float,
+    k_a: float,
+    tilt_omega_rad_s: float,
+    tilt_zeta: float,
+    yaw_omega_rad_s: float,
+    yaw_zeta: float,
+    motor_integral_omega_rad_s: float,
+    gravity_m_s2: float = ...,
+) -> dict[str, Any]: ...
+def design_poles(
+    quad: Any,
+    rate_hz: float,
+    filter_cutoff_rad_s: float,
+    imu_delay_s: float,
+    actuator_delay_s: float,
+    position_delay_s: float,
+    gravity_m_s2: float = ...,
+) -> dict[str, Any]: ...
 def check_quadrotor(quad: Any) -> None: ...
 def check_gains(gains: Any) -> None: ...
 def effectiveness(quad: Any) -> tuple[_F64, _F64]: ...

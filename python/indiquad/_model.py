@@ -132,6 +132,55 @@ class Gains:
         """Pole-placement gains (see docs) for ``quad`` (default vehicle if ``None``)."""
         return cls(**_core.default_gains(quad if quad is not None else Quadrotor.default()))
 
+    @classmethod
+    def from_poles(
+        cls,
+        quad: Quadrotor | None = None,
+        *,
+        position_omega_rad_s: float,
+        tilt_omega_rad_s: float,
+        yaw_omega_rad_s: float,
+        position_zeta: float = 1.1,
+        tilt_zeta: float = 1.0,
+        yaw_zeta: float = 1.0,
+        k_a: float = 0.0,
+        motor_integral_omega_rad_s: float = 5.0,
+    ) -> Gains:
+        """Pole placement of the linearised loops (``indi_core::Gains::from_poles``): position
+        ``(1+K_a) ë + K_v ė + K_x e = 0`` at ``position_omega_rad_s``/``position_zeta``, roll and
+        pitch at ``tilt_*``, yaw at ``yaw_*`` (eq. 28), and the eq. (35) integrator bandwidth."""
+        q = quad if quad is not None else Quadrotor.default()
+        args = {
+            "position_omega_rad_s": position_omega_rad_s,
+            "position_zeta": position_zeta,
+            "k_a": k_a,
+            "tilt_omega_rad_s": tilt_omega_rad_s,
+            "tilt_zeta": tilt_zeta,
+            "yaw_omega_rad_s": yaw_omega_rad_s,
+            "yaw_zeta": yaw_zeta,
+            "motor_integral_omega_rad_s": motor_integral_omega_rad_s,
+        }
+        return cls(**_core.gains_from_poles(q, **{k: as_float(k, v) for k, v in args.items()}))
+
+    @staticmethod
+    def design_poles(
+        quad: Quadrotor | None = None,
+        *,
+        rate_hz: float = 500.0,
+        filter_cutoff_rad_s: float = 188.5,
+        imu_delay_s: float = 0.0075,
+        actuator_delay_s: float = 0.001,
+        position_delay_s: float = 0.001,
+    ) -> dict[str, float]:
+        """The pole frequencies chosen by loop analysis for ``quad`` (``indi_core::design``: the
+        largest frequencies whose sensitivity peaks stay below 2.0 at the model's motor time
+        constant and below 3.0 at ×0.6 and ×1.6, with the filter, motor lag and delays in the
+        loop). Pass the result to :meth:`from_poles`."""
+        q = quad if quad is not None else Quadrotor.default()
+        vals = {"rate_hz": rate_hz, "filter_cutoff_rad_s": filter_cutoff_rad_s, "imu_delay_s": imu_delay_s,
+                "actuator_delay_s": actuator_delay_s, "position_delay_s": position_delay_s}
+        return dict(_core.design_poles(q, **{k: as_float(k, v, finite=True) for k, v in vals.items()}))
+
     def __eq__(self, other: object) -> bool:
         if not isinstance(other, Gains):
             return NotImplemented
@@ -211,6 +260,11 @@ class Measurement:
         gyro: (3,) body rates [rad/s].
         accel: (3,) body specific force [m/s²] as an accelerometer reads it (hover: [0, 0, −g]).
         motor_speeds: (4,) [rad/s], eq. (6) order.
+        mocap_age_s: time since the motion-capture sample arrived at the flight computer [s]
+            (default 0: it arrived at this step). The latency compensation propagates the sample
+            over ``mocap_age_s + ControllerOptions.mocap_latency_s``. A negative or non-finite
+            age, or one older than the controller's IMU history, is not propagated and sets
+            ``ControlOutput.latency_uncompensated`` (see ``docs/controller-step.md``).
 
     Non-finite values are accepted here: the controller replaces such a channel by its last
     valid value and flags it (see :class:`indiquad.Controller`).
@@ -222,8 +276,10 @@ class Measurement:
     gyro: np.ndarray
     accel: np.ndarray
     motor_speeds: np.ndarray
+    mocap_age_s: float = 0.0
 
     def __post_init__(self) -> None:
+        _set(self, "mocap_age_s", as_float("measurement.mocap_age_s", self.mocap_age_s))
         for name, shape in (("position", (3,)), ("velocity", (3,)), ("rotation", (3, 3)), ("gyro", (3,)), ("accel", (3,)), ("motor_speeds", (4,))):
             _set(self, name, as_array(f"measurement.{name}", getattr(self, name), shape))
         r = self.rotation

@@ -13,6 +13,9 @@ from .errors import ArgumentTypeError
 ControlOutput = _core.ControlOutput
 
 
+TIMING_OPTIONS = ("mocap_latency_s", "mocap_velocity_lag_s", "imu_delay_s", "encoder_delay_s")
+
+
 @dataclass(frozen=True)
 class ControllerOptions:
     """Controller settings beyond vehicle, gains and rate (validated by the Rust core, which
@@ -30,6 +33,16 @@ class ControllerOptions:
             paper; keeps a large initial error from commanding a crash; ``math.inf`` disables).
         inversion_dt_s: the Δt of eq. (34) [s] (``None``: ``quad.motor_time_constant_s``;
             ``1/rate_hz`` is the literal reading of the paper, unstable in yaw with slow motors).
+        mocap_latency_s: calibrated motion-capture latency [s], sampling to arrival (TCST
+            hardware: 18 ms). The sample is propagated to the present over this plus
+            ``Measurement.mocap_age_s`` with the IMU history. 0: no compensation.
+        mocap_velocity_lag_s: how much older the tracker's velocity is than its position [s]
+            (the group delay of its velocity estimate).
+        imu_delay_s, encoder_delay_s: mean delays of the IMU and encoder signals at the step
+            [s]; the earlier one is delayed by the difference so that the INDI increments
+            compare the same instant. ``None`` (default) means 0 for a bare :class:`Controller`;
+            :func:`indiquad.simulate` replaces each ``None`` by the plant's nominal value
+            (:func:`indiquad.nominal_timing`), so a given number models a calibration error.
     """
 
     filter_cutoff_rad_s: float = 188.5
@@ -41,6 +54,10 @@ class ControllerOptions:
     tau_min_m_s2: float = 1.0
     max_feedback_accel_m_s2: float = 8.0
     inversion_dt_s: float | None = None
+    mocap_latency_s: float | None = None
+    mocap_velocity_lag_s: float | None = None
+    imu_delay_s: float | None = None
+    encoder_delay_s: float | None = None
 
     def __post_init__(self) -> None:
         if self.features is None:
@@ -48,7 +65,7 @@ class ControllerOptions:
         require_type("features", self.features, Features)
         for name in ("filter_cutoff_rad_s", "gravity_m_s2", "tau_min_m_s2", "max_feedback_accel_m_s2"):
             object.__setattr__(self, name, as_float(name, getattr(self, name)))
-        for name in ("newton_tol", "inversion_dt_s"):
+        for name in ("newton_tol", "inversion_dt_s", *TIMING_OPTIONS):
             v = getattr(self, name)
             object.__setattr__(self, name, None if v is None else as_float(name, v))
         object.__setattr__(self, "max_invalid_steps", as_int("max_invalid_steps", self.max_invalid_steps, 1, 2**31))

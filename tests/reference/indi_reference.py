@@ -448,6 +448,104 @@ class ReferenceButterworth2:
 # --------------------------------------------------------------------------------------------
 # Controller
 # --------------------------------------------------------------------------------------------
+def quat_mul(p, q):
+    pw, px, py, pz = p
+    qw, qx, qy, qz = q
+    return np.array([
+        pw * qw - px * qx - py * qy - pz * qz,
+        pw * qx + px * qw + py * qz - pz * qy,
+        pw * qy - px * qz + py * qw + pz * qx,
+        pw * qz + px * qy - py * qx + pz * qw,
+    ])
+
+
+def rotation_of_quaternion(q):
+    w, x, y, z = q / np.linalg.norm(q)
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+class ReferenceLatency:
+    """Step 0 of docs/controller-step.md: the mocap sample propagated over its age with the
+    history of the last 64 control intervals (a plain list, newest last)."""
+
+    LEN = 64
+
+    def __init__(self):
+        self.intervals = []  # dicts: dt, q (w, x, y, z), a (inertial)
+
+    def step(self, dt, gyro, acc_b, g, x, v, R, h, lag):
+        dt = 0.0 if not self.intervals else dt
+        q_prev = self.intervals[-1]["q"] if self.intervals else np.array([1.0, 0.0, 0.0, 0.0])
+        dq = np.concatenate([[1.0], 0.5 * gyro * dt])
+        q = quat_mul(q_prev, dq / np.linalg.norm(dq))
+        q = q / np.linalg.norm(q)
+        self.intervals.append({"dt": dt, "q": q, "a": None})
+        self.intervals = self.intervals[-self.LEN:]
+        span = sum(e["dt"] for e in self.intervals)
+        new = self.intervals[-1]
+        gz = g * E3
+        if not (math.isfinite(h) and math.isfinite(lag) and h >= 0 and lag >= 0 and h + lag <= span):
+            new["a"] = R @ acc_b + gz
+            return x, v, R, True
+        if h + lag <= 0:
+            new["a"] = R @ acc_b + gz
+            return x, v, R, False
+        R_hat = R
+        if h > 0:
+            e = 0.0
+            newest_first = self.intervals[::-1]
+            q_then = newest_first[-1]["q"]
+            for j in range(len(newest_first) - 1):
+                it, before = newest_first[j], newest_first[j + 1]
+                if e + it["dt"] >= h:
+                    f = (h - e) / it["dt"]
+                    q_then = (1 - f) * it["q"] + f * before["q"]
+                    break
+                e += it["dt"]
+            q_then = q_then / np.linalg.norm(q_then)
+            conj = q_then * np.array([1.0, -1.0, -1.0, -1.0])
+            R_hat = R @ rotation_of_quaternion(quat_mul(conj, q))
+        new["a"] = R_hat @ acc_b + gz
+
+        def window(w, weight_pos):
+            sv, sx, e = np.zeros(3), np.zeros(3), 0.0
+            for it in self.intervals[::-1]:
+                if e >= w:
+                    break
+                o = min(it["dt"], w - e)
+                sv += it["a"] * o
+                sx += it["a"] * o * (e + o / 2)
+                e += it["dt"]
+            return sv, sx
+
+        sv_hl, _ = window(h + lag, False)
+        sv_h, sx_h = window(h, True)
+        v_then = v + sv_hl - sv_h
+        return x + v_then * h + sx_h, v + sv_hl, R_hat, False
+
+
+class ReferenceDelay:
+    """Step 0's alignment delay line: `periods` ≥ 0, linear interpolation."""
+
+    def __init__(self, periods):
+        self.periods = max(0.0, float(periods))
+        self.past = None
+
+    def step(self, u):
+        u = np.asarray(u, float).copy()
+        if self.past is None:
+            self.past = [u.copy() for _ in range(16)]
+        self.past = (self.past + [u])[-16:]
+        k = int(math.floor(self.periods))
+        f = self.periods - k
+        a = self.past[-1 - k]
+        return a + (self.past[-2 - k] - a) * f if f > 0 else a
+
+
 class ReferenceController:
     """Numpy re-implementation of ``indiquad.Controller`` (docs/controller-step.md)."""
 
@@ -465,7 +563,14 @@ class ReferenceController:
         tau_min_m_s2=1.0,
         inversion_dt_s=None,
         max_feedback_accel_m_s2=8.0,
+        mocap_latency_s=0.0,
+        mocap_velocity_lag_s=0.0,
+        imu_delay_s=0.0,
+        encoder_delay_s=0.0,
     ):
+        self.mocap_latency_s = float(mocap_latency_s or 0.0)
+        self.mocap_velocity_lag_s = float(mocap_velocity_lag_s or 0.0)
+        self.align_periods = (float(imu_delay_s or 0.0) - float(encoder_delay_s or 0.0)) * float(rate_hz)
         self.quad = quad
         self.gains = gains
         self.rate_hz = float(rate_hz)
@@ -518,6 +623,9 @@ class ReferenceController:
     # ----------------------------------------------------------------------------------------
     def reset(self):
         self.filter.reset()
+        self.latency = ReferenceLatency()
+        self.motor_delay = ReferenceDelay(self.align_periods)
+        self.imu_delay = ReferenceDelay(-self.align_periods)
         self.last_feedforward = None
         self.integrator = np.zeros(4)
         self.invalid_count = 0
@@ -617,8 +725,15 @@ class ReferenceController:
         w_meas = vals["motor_speeds"]
         ref = vals["reference"]
 
+        # 0. Timing: latency compensation, then the alignment delay of the earlier signal.
+        age = float(getattr(measurement, "mocap_age_s", 0.0))
+        x, v, R, uncompensated = self.latency.step(self.dt, vals["gyro"], vals["accel"], g, x, v, R,
+                                                   self.mocap_latency_s + age, self.mocap_velocity_lag_s)
+        imu_in = self.imu_delay.step(np.concatenate([vals["accel"], vals["gyro"]]))
+        w_in = self.motor_delay.step(w_meas)
+
         # 1. Filter update (10 channels: accel 3, gyro 3, motors 4), then use the outputs.
-        y, ydot = self.filter.step(np.concatenate([vals["accel"], vals["gyro"], w_meas]))
+        y, ydot = self.filter.step(np.concatenate([imu_in, w_in]))
         a_fb = y[0:3]
         om_f, om_f_dot = y[3:6], ydot[3:6]
         w_f, w_f_dot = y[6:10], ydot[6:10]
@@ -699,6 +814,9 @@ class ReferenceController:
             "angular_accel_cmd": om_dot_c,
             "f_ext_est": f_ext,
             "mu_ext_est": mu_ext,
+            "position_est": x,
+            "velocity_est": v,
+            "latency_uncompensated": uncompensated,
             "invalid_inputs": mask,
             "invalid_count": self.invalid_count,
             "failsafe": failsafe,

@@ -114,6 +114,7 @@ pub fn cast_measurement<T: Real>(m: &Measurement<f64>) -> Measurement<T> {
         gyro_rad_s: cv3(&m.gyro_rad_s),
         accel_m_s2: cv3(&m.accel_m_s2),
         motor_speeds_rad_s: m.motor_speeds_rad_s.map(c::<T>),
+        mocap_age_s: c::<T>(m.mocap_age_s),
     }
 }
 

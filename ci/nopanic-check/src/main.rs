@@ -82,6 +82,7 @@ fn hover_measurement<T: Real>(w: T) -> Measurement<T> {
         gyro_rad_s: Vector3::zeros(),
         accel_m_s2: Vector3::new(T::zero(), T::zero(), nalgebra::convert(-9.80665)),
         motor_speeds_rad_s: Vector4::repeat(w),
+        mocap_age_s: T::zero(),
     }
 }
 

@@ -43,6 +43,7 @@ pub extern "C" fn indi_hover_step_f32(pwm_out: &mut [f32; 4]) -> i32 {
         gyro_rad_s: Vector3::zeros(),
         accel_m_s2: Vector3::new(0.0, 0.0, -9.80665),
         motor_speeds_rad_s: Vector4::repeat(w),
+        mocap_age_s: 0.0,
     };
     let out = ctrl.step(&m, &FlatOutput::hover(Vector3::zeros(), 0.0));
     pwm_out.copy_from_slice(out.pwm.as_slice());

@@ -7,6 +7,7 @@ use crate::error::check;
 use crate::filter::{Butterworth2Coeffs, FilterBank};
 pub use crate::flatness::FlatOutput;
 use crate::kinematics::euler_from_rotation;
+use crate::latency::{DelayLine, ImuHistory};
 use crate::motor::MotorSpeedControl;
 use crate::{angular_accel, attitude, c, flatness, linear_accel, position};
 use crate::{ConfigError, Features, Gains, Quadrotor, Real};
@@ -26,6 +27,10 @@ pub struct Measurement<T> {
     pub accel_m_s2: Vector3<T>,
     /// Motor speeds ω [rad/s] (encoders), in the order of eq. (6).
     pub motor_speeds_rad_s: Vector4<T>,
+    /// Time since the motion-capture sample (position, velocity, rotation) arrived at the
+    /// flight computer \[s\] (0: it arrived at this step). Its total age, used by the latency
+    /// compensation, is this plus [`ControllerConfig::mocap_latency_s`].
+    pub mocap_age_s: T,
 }
 
 /// Configuration of the controller beyond vehicle and gains.
@@ -54,6 +59,22 @@ pub struct ControllerConfig<T> {
     /// literal reading of the paper, the control period, is `Some(1/rate_hz)`; it is unstable
     /// in yaw when τ_m ≫ 1/rate (see `docs/controller-step.md`, "Δt of eq. 34").
     pub inversion_dt_s: Option<T>,
+    /// Calibrated motion-capture latency \[s\]: from the instant the tracker samples the vehicle
+    /// to the sample's arrival at the flight computer (TCST hardware: 18 ms). The sample is
+    /// propagated to the present over this plus [`Measurement::mocap_age_s`] with the IMU
+    /// history ([`crate::latency`]). 0 (default): no compensation.
+    pub mocap_latency_s: T,
+    /// How much longer ago than the position the tracker's velocity refers to \[s\] (the group
+    /// delay of the tracker's velocity estimate, e.g. a difference plus a low-pass). Default 0.
+    pub mocap_velocity_lag_s: T,
+    /// Mean delay of the IMU samples when they reach the step \[s\] (internal low-pass,
+    /// transport, half the sample-and-hold period). Default 0.
+    pub imu_delay_s: T,
+    /// Mean delay of the encoder speeds when they reach the step \[s\] (period averaging,
+    /// transport, half the read-out period). Default 0. The earlier of the IMU and the encoder
+    /// signals is delayed by the difference before the filters, so that the INDI increments
+    /// (eqs. 18–20, 31–33) compare signals of the same instant ([`crate::latency`]).
+    pub encoder_delay_s: T,
 }
 
 impl<T: Real> ControllerConfig<T> {
@@ -77,6 +98,10 @@ impl<T: Real> ControllerConfig<T> {
             newton_tol: tol,
             features: Features::default(),
             inversion_dt_s: None,
+            mocap_latency_s: T::zero(),
+            mocap_velocity_lag_s: T::zero(),
+            imu_delay_s: T::zero(),
+            encoder_delay_s: T::zero(),
         }
     }
 
@@ -99,6 +124,26 @@ impl<T: Real> ControllerConfig<T> {
             return Err(ConfigError::OutOfRange {
                 param: "newton_max_iter",
                 value: 0.0,
+            });
+        }
+        check::non_negative("mocap_latency_s", self.mocap_latency_s)?;
+        check::non_negative("mocap_velocity_lag_s", self.mocap_velocity_lag_s)?;
+        check::non_negative("imu_delay_s", self.imu_delay_s)?;
+        check::non_negative("encoder_delay_s", self.encoder_delay_s)?;
+        // The history must hold the latency with room for the age since arrival.
+        let span = c::<T>((crate::latency::HISTORY_LEN - crate::latency::AGE_MARGIN) as f64)
+            / self.rate_hz;
+        if self.mocap_latency_s + self.mocap_velocity_lag_s > span {
+            return Err(ConfigError::OutOfRange {
+                param: "mocap_latency_s",
+                value: check::to_f64(self.mocap_latency_s + self.mocap_velocity_lag_s),
+            });
+        }
+        let align = (self.imu_delay_s - self.encoder_delay_s).abs() * self.rate_hz;
+        if align > c::<T>((crate::latency::DELAY_LEN - 2) as f64) {
+            return Err(ConfigError::OutOfRange {
+                param: "imu_delay_s",
+                value: check::to_f64(self.imu_delay_s - self.encoder_delay_s),
             });
         }
         if self.max_invalid_steps == 0 {
@@ -155,6 +200,9 @@ pub struct Status<T> {
     pub allocation_priority: u8,
     /// The dt given to [`Controller::step_dt`] was rejected and the nominal period used.
     pub dt_rejected: bool,
+    /// The motion-capture sample was used as it came, without latency compensation: its age
+    /// was not finite, negative, or older than the IMU history (see [`crate::latency`]).
+    pub latency_uncompensated: bool,
 }
 
 /// Everything one step computes (commands, intermediate commands, estimates, status).
@@ -184,6 +232,10 @@ pub struct ControlOutput<T> {
     pub f_ext_est_n: Vector3<T>,
     /// μ_ext estimate [N·m] (eq. 31).
     pub mu_ext_est_nm: Vector3<T>,
+    /// Position x̂ \[m\] the step used: the mocap sample propagated over its age.
+    pub position_est_m: Vector3<T>,
+    /// Velocity v̂ \[m/s\] the step used: the mocap sample propagated over its age.
+    pub velocity_est_m_s: Vector3<T>,
     /// Status flags.
     pub status: Status<T>,
 }
@@ -209,6 +261,9 @@ pub struct Controller<T: Real> {
     motor_ctrl: MotorSpeedControl<T>,
     held: Held<T>,
     invalid_count: u32,
+    history: ImuHistory<T>,
+    imu_align: DelayLine<T, 6>,
+    motor_align: DelayLine<T, 4>,
 }
 
 fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
@@ -237,6 +292,7 @@ impl<T: Real> Controller<T> {
                 gyro_rad_s: z,
                 accel_m_s2: Vector3::new(T::zero(), T::zero(), -g),
                 motor_speeds_rad_s: Vector4::repeat(w_h),
+                mocap_age_s: T::zero(),
             },
             reference: FlatOutput::hover(z, T::zero()),
         };
@@ -254,6 +310,13 @@ impl<T: Real> Controller<T> {
             motor_ctrl: MotorSpeedControl::default(),
             held,
             invalid_count: 0,
+            history: ImuHistory::new(),
+            imu_align: DelayLine::new(
+                (config.encoder_delay_s - config.imu_delay_s) * config.rate_hz,
+            ),
+            motor_align: DelayLine::new(
+                (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
+            ),
         })
     }
 
@@ -358,8 +421,23 @@ impl<T: Real> Controller<T> {
             self.invalid_count.saturating_add(1)
         };
         let failsafe = self.invalid_count >= self.config.max_invalid_steps;
-        let m = self.held.meas;
+        let mut m = self.held.meas;
         let r = self.held.reference;
+        // Latency compensation (TCST Sec. V-A): the mocap sample moved to the present.
+        let est = self.history.step(
+            dt_step,
+            &m.gyro_rad_s,
+            &m.accel_m_s2,
+            self.config.gravity_m_s2,
+            &m.position_m,
+            &m.velocity_m_s,
+            &m.rotation,
+            self.config.mocap_latency_s + measurement.mocap_age_s,
+            self.config.mocap_velocity_lag_s,
+        );
+        m.position_m = est.position_m;
+        m.velocity_m_s = est.velocity_m_s;
+        m.rotation = est.rotation;
         let q = &self.quad;
         let g = self.config.gravity_m_s2;
         let feat = self.config.features;
@@ -372,8 +450,11 @@ impl<T: Real> Controller<T> {
                 m.gyro_rad_s[i - 3]
             }
         });
+        // Time alignment of the INDI signals: the earlier one is delayed by the difference.
+        let imu_in = self.imu_align.step(&imu_in);
+        let motor_in = self.motor_align.step(&m.motor_speeds_rad_s);
         let (imu_y, imu_yd) = self.imu_filter.step(&imu_in);
-        let (omega_f, omega_dot_f) = self.motor_filter.step(&m.motor_speeds_rad_s);
+        let (omega_f, omega_dot_f) = self.motor_filter.step(&motor_in);
         let a_f_body = imu_y.fixed_rows::<3>(0).into_owned();
         let gyro_f = imu_y.fixed_rows::<3>(3).into_owned();
         let gyro_dot_f = imu_yd.fixed_rows::<3>(3).into_owned();
@@ -504,6 +585,8 @@ impl<T: Real> Controller<T> {
             angular_accel_cmd_rad_s2: sanitize3(att.omega_dot_c),
             f_ext_est_n: sanitize3(f_ext),
             mu_ext_est_nm: sanitize3(mu_ext),
+            position_est_m: sanitize3(m.position_m),
+            velocity_est_m_s: sanitize3(m.velocity_m_s),
             status: Status {
                 saturated_motors: inv.saturated,
                 pwm_saturated: pwm.saturated,
@@ -520,6 +603,7 @@ impl<T: Real> Controller<T> {
                 flatness_degenerate: ff.degenerate,
                 allocation_priority: inv.priority,
                 dt_rejected: !dt_ok,
+                latency_uncompensated: est.uncompensated,
             },
         }
     }

@@ -139,6 +139,7 @@ fn input(k: usize, noise: &mut Noise, w_hover: f64) -> (Measurement<f64>, FlatOu
         accel_m_s2: rot.transpose() * (r.acceleration_m_s2 - Vector3::new(0.0, 0.0, G))
             + noise.v3(0.3),
         motor_speeds_rad_s: Vector4::repeat(w_trim) + Vector4::from_fn(|_, _| 20.0 * noise.next()),
+        mocap_age_s: 0.0,
     };
     let phase = k % 2000;
     if (1000..1040).contains(&phase) {
@@ -165,6 +166,7 @@ fn cast_input<T: Real>(
             gyro_rad_s: cast3(&m.gyro_rad_s),
             accel_m_s2: cast3(&m.accel_m_s2),
             motor_speeds_rad_s: m.motor_speeds_rad_s.map(c::<T>),
+            mocap_age_s: c::<T>(m.mocap_age_s),
         },
         FlatOutput {
             position_m: cast3(&r.position_m),
@@ -257,7 +259,9 @@ fn controller_state_size() {
     let s64 = core::mem::size_of::<Controller<f64>>();
     println!("size_of::<Controller<f32>>() = {s32} bytes");
     println!("size_of::<Controller<f64>>() = {s64} bytes");
-    // The whole state (vehicle model, gains, configuration, filters, integrators, held inputs)
-    // fits in 1 KiB in f32: nothing for a flight computer's RAM.
-    assert!(s32 <= 1024, "Controller<f32> grew to {s32} bytes");
+    // The whole state (vehicle model, gains, configuration, filters, integrators, held inputs,
+    // the 64-interval IMU history of the latency compensation and the two alignment delay
+    // lines) fits in 4 KiB in f32: a few percent of a flight computer's RAM. The history alone
+    // is 64 × 8 scalars = 2 KiB; the state without it was 824 bytes.
+    assert!(s32 <= 4096, "Controller<f32> grew to {s32} bytes");
 }

@@ -16,6 +16,7 @@ fn hover_measurement(q: &Quadrotor<f64>) -> Measurement<f64> {
         gyro_rad_s: Vector3::zeros(),
         accel_m_s2: Vector3::new(0.0, 0.0, -G),
         motor_speeds_rad_s: Vector4::repeat(q.hover_speed_rad_s(G)),
+        mocap_age_s: 0.0,
     }
 }
 
@@ -99,6 +100,7 @@ fn random_inputs(s: &mut u64, q: &Quadrotor<f64>) -> (Measurement<f64>, FlatOutp
         gyro_rad_s: gyro,
         accel_m_s2: acc,
         motor_speeds_rad_s: w,
+        mocap_age_s: 0.0,
     };
     let r = FlatOutput {
         position_m: rp,
@@ -121,6 +123,7 @@ fn cast_m(m: &Measurement<f64>) -> Measurement<f32> {
         gyro_rad_s: m.gyro_rad_s.cast(),
         accel_m_s2: m.accel_m_s2.cast(),
         motor_speeds_rad_s: m.motor_speeds_rad_s.cast(),
+        mocap_age_s: m.mocap_age_s as f32,
     }
 }
 
@@ -227,7 +230,7 @@ proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
     /// Whatever arrives (finite, huge, NaN, ±∞), outputs are finite and within limits.
     #[test]
-    fn step_never_emits_nan_or_out_of_range(v in proptest::collection::vec(any_f64(), 43)) {
+    fn step_never_emits_nan_or_out_of_range(v in proptest::collection::vec(any_f64(), 44)) {
         let mut c = controller_f64();
         let v3 = |i: usize| Vector3::new(v[i], v[i + 1], v[i + 2]);
         let m = Measurement {
@@ -235,6 +238,7 @@ proptest! {
             rotation: Matrix3::from_column_slice(&v[6..15]),
             gyro_rad_s: v3(15), accel_m_s2: v3(18),
             motor_speeds_rad_s: Vector4::new(v[21], v[22], v[23], v[24]),
+            mocap_age_s: v[43],
         };
         let r = FlatOutput {
             position_m: v3(25), velocity_m_s: v3(28), acceleration_m_s2: v3(31), jerk_m_s3: v3(34), snap_m_s4: v3(37),

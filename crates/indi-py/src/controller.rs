@@ -19,6 +19,7 @@ pub fn measurement_from_py(py: Python<'_>, m: &Bound<'_, PyAny>) -> PyResult<Mea
         gyro_rad_s: attr_vector::<3>(py, o, m, "gyro")?,
         accel_m_s2: attr_vector::<3>(py, o, m, "accel")?,
         motor_speeds_rad_s: attr_vector::<4>(py, o, m, "motor_speeds")?,
+        mocap_age_s: attr_f64(py, o, m, "mocap_age_s")?,
     })
 }
 
@@ -39,7 +40,8 @@ pub fn flat_output_from_py(py: Python<'_>, r: &Bound<'_, PyAny>) -> PyResult<Fla
 
 /// Builds a core controller configuration: `rate_hz` plus an options mapping with any of
 /// `filter_cutoff_rad_s`, `features`, `gravity_m_s2`, `max_invalid_steps`, `newton_max_iter`,
-/// `newton_tol`, `tau_min_m_s2`, `inversion_dt_s` (missing or `None`: the default).
+/// `newton_tol`, `tau_min_m_s2`, `inversion_dt_s`, `mocap_latency_s`, `mocap_velocity_lag_s`,
+/// `imu_delay_s`, `encoder_delay_s` (missing or `None`: the default).
 pub fn config_from_py(
     py: Python<'_>,
     rate_hz: f64,
@@ -75,6 +77,18 @@ pub fn config_from_py(
     }
     if let Some(v) = get("inversion_dt_s")? {
         c.inversion_dt_s = Some(num("inversion_dt_s", &v)?);
+    }
+    if let Some(v) = get("mocap_latency_s")? {
+        c.mocap_latency_s = num("mocap_latency_s", &v)?;
+    }
+    if let Some(v) = get("mocap_velocity_lag_s")? {
+        c.mocap_velocity_lag_s = num("mocap_velocity_lag_s", &v)?;
+    }
+    if let Some(v) = get("imu_delay_s")? {
+        c.imu_delay_s = num("imu_delay_s", &v)?;
+    }
+    if let Some(v) = get("encoder_delay_s")? {
+        c.encoder_delay_s = num("encoder_delay_s", &v)?;
     }
     let out_of_range = |k: &'static str, x: i64| {
         config_error(
@@ -202,6 +216,8 @@ const FIELDS: &[&str] = &[
     "angular_accel_cmd",
     "f_ext_est",
     "mu_ext_est",
+    "position_est",
+    "velocity_est",
     "saturated_motors",
     "pwm_saturated",
     "newton_iterations",
@@ -213,6 +229,7 @@ const FIELDS: &[&str] = &[
     "flatness_degenerate",
     "allocation_priority",
     "dt_rejected",
+    "latency_uncompensated",
 ];
 
 #[pymethods]
@@ -276,6 +293,16 @@ impl ControlOutput {
     #[getter]
     fn mu_ext_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         v3(py, &self.inner.mu_ext_est_nm)
+    }
+    /// x̂ [m]: the motion-capture position propagated over its age (latency compensation).
+    #[getter]
+    fn position_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.position_est_m)
+    }
+    /// v̂ [m/s]: the motion-capture velocity propagated over its age.
+    #[getter]
+    fn velocity_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.velocity_est_m_s)
     }
     /// Bit i: motor i+1 commanded at a speed bound.
     #[getter]
@@ -345,6 +372,13 @@ impl ControlOutput {
     #[getter]
     fn dt_rejected(&self) -> bool {
         self.inner.status.dt_rejected
+    }
+
+    /// The motion-capture sample was used without latency compensation (age not finite,
+    /// negative, or older than the IMU history).
+    #[getter]
+    fn latency_uncompensated(&self) -> bool {
+        self.inner.status.latency_uncompensated
     }
 
     /// All fields as a dict.

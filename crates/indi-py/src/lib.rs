@@ -25,6 +25,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(model::gains_from_poles, m)?)?;
+    m.add_function(wrap_pyfunction!(model::design_poles, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_quadrotor, m)?)?;
     m.add_function(wrap_pyfunction!(model::check_gains, m)?)?;
     m.add_function(wrap_pyfunction!(model::effectiveness, m)?)?;

@@ -104,6 +104,17 @@ pub fn default_quadrotor(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     Ok(d)
 }
 
+fn gains_dict<'py>(py: Python<'py>, g: &Gains<f64>) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("k_x", to_py1(py, g.k_x.as_slice()))?;
+    d.set_item("k_v", to_py1(py, g.k_v.as_slice()))?;
+    d.set_item("k_a", to_py1(py, g.k_a.as_slice()))?;
+    d.set_item("k_xi", to_py1(py, g.k_xi.as_slice()))?;
+    d.set_item("k_xi_dot", to_py1(py, g.k_xi_dot.as_slice()))?;
+    d.set_item("k_i_omega", g.k_i_omega)?;
+    Ok(d)
+}
+
 /// Default gains (pole placement of `PoleDesign::paper_default`) for `quad` as a dict.
 #[pyfunction]
 #[pyo3(signature = (quad, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
@@ -115,13 +126,75 @@ pub fn default_gains<'py>(
     let q = quad_from_py(py, quad)?;
     let g = Gains::from_poles(&PoleDesign::paper_default(), &q, gravity_m_s2)
         .map_err(|e| config_error(py, "gains", e))?;
+    gains_dict(py, &g)
+}
+
+/// Pole placement (`Gains::from_poles`) of the given design for `quad`, as a dict.
+#[pyfunction]
+#[pyo3(signature = (quad, position_omega_rad_s, position_zeta, k_a, tilt_omega_rad_s, tilt_zeta, yaw_omega_rad_s, yaw_zeta, motor_integral_omega_rad_s, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
+#[allow(clippy::too_many_arguments)]
+pub fn gains_from_poles<'py>(
+    py: Python<'py>,
+    quad: &Bound<'py, PyAny>,
+    position_omega_rad_s: f64,
+    position_zeta: f64,
+    k_a: f64,
+    tilt_omega_rad_s: f64,
+    tilt_zeta: f64,
+    yaw_omega_rad_s: f64,
+    yaw_zeta: f64,
+    motor_integral_omega_rad_s: f64,
+    gravity_m_s2: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = quad_from_py(py, quad)?;
+    let d = PoleDesign {
+        position_omega_rad_s,
+        position_zeta,
+        k_a,
+        tilt_omega_rad_s,
+        tilt_zeta,
+        yaw_omega_rad_s,
+        yaw_zeta,
+        motor_integral_omega_rad_s,
+    };
+    let g = Gains::from_poles(&d, &q, gravity_m_s2).map_err(|e| config_error(py, "gains", e))?;
+    gains_dict(py, &g)
+}
+
+/// The loop-analysis design (`indi_core::design::design_poles`) for `quad`: the pole frequencies
+/// as a dict of `PoleDesign` fields.
+#[pyfunction]
+#[pyo3(signature = (quad, rate_hz, filter_cutoff_rad_s, imu_delay_s, actuator_delay_s, position_delay_s, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
+#[allow(clippy::too_many_arguments)]
+pub fn design_poles<'py>(
+    py: Python<'py>,
+    quad: &Bound<'py, PyAny>,
+    rate_hz: f64,
+    filter_cutoff_rad_s: f64,
+    imu_delay_s: f64,
+    actuator_delay_s: f64,
+    position_delay_s: f64,
+    gravity_m_s2: f64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let q = quad_from_py(py, quad)?;
+    let t = indi_core::design::LoopTiming {
+        rate_hz,
+        filter_cutoff_rad_s,
+        imu_delay_s,
+        actuator_delay_s,
+        position_delay_s,
+        ..indi_core::design::LoopTiming::typical(rate_hz)
+    };
+    let p = indi_core::design::design_poles(&q, gravity_m_s2, &t);
     let d = PyDict::new(py);
-    d.set_item("k_x", to_py1(py, g.k_x.as_slice()))?;
-    d.set_item("k_v", to_py1(py, g.k_v.as_slice()))?;
-    d.set_item("k_a", to_py1(py, g.k_a.as_slice()))?;
-    d.set_item("k_xi", to_py1(py, g.k_xi.as_slice()))?;
-    d.set_item("k_xi_dot", to_py1(py, g.k_xi_dot.as_slice()))?;
-    d.set_item("k_i_omega", g.k_i_omega)?;
+    d.set_item("position_omega_rad_s", p.position_omega_rad_s)?;
+    d.set_item("position_zeta", p.position_zeta)?;
+    d.set_item("k_a", p.k_a)?;
+    d.set_item("tilt_omega_rad_s", p.tilt_omega_rad_s)?;
+    d.set_item("tilt_zeta", p.tilt_zeta)?;
+    d.set_item("yaw_omega_rad_s", p.yaw_omega_rad_s)?;
+    d.set_item("yaw_zeta", p.yaw_zeta)?;
+    d.set_item("motor_integral_omega_rad_s", p.motor_integral_omega_rad_s)?;
     Ok(d)
 }
 

@@ -1,0 +1,281 @@
+//! Vehicle-aware gain design by loop analysis (the response analysis of Tal & Karaman, IEEE
+//! TCST 2021, Sec. IV, with the filter, the motor lag and the sensor and actuator delays).
+//!
+//! ## The loops, per axis, small-signal
+//! * Actuator: `A(s) = e^{−s d_a} / (τ_m s + 1)` (eq. 35's speed loop is slow and left out).
+//! * With the INDI signals time-aligned ([`crate::latency`]), the INDI loops of eqs. (20) and
+//!   (33) pass the command to the acceleration through `A(s)` alone: `Ω̇ = A Ω̇_c + (1 − A F
+//!   e^{−s d_i}) μ_ext/J`, where `F(s) = ω_c² / (s² + √2 ω_c s + ω_c²)` is the Butterworth-2 and
+//!   `d_i` the IMU delay. The filter and the IMU delay only slow the disturbance rejection.
+//! * Attitude, eq. (28) with eq. (30): `L_att = A (K_ξ + K_ξ̇ s F) e^{−s d_i} / s²` (the attitude
+//!   comes from the propagated motion capture, which is as late as the gyro, d_i).
+//! * Tilt closed loop `T_att = A K_ξ / (s² + A (K_ξ + K_ξ̇ s F) e^{−s d_i})`; with the linear
+//!   INDI of eq. (20) (`g φ_c = g φ e^{−s d_i} + a_c − F e^{−s d_i} g φ`) the lateral acceleration
+//!   follows `G_a = a / a_c = T_att / (1 − T_att e^{−s d_i} (1 − F))`.
+//! * Position, eq. (17): `L_pos = G_a (K_x + K_v s) e^{−s d_p} / s²`, with `d_p` what is left of
+//!   the motion-capture delay after the latency compensation.
+//!
+//! ## The rule
+//! The robustness measure is the peak of the sensitivity `M_s = max_ω |1 / (1 + L(jω))|`
+//! (M_s ≤ 2 guarantees a gain margin ≥ 6 dB and a phase margin ≥ 29°). The tilt natural
+//! frequency ω_t (critically damped, `K_ξ = ω_t²`, `K_ξ̇ = 2ω_t`) is the largest on a 0.25 rad/s
+//! grid for which, at the model's τ_m, `M_s ≤ ms_nominal` for `L_att` and for the INDI loop of
+//! `G_a`, and, at τ_m × 0.6 and τ_m × 1.6 (the motor uncertainty the controller must survive),
+//! `M_s ≤ ms_robust`. Scanning upwards from a slow, stable design and stopping at the first
+//! failure keeps the whole family stable: 1 + L cannot pass through zero while M_s stays
+//! bounded. The position frequency ω_p (damping ζ_p) is chosen the same way on `L_pos` and
+//! capped at ω_t / 2.5 (time-scale separation) and by the authority: `K_x · 0.2 m` must not
+//! exceed half the vehicle's spare specific thrust. Yaw gets `0.4 ω_t` (its authority k_μz is
+//! far below l k_τ).
+use crate::gains::PoleDesign;
+use crate::{Quadrotor, Real};
+
+/// Timing and robustness targets of a design.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopTiming {
+    /// Control rate \[Hz\] (the command is held for one period: half a period of delay).
+    pub rate_hz: f64,
+    /// Butterworth cutoff ω_c \[rad/s\].
+    pub filter_cutoff_rad_s: f64,
+    /// Mean IMU delay d_i at the step \[s\].
+    pub imu_delay_s: f64,
+    /// Actuation delay (computation and ESC update) \[s\].
+    pub actuator_delay_s: f64,
+    /// Motion-capture delay left after the latency compensation \[s\].
+    pub position_delay_s: f64,
+    /// M_s bound at the model's τ_m.
+    pub ms_nominal: f64,
+    /// M_s bound at τ_m × 0.6 and × 1.6.
+    pub ms_robust: f64,
+}
+
+impl LoopTiming {
+    /// The realistic plant's timing at `rate_hz`: IMU 100 Hz with a 2 ms internal delay
+    /// (d_i ≈ 2 + 5 + 0.5 ms), 1 ms actuation delay, 30 Hz filter, the motion-capture latency
+    /// compensated to within 1 ms; M_s ≤ 2.0 nominal (the upper end of the usual 1.2–2.0,
+    /// Åström & Murray, *Feedback Systems*: gain margin ≥ 6 dB, phase margin ≥ 29°) and ≤ 3.0
+    /// at the τ_m extremes (gain margin ≥ 3.5 dB, phase margin ≥ 19°: stable, not pretty).
+    pub fn typical(rate_hz: f64) -> Self {
+        LoopTiming {
+            rate_hz,
+            filter_cutoff_rad_s: 188.5,
+            imu_delay_s: 0.0075,
+            actuator_delay_s: 0.001,
+            position_delay_s: 0.001,
+            ms_nominal: 2.0,
+            ms_robust: 3.0,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy)]
+struct Cx {
+    re: f64,
+    im: f64,
+}
+
+impl Cx {
+    fn new(re: f64, im: f64) -> Self {
+        Cx { re, im }
+    }
+    fn mul(self, o: Cx) -> Cx {
+        Cx::new(
+            self.re * o.re - self.im * o.im,
+            self.re * o.im + self.im * o.re,
+        )
+    }
+    fn div(self, o: Cx) -> Cx {
+        let d = o.re * o.re + o.im * o.im;
+        Cx::new(
+            (self.re * o.re + self.im * o.im) / d,
+            (self.im * o.re - self.re * o.im) / d,
+        )
+    }
+    fn add(self, o: Cx) -> Cx {
+        Cx::new(self.re + o.re, self.im + o.im)
+    }
+    fn scale(self, k: f64) -> Cx {
+        Cx::new(self.re * k, self.im * k)
+    }
+    fn abs(self) -> f64 {
+        libm_hypot(self.re, self.im)
+    }
+    /// e^{−jωd}.
+    fn delay(w: f64, d: f64) -> Cx {
+        let a: f64 = -w * d;
+        Cx::new(real_cos(a), real_sin(a))
+    }
+}
+
+fn real_cos(x: f64) -> f64 {
+    <f64 as nalgebra::ComplexField>::cos(x)
+}
+fn real_sin(x: f64) -> f64 {
+    <f64 as nalgebra::ComplexField>::sin(x)
+}
+fn libm_hypot(a: f64, b: f64) -> f64 {
+    <f64 as nalgebra::ComplexField>::sqrt(a * a + b * b)
+}
+
+const ONE: Cx = Cx { re: 1.0, im: 0.0 };
+
+/// The loop transfer functions at frequency `w` for motor time constant `tau`.
+struct Loops {
+    l_att: Cx,
+    l_indi: Cx,
+    l_pos: Cx,
+}
+
+#[allow(clippy::too_many_arguments)]
+fn loops(w: f64, tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> Loops {
+    let s = Cx::new(0.0, w);
+    let wc = t.filter_cutoff_rad_s;
+    let f = Cx::new(wc * wc, 0.0).div(
+        s.mul(s)
+            .add(s.scale(core::f64::consts::SQRT_2 * wc))
+            .add(Cx::new(wc * wc, 0.0)),
+    );
+    let d_a = t.actuator_delay_s + 0.5 / t.rate_hz;
+    let a = Cx::delay(w, d_a).div(s.scale(tau).add(ONE));
+    let di = Cx::delay(w, t.imu_delay_s);
+    let (k_xi, k_xi_dot) = (wt * wt, 2.0 * wt);
+    let pd = Cx::new(k_xi, 0.0).add(s.mul(f).scale(k_xi_dot));
+    let s2 = s.mul(s);
+    let l_att = a.mul(pd).mul(di).div(s2);
+    let t_att = a.scale(k_xi).div(s2.add(a.mul(pd).mul(di)));
+    // INDI loop of eq. (20): G_a = T_att / (1 + l_indi).
+    let l_indi = t_att.mul(di).mul(ONE.add(f.scale(-1.0))).scale(-1.0);
+    let g_a = t_att.div(ONE.add(l_indi));
+    let (k_x, k_v) = (wp * wp, 2.0 * zp * wp);
+    let l_pos = g_a
+        .mul(Cx::new(k_x, 0.0).add(s.scale(k_v)))
+        .mul(Cx::delay(w, t.position_delay_s + 0.5 / t.rate_hz))
+        .div(s2);
+    Loops {
+        l_att,
+        l_indi,
+        l_pos,
+    }
+}
+
+/// Peak sensitivity of the three loops over 0.1–2000 rad/s (log grid, 600 points); NaN-free
+/// inputs give finite results, an unstable-looking point gives ∞.
+fn peaks(tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> (f64, f64, f64) {
+    let (mut m_att, mut m_indi, mut m_pos) = (0.0f64, 0.0f64, 0.0f64);
+    let n = 600;
+    let (lo, hi) = (
+        <f64 as nalgebra::ComplexField>::ln(0.1),
+        <f64 as nalgebra::ComplexField>::ln(2000.0),
+    );
+    for i in 0..n {
+        let w = <f64 as nalgebra::ComplexField>::exp(lo + (hi - lo) * i as f64 / (n - 1) as f64);
+        let l = loops(w, tau, t, wt, wp, zp);
+        let sens = |x: Cx| {
+            let d = ONE.add(x).abs();
+            if d > 1e-12 {
+                1.0 / d
+            } else {
+                f64::INFINITY
+            }
+        };
+        m_att = m_att.max(sens(l.l_att));
+        m_indi = m_indi.max(sens(l.l_indi));
+        if wp > 0.0 {
+            m_pos = m_pos.max(sens(l.l_pos));
+        }
+    }
+    (m_att, m_indi, m_pos)
+}
+
+/// Designs the pole frequencies for `quad` with timing `t` (module documentation). The
+/// damping ratios, K_a and the motor-integrator bandwidth are those of
+/// [`PoleDesign::paper_default`].
+pub fn design_poles<T: Real>(quad: &Quadrotor<T>, g_m_s2: T, t: &LoopTiming) -> PoleDesign {
+    let base = PoleDesign::paper_default();
+    let p = quad.params();
+    let f = |x: T| -> f64 { crate::error::check::to_f64(x) };
+    let tau = f(p.motor_time_constant_s);
+    let zp = base.position_zeta;
+    let step = 0.25;
+    let tilt_ok = |wt: f64| {
+        let (a, i, _) = peaks(tau, t, wt, 0.0, zp);
+        let (a_lo, i_lo, _) = peaks(0.6 * tau, t, wt, 0.0, zp);
+        let (a_hi, i_hi, _) = peaks(1.6 * tau, t, wt, 0.0, zp);
+        a <= t.ms_nominal && i <= t.ms_nominal && a_lo.max(i_lo).max(a_hi).max(i_hi) <= t.ms_robust
+    };
+    let mut wt = 2.0;
+    while wt + step <= 60.0 && tilt_ok(wt + step) {
+        wt += step;
+    }
+    // Authority: K_x · 0.2 m ≤ half of the spare specific thrust.
+    let g = f(g_m_s2);
+    let tau_max =
+        4.0 * f(p.k_tau_n_s2_rad2) * f(p.omega_max_rad_s) * f(p.omega_max_rad_s) / f(p.mass_kg);
+    let spare = (tau_max - g).max(0.5);
+    let wp_auth = <f64 as nalgebra::ComplexField>::sqrt(0.5 * spare / 0.2);
+    let wp_cap = (wt / 2.5).min(wp_auth);
+    let pos_ok = |wp: f64| {
+        let (_, _, m) = peaks(tau, t, wt, wp, zp);
+        let (_, _, m_lo) = peaks(0.6 * tau, t, wt, wp, zp);
+        let (_, _, m_hi) = peaks(1.6 * tau, t, wt, wp, zp);
+        m <= t.ms_nominal && m_lo.max(m_hi) <= t.ms_robust
+    };
+    let mut wp = 0.5;
+    while wp + step <= wp_cap && pos_ok(wp + step) {
+        wp += step;
+    }
+    PoleDesign {
+        position_omega_rad_s: wp,
+        tilt_omega_rad_s: wt,
+        yaw_omega_rad_s: 0.4 * wt,
+        ..base
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn slower_motors_and_longer_delays_give_slower_gains() {
+        let q = Quadrotor::paper_default();
+        let t = LoopTiming::typical(500.0);
+        let d = design_poles(&q, 9.80665, &t);
+        assert!(
+            d.tilt_omega_rad_s > 4.0 && d.position_omega_rad_s > 1.0,
+            "{d:?}"
+        );
+        let mut p = *q.params();
+        p.motor_time_constant_s *= 2.0;
+        let slow = design_poles(&Quadrotor::new(p).unwrap(), 9.80665, &t);
+        assert!(
+            slow.tilt_omega_rad_s < d.tilt_omega_rad_s,
+            "{slow:?} vs {d:?}"
+        );
+        let late = LoopTiming {
+            imu_delay_s: 0.02,
+            ..t
+        };
+        let l = design_poles(&q, 9.80665, &late);
+        assert!(l.tilt_omega_rad_s < d.tilt_omega_rad_s, "{l:?} vs {d:?}");
+        assert!(d.position_omega_rad_s <= d.tilt_omega_rad_s / 2.5 + 1e-12);
+    }
+
+    /// Closed form: ideal actuator and sensors, ζ = 1 PD on 1/s²: S = s²/(s + ω)², whose
+    /// magnitude x²/(x² + ω²) rises monotonically towards 1 (no peak above 1).
+    #[test]
+    fn sensitivity_of_an_ideal_pd_double_integrator_has_no_peak() {
+        let t = LoopTiming {
+            rate_hz: 1e9,
+            filter_cutoff_rad_s: 1e9,
+            imu_delay_s: 0.0,
+            actuator_delay_s: 0.0,
+            position_delay_s: 0.0,
+            ms_nominal: 1.6,
+            ms_robust: 2.2,
+        };
+        let (m, _, _) = peaks(1e-12, &t, 10.0, 0.0, 1.0);
+        let x: f64 = 2000.0;
+        assert!((m - x * x / (x * x + 100.0)).abs() < 1e-6, "{m}");
+    }
+}

@@ -1,0 +1,424 @@
+//! Timing of the measurements (not a row of Table I; it feeds every row): latency compensation
+//! of the motion-capture sample and time alignment of the INDI signals.
+//!
+//! ## Latency compensation (Tal & Karaman, IEEE TCST 2021, Sec. V-A)
+//! The motion-capture sample that reaches the step was taken `h = mocap_latency_s +
+//! mocap_age_s` ago (the calibrated transport latency plus the time since it arrived). The TCST
+//! vehicle measured an average latency of 18 ms and corrected it "by propagating motion capture
+//! data using integrated IMU measurements"; [`ImuHistory`] does the same with a fixed-size
+//! history of the control intervals:
+//!
+//! * every step pushes one entry for the interval `(t_{k−1}, t_k]`: its length `dt_k`, the raw
+//!   gyro and specific force of step k, the gyro-integrated orientation `Q_k = Q_{k−1} ⊗
+//!   δq(Ω_k dt_k)` (a free-running relative orientation, re-normalised every step) and the
+//!   inertial acceleration `a_k = R̂_k a^b_k + g i_z` at the propagated attitude `R̂_k`;
+//! * attitude: `R̂_k = R_m · rot(Q(t_k − h)⁻¹ ⊗ Q_k)`, with `Q(t_k − h)` interpolated inside
+//!   its interval (normalised linear interpolation of the two ends);
+//! * velocity and position, for piecewise-constant `a_j` over the overlap `o_j` of interval j
+//!   with a window: `S_v(w) = Σ a_j o_j` and `S_x(w) = Σ a_j o_j (t_k − mid_j)` over the last w
+//!   seconds. With the tracker's velocity lagging its position by `ℓ = mocap_velocity_lag_s`:
+//!   `v̂ = v_m + S_v(h + ℓ)`, `x̂ = x_m + (v_m + S_v(h + ℓ) − S_v(h)) h + S_x(h)`.
+//!
+//! If `h + ℓ` is not finite, negative, or longer than the history holds (at the start of a flight
+//! or after a long stall), nothing is propagated: the raw sample is used and
+//! `Status::latency_uncompensated` is set. With `h = ℓ = 0` the sample passes through unchanged.
+//!
+//! ## Time alignment
+//! INDI subtracts a filtered measured acceleration from one computed from the filtered motor
+//! speeds (eqs. 18, 20, 31, 33). Both go through the same Butterworth (the paper's "identical
+//! LPF"), but the raw signals reach the step with different delays (IMU low-pass and
+//! sample-and-hold, encoder period averaging). [`DelayLine`] delays the earlier of the two by
+//! the difference of the configured mean delays `imu_delay_s − encoder_delay_s` (linear
+//! interpolation between samples), so that the increments compare the same instant.
+use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
+
+use crate::{c, Real};
+
+/// Control intervals kept for the latency compensation (32 ms at 2 kHz, 128 ms at 500 Hz).
+pub const HISTORY_LEN: usize = 64;
+
+/// Intervals of [`HISTORY_LEN`] kept free for the age since arrival: the configured latency
+/// plus velocity lag may span at most `HISTORY_LEN − AGE_MARGIN` control periods.
+pub const AGE_MARGIN: usize = 8;
+
+/// Samples kept by a [`DelayLine`] (the longest alignment delay is `(DELAY_LEN − 2)` periods).
+pub const DELAY_LEN: usize = 16;
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Interval<T: Real> {
+    /// Length of the interval \[s\].
+    dt_s: T,
+    /// Gyro-integrated orientation at the end of the interval.
+    q: Quaternion<T>,
+    /// Inertial acceleration over the interval \[m/s²\].
+    accel_m_s2: Vector3<T>,
+}
+
+/// The motion-capture sample moved to the present.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Propagated<T: Real> {
+    /// x̂ \[m\].
+    pub position_m: Vector3<T>,
+    /// v̂ \[m/s\].
+    pub velocity_m_s: Vector3<T>,
+    /// R̂ (orthonormal).
+    pub rotation: Matrix3<T>,
+    /// The sample could not be propagated (see the module documentation).
+    pub uncompensated: bool,
+}
+
+/// Small-angle rotation quaternion of the rotation vector `theta` (first order, normalised).
+#[inline]
+fn delta_q<T: Real>(theta: &Vector3<T>) -> Quaternion<T> {
+    let h = c::<T>(0.5);
+    let q = Quaternion::new(T::one(), theta.x * h, theta.y * h, theta.z * h);
+    q / q.norm()
+}
+
+/// Fixed-size history of the control intervals (module documentation).
+#[derive(Debug, Clone)]
+pub struct ImuHistory<T: Real> {
+    buf: [Interval<T>; HISTORY_LEN],
+    /// Index of the newest entry.
+    head: usize,
+    /// Entries filled (≤ HISTORY_LEN).
+    len: usize,
+    /// Sum of the interval lengths held \[s\].
+    span_s: T,
+}
+
+impl<T: Real> ImuHistory<T> {
+    /// An empty history.
+    pub fn new() -> Self {
+        let e = Interval {
+            dt_s: T::zero(),
+            q: Quaternion::identity(),
+            accel_m_s2: Vector3::zeros(),
+        };
+        ImuHistory {
+            buf: [e; HISTORY_LEN],
+            head: 0,
+            len: 0,
+            span_s: T::zero(),
+        }
+    }
+
+    /// Entry `i` steps before the newest (0: newest); `i < len`.
+    #[inline]
+    fn back(&self, i: usize) -> &Interval<T> {
+        &self.buf[(self.head + HISTORY_LEN - i) % HISTORY_LEN]
+    }
+
+    /// Pushes the interval that ended now (length `dt_s`, raw gyro and specific force of this
+    /// step), propagates the mocap sample `(x_m, v_m, R_m)` of age `age_s` (velocity lagging by
+    /// `vel_lag_s` more), and records the inertial acceleration at the propagated attitude.
+    #[allow(clippy::too_many_arguments)]
+    pub fn step(
+        &mut self,
+        dt_s: T,
+        gyro_rad_s: &Vector3<T>,
+        accel_body_m_s2: &Vector3<T>,
+        g_m_s2: T,
+        position_m: &Vector3<T>,
+        velocity_m_s: &Vector3<T>,
+        rotation: &Matrix3<T>,
+        age_s: T,
+        vel_lag_s: T,
+    ) -> Propagated<T> {
+        // Push the interval (t_{k−1}, t_k]. The first entry has no predecessor: length 0.
+        let dt = if self.len == 0 { T::zero() } else { dt_s };
+        let q_prev = if self.len == 0 {
+            Quaternion::identity()
+        } else {
+            self.back(0).q
+        };
+        let q = q_prev * delta_q(&(gyro_rad_s * dt));
+        let q = q / q.norm();
+        if self.len == HISTORY_LEN {
+            self.span_s -= self.buf[(self.head + 1) % HISTORY_LEN].dt_s;
+        }
+        self.head = (self.head + 1) % HISTORY_LEN;
+        self.len = (self.len + 1).min(HISTORY_LEN);
+        self.span_s += dt;
+        self.buf[self.head] = Interval {
+            dt_s: dt,
+            q,
+            accel_m_s2: Vector3::zeros(),
+        };
+
+        let raw = Propagated {
+            position_m: *position_m,
+            velocity_m_s: *velocity_m_s,
+            rotation: *rotation,
+            uncompensated: false,
+        };
+        let total = age_s + vel_lag_s;
+        let ok = age_s.is_finite()
+            && vel_lag_s.is_finite()
+            && age_s >= T::zero()
+            && vel_lag_s >= T::zero()
+            && total <= self.span_s;
+        let mut g = Vector3::zeros();
+        g[2] = g_m_s2;
+        if !ok || !crate::all_finite(rotation) {
+            self.buf[self.head].accel_m_s2 = rotation * accel_body_m_s2 + g;
+            return Propagated {
+                uncompensated: true,
+                ..raw
+            };
+        }
+        if total <= T::zero() {
+            self.buf[self.head].accel_m_s2 = rotation * accel_body_m_s2 + g;
+            return raw;
+        }
+
+        // Attitude: Q at t_k − h, inside the interval that contains it.
+        let rot = if age_s > T::zero() {
+            let mut elapsed = T::zero();
+            let mut q_then = self.back(self.len - 1).q;
+            for i in 0..self.len - 1 {
+                let (e, before) = (self.back(i), self.back(i + 1));
+                if elapsed + e.dt_s >= age_s {
+                    // Normalised linear interpolation between the ends of the interval.
+                    let f = (age_s - elapsed) / e.dt_s;
+                    q_then = e.q * (T::one() - f) + before.q * f;
+                    break;
+                }
+                elapsed += e.dt_s;
+            }
+            let rel = UnitQuaternion::new_normalize(q_then.conjugate() * q);
+            rotation * rel.to_rotation_matrix().into_inner()
+        } else {
+            *rotation
+        };
+        self.buf[self.head].accel_m_s2 = rot * accel_body_m_s2 + g;
+
+        // Velocity and position: S_v(h), S_x(h), S_v(h + ℓ) in one walk back.
+        let half = c::<T>(0.5);
+        let (mut s_v_h, mut s_x_h, mut s_v_hl) =
+            (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
+        let mut elapsed = T::zero();
+        for i in 0..self.len {
+            if elapsed >= total {
+                break;
+            }
+            let e = self.back(i);
+            let end = (elapsed + e.dt_s).min(total);
+            // Part of this interval within the last h seconds.
+            if elapsed < age_s {
+                let end_h = end.min(age_s);
+                let o = end_h - elapsed;
+                s_v_h += e.accel_m_s2 * o;
+                s_x_h += e.accel_m_s2 * (o * (elapsed + end_h) * half);
+            }
+            s_v_hl += e.accel_m_s2 * (end - elapsed);
+            elapsed = end;
+        }
+        let v_then = velocity_m_s + s_v_hl - s_v_h;
+        Propagated {
+            position_m: position_m + v_then * age_s + s_x_h,
+            velocity_m_s: velocity_m_s + s_v_hl,
+            rotation: rot,
+            uncompensated: false,
+        }
+    }
+}
+
+impl<T: Real> Default for ImuHistory<T> {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+/// Delays an N-channel signal sampled at the control rate by a fixed, fractional number of
+/// periods (linear interpolation between the two neighbouring samples).
+#[derive(Debug, Clone)]
+pub struct DelayLine<T: Real, const N: usize> {
+    buf: [SVector<T, N>; DELAY_LEN],
+    head: usize,
+    filled: bool,
+    /// Whole periods of delay.
+    whole: usize,
+    /// Fraction of a period on top of `whole`.
+    frac: T,
+}
+
+impl<T: Real, const N: usize> DelayLine<T, N> {
+    /// A delay of `delay_periods` control periods (≥ 0, at most `DELAY_LEN − 2`; larger is
+    /// clamped: [`crate::ControllerConfig`] rejects it before).
+    pub fn new(delay_periods: T) -> Self {
+        let max = c::<T>((DELAY_LEN - 2) as f64);
+        let d = if delay_periods.is_finite() && delay_periods > T::zero() {
+            delay_periods.min(max)
+        } else {
+            T::zero()
+        };
+        let whole_t = d.floor();
+        // Whole periods ≤ DELAY_LEN − 2, so the conversion below is exact.
+        let mut whole = 0usize;
+        while c::<T>(whole as f64 + 1.0) <= whole_t {
+            whole += 1;
+        }
+        DelayLine {
+            buf: [SVector::zeros(); DELAY_LEN],
+            head: 0,
+            filled: false,
+            whole,
+            frac: d - whole_t,
+        }
+    }
+
+    /// `true` if the line delays at all.
+    pub fn is_active(&self) -> bool {
+        self.whole > 0 || self.frac > T::zero()
+    }
+
+    /// Pushes `u` and returns the delayed signal. Before the line has filled up, it reads as if
+    /// the first sample had been there forever.
+    pub fn step(&mut self, u: &SVector<T, N>) -> SVector<T, N> {
+        if !self.filled {
+            self.buf = [*u; DELAY_LEN];
+            self.filled = true;
+        }
+        self.head = (self.head + 1) % DELAY_LEN;
+        self.buf[self.head] = *u;
+        let at = |i: usize| self.buf[(self.head + DELAY_LEN - i) % DELAY_LEN];
+        let a = at(self.whole);
+        if self.frac > T::zero() {
+            let b = at(self.whole + 1);
+            a + (b - a) * self.frac
+        } else {
+            a
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const G: f64 = 9.80665;
+
+    /// Constant body rate and constant inertial acceleration: the propagation must be exact for
+    /// the position and velocity, and the attitude must be the rotation by Ω h.
+    #[test]
+    fn propagates_constant_motion_exactly() {
+        let dt = 0.002;
+        let a = Vector3::new(1.0, -2.0, 0.5);
+        let w = Vector3::new(0.0, 0.0, 0.0);
+        let mut h = ImuHistory::<f64>::new();
+        let spec = a - Vector3::new(0.0, 0.0, G); // R = I
+        let (x0, v0) = (Vector3::new(0.3, 0.1, -1.0), Vector3::new(2.0, 0.0, -0.5));
+        let mut out = None;
+        let age = 0.013; // not a multiple of dt
+        let lag = 0.007;
+        for k in 0..50 {
+            let t = k as f64 * dt;
+            // The sample reports the state at t − age (position) and t − age − lag (velocity).
+            let tp = t - age;
+            let tv = t - age - lag;
+            let x_m = x0 + v0 * tp + a * (0.5 * tp * tp);
+            let v_m = v0 + a * tv;
+            out = Some((
+                t,
+                h.step(dt, &w, &spec, G, &x_m, &v_m, &Matrix3::identity(), age, lag),
+            ));
+        }
+        let (t, p) = out.unwrap();
+        assert!(!p.uncompensated);
+        let x_true = x0 + v0 * t + a * (0.5 * t * t);
+        let v_true = v0 + a * t;
+        assert!(
+            (p.position_m - x_true).norm() < 1e-12,
+            "{}",
+            p.position_m - x_true
+        );
+        assert!((p.velocity_m_s - v_true).norm() < 1e-12);
+    }
+
+    #[test]
+    fn attitude_is_rotated_by_the_gyro() {
+        let dt = 0.001;
+        let w = Vector3::new(0.0, 0.0, 2.0);
+        let mut h = ImuHistory::<f64>::new();
+        let spec = Vector3::new(0.0, 0.0, -G);
+        let mut p = None;
+        for _ in 0..40 {
+            p = Some(h.step(
+                dt,
+                &w,
+                &spec,
+                G,
+                &Vector3::zeros(),
+                &Vector3::zeros(),
+                &Matrix3::identity(),
+                0.0185,
+                0.0,
+            ));
+        }
+        let r = p.unwrap().rotation;
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        assert!((yaw - 2.0 * 0.0185).abs() < 1e-6, "{yaw}");
+    }
+
+    #[test]
+    fn too_old_or_invalid_age_is_not_propagated() {
+        let mut h = ImuHistory::<f64>::new();
+        let spec = Vector3::new(0.0, 0.0, -G);
+        let x = Vector3::new(1.0, 2.0, 3.0);
+        for _ in 0..10 {
+            h.step(
+                0.002,
+                &Vector3::zeros(),
+                &spec,
+                G,
+                &x,
+                &x,
+                &Matrix3::identity(),
+                0.0,
+                0.0,
+            );
+        }
+        for age in [0.5, f64::NAN, -1e-3, f64::INFINITY] {
+            let p = h.step(
+                0.002,
+                &Vector3::zeros(),
+                &spec,
+                G,
+                &x,
+                &x,
+                &Matrix3::identity(),
+                age,
+                0.0,
+            );
+            assert!(p.uncompensated, "{age}");
+            assert_eq!(p.position_m, x);
+        }
+        let p = h.step(
+            0.002,
+            &Vector3::zeros(),
+            &spec,
+            G,
+            &x,
+            &x,
+            &Matrix3::identity(),
+            0.0,
+            0.0,
+        );
+        assert!(!p.uncompensated);
+        assert_eq!(p.position_m, x);
+    }
+
+    #[test]
+    fn delay_line_delays_by_fractional_periods() {
+        let mut d = DelayLine::<f64, 1>::new(2.5);
+        let mut out = 0.0;
+        for k in 0..20 {
+            out = d.step(&SVector::<f64, 1>::new(k as f64))[0];
+        }
+        assert!((out - (19.0 - 2.5)).abs() < 1e-12, "{out}");
+        let mut z = DelayLine::<f64, 1>::new(0.0);
+        assert!(!z.is_active());
+        assert_eq!(z.step(&SVector::<f64, 1>::new(7.0))[0], 7.0);
+    }
+}
