@@ -12,7 +12,18 @@
 //!   `μ = Σ rᵢ × (0, 0, −k_τ,i ωᵢ²) + Σ (−sᵢ k_μz,i ωᵢ² − sᵢ J_rz ω̇ᵢ) b̂_z`: the rows 1–3 of
 //!   G1 ω°² + G2 ω̇ (eqs. (5)–(7)) with the true coefficients, rotor positions rᵢ relative to the
 //!   true centre of mass and the **true** ω̇.
-//! * motors `ω̇ᵢ = (ω_ss,i − ωᵢ) / τ_m` (ω_ss from the ESC, held over a plant step)
+//! * motors `ω̇ᵢ = (ω_ss,i − ωᵢ) / τ(ωᵢ, sign(ω_ss,i − ωᵢ))` (ω_ss from the ESC, held over a
+//!   plant step) with an asymmetric, speed-dependent time constant
+//!   `τ(ω, dir) = τ_m · r_dir · clamp((ω_ref/ω)^e, 0.5, 2)`: ω_ref the true vehicle's hover speed
+//!   `√(m g / Σ k_τ,i)`; r_up = 2/(1+r), r_down = 2r/(1+r) with r = τ_down/τ_up
+//!   (`PlantOptions::motor_spin_down_ratio`, default 1.3), so that their mean is τ_m; e =
+//!   `PlantOptions::motor_tau_speed_exponent` (default 0.5). Physical reasoning: a
+//!   voltage-driven BLDC with quadratic propeller load `k ω²` has the small-signal time
+//!   constant `J / (2 k ω + k_e k_t / R)` — between ∝ 1/ω (load-dominated) and constant
+//!   (back-EMF-dominated) — hence 0 ≤ e ≤ 1, and e = 0.5 half-way; spin-down is slower because
+//!   a non-braking ESC lets only the propeller load decelerate the rotor. RotorPy and most
+//!   simulators use a constant symmetric τ_m (r = 1, e = 0, [`crate::PlantOptions::ideal`]);
+//!   then this is exactly the earlier first-order model `(ω_ss − ω)/τ_m`, bit for bit.
 //! * rotor angles `θ̇_r,i = ωᵢ` (read by the optical encoders, see `sensors::encoder`).
 use nalgebra::{Matrix3, Matrix3x4, Quaternion, Vector3, Vector4};
 
@@ -158,6 +169,76 @@ pub struct Dynamics {
     inv_tau_m: f64,
     /// 1/m \[1/kg\].
     inv_mass: f64,
+    /// Asymmetric / speed-dependent motor time constant; `None`: constant symmetric τ_m.
+    motor_shape: Option<MotorShape>,
+}
+
+/// The asymmetric, speed-dependent motor time constant (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MotorShape {
+    /// 1/(τ_m r_up) \[1/s\].
+    inv_tau_up: f64,
+    /// 1/(τ_m r_down) \[1/s\].
+    inv_tau_down: f64,
+    /// ω_ref \[rad/s\].
+    omega_ref_rad_s: f64,
+    /// e.
+    exponent: f64,
+}
+
+impl MotorShape {
+    /// The shape for τ_m, ratio r = τ_down/τ_up, exponent e, reference speed ω_ref.
+    pub fn new(tau_m_s: f64, ratio: f64, exponent: f64, omega_ref_rad_s: f64) -> Self {
+        let r_up = 2.0 / (1.0 + ratio);
+        let r_down = 2.0 * ratio / (1.0 + ratio);
+        MotorShape {
+            inv_tau_up: 1.0 / (tau_m_s * r_up),
+            inv_tau_down: 1.0 / (tau_m_s * r_down),
+            omega_ref_rad_s,
+            exponent,
+        }
+    }
+
+    /// ω̇ of one motor at speed `w` with target `w_ss`.
+    #[inline]
+    pub fn rate(&self, w_ss: f64, w: f64) -> f64 {
+        let e = w_ss - w;
+        let inv_base = if e >= 0.0 {
+            self.inv_tau_up
+        } else {
+            self.inv_tau_down
+        };
+        // τ factor (ω_ref/ω)^e in [0.5, 2]; its inverse (ω/ω_ref)^e in [0.5, 2].
+        let inv_f = if self.exponent == 0.0 {
+            1.0
+        } else if w > 0.0 {
+            (w / self.omega_ref_rad_s)
+                .powf(self.exponent)
+                .clamp(0.5, 2.0)
+        } else {
+            0.5
+        };
+        e * inv_base * inv_f
+    }
+
+    /// The time constant τ(ω, dir) \[s\] at speed `w` for spin-up (`up`) or spin-down.
+    pub fn tau_s(&self, w: f64, up: bool) -> f64 {
+        let inv = if up {
+            self.inv_tau_up
+        } else {
+            self.inv_tau_down
+        };
+        let f = if self.exponent == 0.0 {
+            1.0
+        } else if w > 0.0 {
+            (self.omega_ref_rad_s / w)
+                .powf(self.exponent)
+                .clamp(0.5, 2.0)
+        } else {
+            2.0
+        };
+        f / inv
+    }
 }
 
 impl Dynamics {
@@ -185,7 +266,30 @@ impl Dynamics {
             yaw_per_w_dot,
             inv_tau_m: 1.0 / motor_time_constant_s,
             inv_mass,
+            motor_shape: None,
         }
+    }
+
+    /// With the asymmetric, speed-dependent motor time constant: ratio r = τ_down/τ_up,
+    /// exponent e, reference speed ω_ref \[rad/s\]. With r = 1 and e = 0 the motors stay the
+    /// constant symmetric first-order model (same arithmetic as before, bit for bit).
+    pub fn with_motor_shape(mut self, ratio: f64, exponent: f64, omega_ref_rad_s: f64) -> Self {
+        self.motor_shape = if ratio == 1.0 && exponent == 0.0 {
+            None
+        } else {
+            Some(MotorShape::new(
+                self.motor_time_constant_s,
+                ratio,
+                exponent,
+                omega_ref_rad_s,
+            ))
+        };
+        self
+    }
+
+    /// The motor shape in use (`None`: constant symmetric τ_m).
+    pub fn motor_shape(&self) -> Option<&MotorShape> {
+        self.motor_shape.as_ref()
     }
 
     /// ẋ = f(t, x, u) (see the module documentation for the equations).
@@ -194,7 +298,10 @@ impl Dynamics {
         let p = &self.params;
         let r = rotation_of_quaternion(&x.attitude);
         let w = &x.motor_speed_rad_s;
-        let w_dot = (u.omega_ss_rad_s - w) * self.inv_tau_m;
+        let w_dot = match &self.motor_shape {
+            None => (u.omega_ss_rad_s - w) * self.inv_tau_m,
+            Some(m) => Vector4::from_fn(|i, _| m.rate(u.omega_ss_rad_s[i], w[i])),
+        };
         let w2 = w.component_mul(w);
 
         // Rotor moments about the true centre of mass: rows 1–3 of G1 ω°² + G2 ω̇ (eqs. (5)–(7))

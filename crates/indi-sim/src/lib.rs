@@ -14,10 +14,14 @@
 //! * rotor drag (Faessler et al. 2018), quadratic body drag, optional drag plate, rotational
 //!   damping ([`aero`]); constant wind and Ornstein–Uhlenbeck gusts ([`wind`]); scheduled
 //!   force/moment steps ([`disturbance`]);
-//! * IMU 100 Hz, mocap 360 Hz with 3 ms latency, period-measuring encoders 400 Hz, each
-//!   sample-and-hold to the 500 Hz controller, with BMI088-class noise and biases ([`sensors`]);
+//! * IMU 100 Hz (2 ms filter/transport delay, rotor-harmonic vibration), mocap 360 Hz with
+//!   18 ms latency (TCST 2021) and 1 ms jitter and a tracker velocity differentiated from its
+//!   own positions, period-measuring encoders 400 Hz (0.5 ms skew), each sample-and-hold to the
+//!   500 Hz controller, with BMI088-class noise and biases ([`sensors`]); 1 ms actuation delay
+//!   and asymmetric, speed-dependent motor time constants; [`timing`] gives the mean delay of
+//!   each path;
 //! * per-run perturbation of mass, inertia, rotor coefficients, motor time constant, CoM
-//!   ([`params`]).
+//!   ([`params`]; [`Perturbation::random`] draws one per seed).
 //!
 //! [`PlantOptions::default`] is that realistic plant; [`PlantOptions::ideal`] switches every
 //! effect off. Trajectories implement [`Trajectory`]; [`Lissajous`] is the paper's eq. (36).
@@ -49,6 +53,7 @@ pub mod reference;
 pub mod rng;
 pub mod sensors;
 pub mod sim;
+pub mod timing;
 pub mod trajectory;
 pub mod wind;
 
@@ -63,11 +68,12 @@ pub use flight::Flight;
 pub use lissajous::Lissajous;
 pub use metrics::{Metrics, MetricsAccumulator};
 pub use options::PlantOptions;
-pub use params::{Perturbation, PlantParams};
+pub use params::{Perturbation, PerturbationSpread, PlantParams};
 pub use plant::Plant;
 pub use polynomial::Polynomial;
 pub use reference::{reference_state, ReferenceState};
 pub use sensors::{EncoderOptions, ImuOptions, MocapOptions, SensorSuite};
 pub use sim::{initial_state, simulate, simulate_metrics, Scenario};
+pub use timing::{nominal_timing, nominal_timing_at, SensorTiming};
 pub use trajectory::{Hover, Trajectory};
 pub use wind::WindOptions;

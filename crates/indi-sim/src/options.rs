@@ -7,12 +7,34 @@
 //! exactly the paper's model, eqs. (1)–(7), with first-order motors, an ESC equal to the
 //! controller's polynomial, a constant battery, no aerodynamics, and perfect sensors (still at
 //! their own rates, sample-and-hold).
+//!
+//! ## Hardware timing (issue 10)
+//! The realistic plant has the timing of real hardware; [`PlantOptions::ideal`] has none of it
+//! (every delay 0, no vibration, symmetric constant-τ motors, idealised mocap velocity):
+//!
+//! | field | default | source |
+//! |---|---|---|
+//! | `mocap.latency_s` | 18 ms | Tal & Karaman, IEEE TCST 29(3) 2021, Sec. V-A (OptiTrack, 360 Hz, "average latency of 18 ms") |
+//! | `mocap.latency_jitter_s` | 1 ms σ, truncated ±3σ | assumption for a networked mocap link |
+//! | `mocap_velocity_from_positions` | on | a tracker differentiates its own positions ([`crate::sensors::mocap`]) |
+//! | `mocap.velocity_cutoff_hz` | 30 Hz | the paper's IMU/motor filter cut-off (CDC 2018, Sec. IV-A) |
+//! | `mocap.velocity_noise_m_s` | 0 | extra white noise, optional |
+//! | `imu.delay_s` | 2 ms | DLPF group delay √2/ω_c of a ≈ 100 Hz second-order filter = 2.25 ms (BMI088 / ICM-42688 class) |
+//! | `imu.vibration_accel_m_s2` | 2.0 m/s² RMS per axis at hover | assumption; ≈ 1/15 of ArduPilot's 30 m/s² "acceptable" VIBE bound on raw samples |
+//! | `imu.vibration_gyro_rad_s` | 0.05 rad/s RMS per axis at hover | assumption |
+//! | `encoder.delay_s` | 0.5 ms | assumption: encoder read-out skew / bus transport relative to the IMU |
+//! | `actuator_delay_s` | 1 ms | assumption: ≈ 0.5 ms computation + half of a ≈ 1 kHz ESC update period |
+//! | `motor_spin_down_ratio` | 1.3 | assumption: τ_down/τ_up of an ESC without active braking (spin-down is load-driven) |
+//! | `motor_tau_speed_exponent` | 0.5 | physical reasoning, see [`crate::dynamics`] |
+//!
+//! [`crate::timing::nominal_timing`] gives the mean delay of each signal path for the
+//! controller's calibration.
 use nalgebra::Vector3;
 
 use crate::aero::AeroOptions;
 use crate::battery::BatteryOptions;
 use crate::disturbance::Disturbance;
-use crate::error::{positive, SimError};
+use crate::error::{non_negative, positive, SimError};
 use crate::esc::EscOptions;
 use crate::feasibility::FeasibilityLimits;
 use crate::sensors::{EncoderOptions, ImuOptions, MocapOptions};
@@ -59,6 +81,22 @@ pub struct PlantOptions {
     pub mocap_latency: bool,
     /// Encoder period measurement and timer quantisation (else ideal instantaneous speed).
     pub encoder_quantisation: bool,
+    /// Mocap velocity derived by the tracker from its own noisy position samples (backward
+    /// difference + 30 Hz Butterworth, [`crate::sensors::mocap`]); else the true velocity at
+    /// the sample instant plus white noise. Default on; `ideal()`: off.
+    pub mocap_velocity_from_positions: bool,
+    /// Actuation delay \[s\] (0.001): the PWM computed at controller step t_k reaches the ESC at
+    /// the first plant instant ≥ t_k + delay (resolution: the plant step; before the first
+    /// command arrives the ESC holds the initial speeds). ≈ 0.5 ms of computation plus half of
+    /// a ≈ 1 kHz ESC update period (an assumption). `ideal()`: 0.
+    pub actuator_delay_s: f64,
+    /// Motor spin-down/spin-up time-constant ratio r = τ_down/τ_up (1.3, assumption:
+    /// ESCs without active braking decelerate only by the propeller load). The mean of τ_up and
+    /// τ_down is τ_m ([`crate::dynamics`]). `ideal()`: 1.
+    pub motor_spin_down_ratio: f64,
+    /// Exponent e of the speed dependence τ ∝ (ω_hover/ω)^e of the motor time constant (0.5;
+    /// [`crate::dynamics`]). `ideal()`: 0 (constant τ_m).
+    pub motor_tau_speed_exponent: f64,
 
     /// Aerodynamic coefficients (and the optional drag plate).
     pub aero: AeroOptions,
@@ -108,6 +146,10 @@ impl Default for PlantOptions {
             sensor_biases: true,
             mocap_latency: true,
             encoder_quantisation: true,
+            mocap_velocity_from_positions: true,
+            actuator_delay_s: 0.001,
+            motor_spin_down_ratio: 1.3,
+            motor_tau_speed_exponent: 0.5,
             aero: AeroOptions::default(),
             wind: WindOptions::default(),
             battery: BatteryOptions::default(),
@@ -146,6 +188,24 @@ impl PlantOptions {
             sensor_biases: false,
             mocap_latency: false,
             encoder_quantisation: false,
+            mocap_velocity_from_positions: false,
+            actuator_delay_s: 0.0,
+            motor_spin_down_ratio: 1.0,
+            motor_tau_speed_exponent: 0.0,
+            imu: ImuOptions {
+                delay_s: 0.0,
+                vibration_accel_m_s2: 0.0,
+                vibration_gyro_rad_s: 0.0,
+                ..d.imu
+            },
+            mocap: MocapOptions {
+                latency_jitter_s: 0.0,
+                ..d.mocap
+            },
+            encoder: EncoderOptions {
+                delay_s: 0.0,
+                ..d.encoder
+            },
             aero: AeroOptions {
                 drag_plate_cd_a_m2: 0.0,
                 ..d.aero
@@ -194,6 +254,21 @@ impl PlantOptions {
         }
         if let Some(r) = self.controller_rate_hz {
             positive("controller_rate_hz", r)?;
+        }
+        non_negative("actuator_delay_s", self.actuator_delay_s)?;
+        if self.actuator_delay_s > 1.0 {
+            return Err(SimError::InvalidArgument {
+                name: "actuator_delay_s",
+                value: self.actuator_delay_s,
+            });
+        }
+        positive("motor_spin_down_ratio", self.motor_spin_down_ratio)?;
+        non_negative("motor_tau_speed_exponent", self.motor_tau_speed_exponent)?;
+        if self.motor_tau_speed_exponent > 2.0 {
+            return Err(SimError::InvalidArgument {
+                name: "motor_tau_speed_exponent",
+                value: self.motor_tau_speed_exponent,
+            });
         }
         self.aero.validate()?;
         self.wind.validate()?;

@@ -3,7 +3,8 @@
 use indi_core::QuadrotorParams;
 use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::error::{finite_all, positive, SimError};
+use crate::error::{finite_all, non_negative, positive, SimError};
+use crate::rng::{NoiseStream, Source};
 
 /// Multiplicative (and one additive) deviations of the true vehicle from the controller's model.
 ///
@@ -100,6 +101,115 @@ impl Perturbation {
     }
 }
 
+/// Half-widths of the uniform distributions of [`Perturbation::random`]: each factor is drawn
+/// uniformly in `[1 − s, 1 + s]`, each CoM component in `[−s, s]` \[m\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PerturbationSpread {
+    /// Mass (0.10).
+    pub mass: f64,
+    /// Inertia, per axis (0.15).
+    pub inertia: f64,
+    /// Thrust coefficient k_τ, per rotor (0.05).
+    pub k_tau: f64,
+    /// Drag-torque coefficient k_μz, per rotor (0.15).
+    pub k_mu_z: f64,
+    /// Rotor inertia J_rz (0.30).
+    pub j_rz: f64,
+    /// Motor time constant τ_m (0.30).
+    pub motor_time_constant: f64,
+    /// CoM offset per axis \[m\] (0.005).
+    pub com_offset_m: f64,
+}
+
+impl Default for PerturbationSpread {
+    /// ±10 % mass, ±15 % inertia per axis, ±5 % k_τ and ±15 % k_μz per rotor, ±30 % J_rz,
+    /// ±30 % τ_m (issue 10), ±5 mm CoM per axis: wider than [`Perturbation::typical`], the
+    /// spread of an unidentified vehicle of the same build (payload and battery changes, props
+    /// from different batches, motors of different age, strap placement).
+    fn default() -> Self {
+        PerturbationSpread {
+            mass: 0.10,
+            inertia: 0.15,
+            k_tau: 0.05,
+            k_mu_z: 0.15,
+            j_rz: 0.30,
+            motor_time_constant: 0.30,
+            com_offset_m: 0.005,
+        }
+    }
+}
+
+impl PerturbationSpread {
+    /// Every relative half-width finite and in \[0, 1), the CoM half-width finite and ≥ 0.
+    pub fn validate(&self) -> Result<(), SimError> {
+        for (name, x) in [
+            ("spread.mass", self.mass),
+            ("spread.inertia", self.inertia),
+            ("spread.k_tau", self.k_tau),
+            ("spread.k_mu_z", self.k_mu_z),
+            ("spread.j_rz", self.j_rz),
+            ("spread.motor_time_constant", self.motor_time_constant),
+        ] {
+            non_negative(name, x)?;
+            if x >= 1.0 {
+                return Err(SimError::InvalidArgument { name, value: x });
+            }
+        }
+        non_negative("spread.com_offset_m", self.com_offset_m)?;
+        Ok(())
+    }
+}
+
+impl Perturbation {
+    /// A random vehicle for `seed`: every factor uniform in `1 ± spread` (independently per
+    /// axis / rotor), CoM offset uniform in `±spread.com_offset_m` per axis, arm and ω_max
+    /// factors 1. Deterministic from the seed, from its own random stream
+    /// ([`crate::rng::Source::VehiclePerturbation`]), so the same seed gives the same vehicle
+    /// and it does not change any sensor or wind noise. Draw order: mass, inertia x/y/z, k_τ
+    /// 1–4, k_μz 1–4, J_rz, τ_m, CoM x/y/z. An invalid spread
+    /// ([`PerturbationSpread::validate`]) gives [`Perturbation::none`]; use
+    /// [`Perturbation::try_random`] to see the error.
+    pub fn random(seed: u64, spread: &PerturbationSpread) -> Perturbation {
+        Self::try_random(seed, spread).unwrap_or_else(|_| Perturbation::none())
+    }
+
+    /// [`Perturbation::random`], with the spread checked.
+    pub fn try_random(seed: u64, spread: &PerturbationSpread) -> Result<Perturbation, SimError> {
+        spread.validate()?;
+        let mut r = NoiseStream::new(seed, Source::VehiclePerturbation);
+        let mut f = |s: f64| 1.0 + s * (2.0 * r.uniform() - 1.0);
+        let mass_factor = f(spread.mass);
+        let inertia_factors = Vector3::new(f(spread.inertia), f(spread.inertia), f(spread.inertia));
+        let k_tau_factors = Vector4::new(
+            f(spread.k_tau),
+            f(spread.k_tau),
+            f(spread.k_tau),
+            f(spread.k_tau),
+        );
+        let k_mu_z_factors = Vector4::new(
+            f(spread.k_mu_z),
+            f(spread.k_mu_z),
+            f(spread.k_mu_z),
+            f(spread.k_mu_z),
+        );
+        let j_rz_factor = f(spread.j_rz);
+        let motor_time_constant_factor = f(spread.motor_time_constant);
+        let c = spread.com_offset_m;
+        let com_offset_m = Vector3::new(f(c) - 1.0, f(c) - 1.0, f(c) - 1.0);
+        Ok(Perturbation {
+            mass_factor,
+            inertia_factors,
+            k_tau_factors,
+            k_mu_z_factors,
+            j_rz_factor,
+            arm_factor: 1.0,
+            motor_time_constant_factor,
+            omega_max_factor: 1.0,
+            com_offset_m,
+        })
+    }
+}
+
 impl Default for Perturbation {
     /// [`Perturbation::typical`].
     fn default() -> Self {
@@ -184,6 +294,11 @@ impl PlantParams {
             .map(|inv| inv * rhs)
             .unwrap_or_else(|| Vector4::repeat(thrust_n / self.k_tau_n_s2_rad2.sum()));
         w2.map(|x| x.max(0.0).sqrt().min(self.omega_max_rad_s))
+    }
+
+    /// Hover speed of the true vehicle `√(m g / Σ k_τ,i)` \[rad/s\] (equal speeds giving the weight).
+    pub fn hover_speed_rad_s(&self, gravity_m_s2: f64) -> f64 {
+        (self.mass_kg * gravity_m_s2 / self.k_tau_n_s2_rad2.sum()).sqrt()
     }
 
     /// The true effectiveness matrix mapping ω°² to \[μ; T\] (the plant's eq. (6)), including the

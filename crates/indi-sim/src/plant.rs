@@ -78,6 +78,11 @@ impl Plant {
             o.gravity_m_s2,
             o.rotor_gyroscopic,
             o.disturbances.clone(),
+        )
+        .with_motor_shape(
+            o.motor_spin_down_ratio,
+            o.motor_tau_speed_exponent,
+            params.hover_speed_rad_s(o.gravity_m_s2),
         );
         let mut battery = Battery::new(o.battery, o.battery_sag, o.esc.nominal_voltage_v)?;
         battery.settle(dynamics.shaft_power_w(&initial));
@@ -106,6 +111,16 @@ impl Plant {
     pub fn step(&mut self, pwm: &Vector4<f64>) {
         let v = self.battery.voltage_v();
         self.held.omega_ss_rad_s = pwm.map(|z| self.esc.steady_speed_rad_s(z, v));
+        self.advance();
+    }
+
+    /// Advances one plant step with the ESC targets of the previous step held (no new command
+    /// has reached the ESC yet; at the start of a flight: the initial motor speeds).
+    pub fn step_hold(&mut self) {
+        self.advance();
+    }
+
+    fn advance(&mut self) {
         self.held.wind_m_s = self.wind.velocity_m_s();
         self.state = self
             .dynamics
@@ -141,6 +156,14 @@ impl Plant {
         let a = self.acceleration_m_s2();
         let g = Vector3::new(0.0, 0.0, self.dynamics.gravity_m_s2);
         self.state.rotation().tr_mul(&(a - g))
+    }
+
+    /// Hover speed of the true vehicle \[rad/s\] ([`PlantParams::hover_speed_rad_s`]): the
+    /// reference speed of the motor time constant and of the IMU vibration amplitude.
+    pub fn hover_speed_rad_s(&self) -> f64 {
+        self.dynamics
+            .params
+            .hover_speed_rad_s(self.dynamics.gravity_m_s2)
     }
 
     /// Current state.

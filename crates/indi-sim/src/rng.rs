@@ -31,6 +31,14 @@ pub enum Source {
     Gusts = 8,
     /// Initial rotor phases (encoder strip position at t = 0).
     RotorPhase = 9,
+    /// Per-sample mocap latency jitter.
+    MocapJitter = 10,
+    /// Directions and phases of the rotor-harmonic accelerometer vibration (drawn once per run).
+    VibrationAccel = 11,
+    /// Directions and phases of the rotor-harmonic gyro vibration (drawn once per run).
+    VibrationGyro = 12,
+    /// Per-seed random vehicle perturbation ([`crate::Perturbation::random`]).
+    VehiclePerturbation = 13,
 }
 
 /// A seeded Gaussian/uniform generator for one [`Source`].

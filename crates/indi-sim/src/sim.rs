@@ -12,9 +12,14 @@
 //! sample arrives).
 //!
 //! ## Timing
-//! Controller step k at `t_k = k / f_c`, k = 0 .. N−1, `N = round(duration · f_c)`; its PWM is
-//! held for the `f_plant / f_c` plant steps to t_{k+1} (no computation delay). Sensors sample at
-//! plant instants. One log row per controller step ([`Flight`]).
+//! Controller step k at `t_k = k / f_c`, k = 0 .. N−1, `N = round(duration · f_c)`. Its PWM
+//! reaches the ESC after `PlantOptions::actuator_delay_s` (compute + ESC update, default 1 ms):
+//! at the first plant instant ≥ t_k + delay (resolution: the plant step), through a
+//! [`crate::sensors::DelayLine`], and is held until the next command arrives; before the first
+//! command arrives the ESC holds the initial motor speeds. With delay 0 the PWM is applied at
+//! t_k and held for the `f_plant / f_c` plant steps to t_{k+1}. Sensors sample at plant
+//! instants; the measurement of step k is that of the plant instant t_k (its `mocap_age_s` is
+//! the time since the mocap sample in use arrived). One log row per controller step ([`Flight`]).
 use indi_core::{
     ControlOutput, Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor,
 };
@@ -327,6 +332,7 @@ struct Run {
     abort_m: f64,
     duration_s: f64,
     seed: u64,
+    actuator_delay_s: f64,
 }
 
 impl Run {
@@ -373,6 +379,7 @@ impl Run {
             abort_m: plant.abort_position_error_m,
             duration_s,
             seed,
+            actuator_delay_s: plant.actuator_delay_s,
         })
     }
 
@@ -386,6 +393,9 @@ impl Run {
 
     /// The closed loop; `Some` if it was stopped as diverged.
     fn fly<Tr: Trajectory + ?Sized, R: Recorder>(mut self, traj: &Tr, rec: &mut R) -> Option<Stop> {
+        let delayed = self.actuator_delay_s > 0.0;
+        let mut line = crate::sensors::DelayLine::new(self.rate_hz, self.actuator_delay_s);
+        let mut esc_pwm: Option<nalgebra::Vector4<f64>> = None;
         for k in 0..self.steps {
             let t = k as f64 / self.rate_hz;
             let flat = traj.flat_output(t);
@@ -406,9 +416,23 @@ impl Run {
                     position_error_m: pos_err,
                 });
             }
-            for _ in 0..self.sub {
-                self.plant.step(&out.pwm);
-                self.sensors.update(&self.plant);
+            if delayed {
+                line.push(t + self.actuator_delay_s, out.pwm);
+                for _ in 0..self.sub {
+                    if let Some(p) = line.pop_due(self.plant.time_s()) {
+                        esc_pwm = Some(p);
+                    }
+                    match &esc_pwm {
+                        Some(p) => self.plant.step(p),
+                        None => self.plant.step_hold(),
+                    }
+                    self.sensors.update(&self.plant);
+                }
+            } else {
+                for _ in 0..self.sub {
+                    self.plant.step(&out.pwm);
+                    self.sensors.update(&self.plant);
+                }
             }
         }
         None

@@ -61,9 +61,13 @@ fn imu_biases_are_constant_and_seeded() {
 
 #[test]
 fn mocap_noise_statistics() {
-    let o = MocapOptions::default();
+    // The idealised tracker velocity (truth + white noise), with the earlier 1 cm/s noise.
+    let o = MocapOptions {
+        velocity_noise_m_s: 0.01,
+        ..MocapOptions::default()
+    };
     let x0 = PlantState::at_rest();
-    let mut m = Mocap::new(&o, 360.0, true, false, 3, &x0).unwrap();
+    let mut m = Mocap::new(&o, 360.0, true, false, false, 3, &x0).unwrap();
     let n = 40_000;
     let (mut px, mut vy, mut rz) = (Vec::new(), Vec::new(), Vec::new());
     for k in 0..n {
@@ -83,6 +87,7 @@ fn mocap_noise_statistics() {
 fn mocap_latency_delays_the_samples() {
     let o = MocapOptions {
         latency_s: 0.003,
+        latency_jitter_s: 0.0,
         ..MocapOptions::default()
     };
     let v = 2.0;
@@ -91,7 +96,7 @@ fn mocap_latency_delays_the_samples() {
         x.position_m.x = v * t;
         x
     };
-    let mut m = Mocap::new(&o, 360.0, false, true, 3, &at(0.0)).unwrap();
+    let mut m = Mocap::new(&o, 360.0, false, true, false, 3, &at(0.0)).unwrap();
     let dt = 1e-3;
     for k in 0..2000 {
         let t = k as f64 * dt;
@@ -187,13 +192,15 @@ fn suite_accelerometer_reads_the_true_specific_force() {
     // Realistic aerodynamics, noise and biases off: moving through still air, the accelerometer
     // must see the drag (which a nominal model would not predict).
     let q = Quadrotor::paper_default();
-    let o = PlantOptions {
+    let mut o = PlantOptions {
         sensor_noise: false,
         sensor_biases: false,
         constant_wind: false,
         gusts: false,
         ..PlantOptions::default()
     };
+    o.imu.vibration_accel_m_s2 = 0.0;
+    o.imu.vibration_gyro_rad_s = 0.0;
     let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
     let w_h = q.hover_speed_rad_s(9.80665);
     let mut x0 = PlantState::at_rest();

@@ -13,11 +13,18 @@
 //!
 //! Defaults: N = 1 strip per revolution (Fig. 2), f_clk = 1 MHz, σ_t = 2 µs (≈ 0.9 rad/s at hover).
 //! With `encoder_quantisation` off the encoder reports the true instantaneous speed.
+//!
+//! Timing: the reading taken at a read-out instant t is delivered through a
+//! [`DelayLine`] at the first plant instant ≥ t + `delay_s`: the time skew of the encoder
+//! read-out relative to the IMU (transport over the bus from the encoder micro-controller to
+//! the flight computer). Default 0.5 ms, an **assumption** (one bus transaction of a few hundred
+//! µs plus scheduling); [`crate::PlantOptions::ideal`] sets it to 0.
 use core::f64::consts::PI;
 
 use nalgebra::Vector4;
 
 use super::clock::SampleClock;
+use super::delay::DelayLine;
 use crate::error::{non_negative, positive, SimError};
 use crate::rng::{NoiseStream, Source};
 
@@ -30,6 +37,8 @@ pub struct EncoderOptions {
     pub timer_clock_hz: f64,
     /// Edge-detection timing jitter σ_t \[s\].
     pub edge_jitter_s: f64,
+    /// Read-out-to-flight-computer delay (skew relative to the IMU) \[s\] (0.0005, assumption).
+    pub delay_s: f64,
 }
 
 impl Default for EncoderOptions {
@@ -38,6 +47,7 @@ impl Default for EncoderOptions {
             pulses_per_rev: 1,
             timer_clock_hz: 1.0e6,
             edge_jitter_s: 2.0e-6,
+            delay_s: 0.0005,
         }
     }
 }
@@ -53,6 +63,13 @@ impl EncoderOptions {
         }
         positive("encoder.timer_clock_hz", self.timer_clock_hz)?;
         non_negative("encoder.edge_jitter_s", self.edge_jitter_s)?;
+        non_negative("encoder.delay_s", self.delay_s)?;
+        if self.delay_s > 1.0 {
+            return Err(SimError::InvalidArgument {
+                name: "encoder.delay_s",
+                value: self.delay_s,
+            });
+        }
         Ok(())
     }
 }
@@ -71,6 +88,8 @@ pub struct Encoders {
     last_edge_s: [f64; 4],
     last_period_s: [f64; 4],
     next_edge_rad: Vector4<f64>,
+    delay_s: f64,
+    line: DelayLine<Vector4<f64>>,
     reading: Vector4<f64>,
 }
 
@@ -111,6 +130,8 @@ impl Encoders {
             last_edge_s: last_edge,
             last_period_s: last_period,
             next_edge_rad: angle0_rad.map(|a| ((a / pitch).floor() + 1.0) * pitch),
+            delay_s: o.delay_s,
+            line: DelayLine::new(rate_hz, o.delay_s),
             reading: *omega0_rad_s,
         };
         if quantisation {
@@ -158,12 +179,25 @@ impl Encoders {
             self.prev_angle_rad = *angle_rad;
         }
         if self.clock.due(t_s) {
-            self.reading = if self.period_model {
+            let r = if self.period_model {
                 self.period_readout(t_s)
             } else {
                 *omega_rad_s
             };
+            if self.delay_s > 0.0 {
+                self.line.push(t_s + self.delay_s, r);
+            } else {
+                self.reading = r;
+            }
         }
+        if let Some(r) = self.line.pop_due(t_s) {
+            self.reading = r;
+        }
+    }
+
+    /// The delivery delay in use \[s\].
+    pub fn delay_s(&self) -> f64 {
+        self.delay_s
     }
 
     /// The held reading \[rad/s\].

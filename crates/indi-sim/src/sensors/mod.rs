@@ -1,15 +1,19 @@
 //! Sensors, each at its own rate with sample-and-hold to the controller: IMU
 //! ([`imu`]), motion capture ([`mocap`]), motor encoders ([`encoder`]). All noise is seeded
-//! from one master seed split per source ([`crate::rng`]).
+//! from one master seed split per source ([`crate::rng`]). Each sensor's samples reach the
+//! flight computer through a [`delay::DelayLine`] (mocap latency and jitter, IMU filter and
+//! transport delay, encoder read-out skew); [`crate::timing`] gives the mean delay of each path.
 pub mod clock;
+pub mod delay;
 pub mod encoder;
 pub mod imu;
 pub mod mocap;
 
 use indi_core::Measurement;
 
+pub use delay::DelayLine;
 pub use encoder::{EncoderOptions, Encoders};
-pub use imu::{discrete_sigma, Imu, ImuOptions, ImuSample};
+pub use imu::{discrete_sigma, Imu, ImuOptions, ImuSample, Vibration};
 pub use mocap::{Mocap, MocapOptions, MocapSample};
 
 use crate::error::SimError;
@@ -25,6 +29,8 @@ pub struct SensorSuite {
     imu_options: ImuOptions,
     mocap: Mocap,
     encoders: Encoders,
+    vibration: Option<Vibration>,
+    t_s: f64,
 }
 
 impl SensorSuite {
@@ -38,6 +44,7 @@ impl SensorSuite {
             o.mocap_rate_hz,
             o.sensor_noise,
             o.mocap_latency,
+            o.mocap_velocity_from_positions,
             seed,
             x,
         )?;
@@ -50,11 +57,19 @@ impl SensorSuite {
             &x.motor_speed_rad_s,
             &x.rotor_angle_rad,
         )?;
+        let vibration = Vibration::new(
+            o.imu.vibration_accel_m_s2,
+            o.imu.vibration_gyro_rad_s,
+            plant.hover_speed_rad_s(),
+            seed,
+        );
         let mut s = SensorSuite {
             imu,
             imu_options: o.imu,
             mocap,
             encoders,
+            vibration,
+            t_s: plant.time_s(),
         };
         s.update(plant);
         Ok(s)
@@ -71,15 +86,27 @@ impl SensorSuite {
         let t = plant.time_s();
         let x = plant.state();
         if self.imu.due(t) && !self.imu_options.in_dropout(t) {
-            self.imu
-                .sample(&x.body_rate_rad_s, &plant.specific_force_body_m_s2());
+            let vib = self
+                .vibration
+                .as_ref()
+                .map(|v| v.at(&x.rotor_angle_rad, &x.motor_speed_rad_s));
+            self.imu.sample_at(
+                t,
+                &x.body_rate_rad_s,
+                &plant.specific_force_body_m_s2(),
+                vib,
+            );
         }
+        self.imu.deliver(t);
         self.mocap.update(t, x);
+        self.t_s = t;
         self.encoders
             .update(t, &x.rotor_angle_rad, &x.motor_speed_rad_s);
     }
 
-    /// The measurement the controller sees now (latest held sample of every sensor).
+    /// The measurement the controller sees now, at the time of the last [`SensorSuite::update`]
+    /// (latest delivered sample of every sensor; `mocap_age_s` = time since the mocap sample in
+    /// use arrived, [`Mocap::age_s`]).
     pub fn measurement(&self) -> Measurement<f64> {
         let m = self.mocap.current();
         let i = self.imu.last();
@@ -90,11 +117,22 @@ impl SensorSuite {
             gyro_rad_s: i.gyro_rad_s,
             accel_m_s2: i.accel_m_s2,
             motor_speeds_rad_s: *self.encoders.reading(),
+            mocap_age_s: self.mocap.age_s(self.t_s),
         }
     }
 
     /// The IMU (biases, σ).
     pub fn imu(&self) -> &Imu {
         &self.imu
+    }
+
+    /// The motion-capture system (latency, velocity lag).
+    pub fn mocap(&self) -> &Mocap {
+        &self.mocap
+    }
+
+    /// The rotor-harmonic vibration in use (`None`: off).
+    pub fn vibration(&self) -> Option<&Vibration> {
+        self.vibration.as_ref()
     }
 }

@@ -1,0 +1,89 @@
+//! Diagnostics (ignored; run with `--ignored --nocapture`): each timing effect of issue 10 alone
+//! on top of the realistic plant as it was before, and all together, on hover and eq. (36).
+use indi_sim::{Hover, Lissajous, PlantOptions, Scenario};
+use nalgebra::Vector3;
+
+fn before() -> PlantOptions {
+    let mut o = PlantOptions::default();
+    o.mocap.latency_s = 0.003;
+    o.mocap.velocity_noise_m_s = 0.01;
+    o.mocap.latency_jitter_s = 0.0;
+    o.mocap_velocity_from_positions = false;
+    o.imu.delay_s = 0.0;
+    o.imu.vibration_accel_m_s2 = 0.0;
+    o.imu.vibration_gyro_rad_s = 0.0;
+    o.encoder.delay_s = 0.0;
+    o.actuator_delay_s = 0.0;
+    o.motor_spin_down_ratio = 1.0;
+    o.motor_tau_speed_exponent = 0.0;
+    o
+}
+
+type Edit = Box<dyn Fn(&mut PlantOptions)>;
+
+#[test]
+#[ignore]
+fn each_timing_effect_alone() {
+    let d = PlantOptions::default();
+    let cases: Vec<(&str, Edit)> = vec![
+        ("before", Box::new(|_| {})),
+        ("latency 18 ms", Box::new(|o| o.mocap.latency_s = 0.018)),
+        (
+            "jitter 1 ms",
+            Box::new(|o| o.mocap.latency_jitter_s = 0.001),
+        ),
+        (
+            "velocity from positions",
+            Box::new(|o| {
+                o.mocap_velocity_from_positions = true;
+                o.mocap.velocity_noise_m_s = 0.0
+            }),
+        ),
+        ("imu delay 2 ms", Box::new(|o| o.imu.delay_s = 0.002)),
+        (
+            "vibration accel",
+            Box::new(move |o| o.imu.vibration_accel_m_s2 = d.imu.vibration_accel_m_s2),
+        ),
+        (
+            "vibration gyro",
+            Box::new(move |o| o.imu.vibration_gyro_rad_s = d.imu.vibration_gyro_rad_s),
+        ),
+        ("encoder delay", Box::new(|o| o.encoder.delay_s = 0.0005)),
+        ("actuator delay", Box::new(|o| o.actuator_delay_s = 0.001)),
+        (
+            "spin-down ratio",
+            Box::new(|o| o.motor_spin_down_ratio = 1.3),
+        ),
+        (
+            "tau exponent",
+            Box::new(|o| o.motor_tau_speed_exponent = 0.5),
+        ),
+        ("all (default)", Box::new(move |o| *o = d.clone())),
+    ];
+    for (name, f) in cases {
+        let mut o = before();
+        f(&mut o);
+        let s = Scenario {
+            plant: o,
+            ..Scenario::default()
+        };
+        let h = s.simulate_metrics(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.5), Some(5.0), 3);
+        let l = s.simulate_metrics(&Lissajous::paper(0.9, 0.0).unwrap(), Some(3.0), 0);
+        let l2 = s.simulate_metrics(&Lissajous::paper(1.125, 0.0).unwrap(), None, 0);
+        let fmt = |r: &Result<indi_sim::Metrics, indi_sim::SimError>| match r {
+            Ok(m) => format!(
+                "rms {:6.2} cm max {:6.2} cm yaw max {:5.2} deg",
+                100.0 * m.rms_pos_err_m,
+                100.0 * m.max_pos_err_m,
+                m.max_yaw_err_deg
+            ),
+            Err(e) => format!("{e}"),
+        };
+        println!(
+            "{name:26} | hover {} | k=0.9 3 s {} | k=1.125 lap {}",
+            fmt(&h),
+            fmt(&l),
+            fmt(&l2)
+        );
+    }
+}
