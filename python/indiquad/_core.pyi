@@ -14,6 +14,8 @@ __all__ = [
     "Polynomial",
     "default_plant",
     "ideal_plant",
+    "nominal_timing",
+    "random_perturbation",
     "simulate",
     "default_quadrotor",
     "default_gains",
@@ -127,6 +129,8 @@ class Lissajous:
 
 def default_plant() -> dict[str, Any]: ...
 def ideal_plant() -> dict[str, Any]: ...
+def nominal_timing(plant: Any, quad: Any, controller_rate_hz: float | None = None) -> dict[str, float]: ...
+def random_perturbation(seed: int) -> dict[str, Any]: ...
 def simulate(
     trajectory: Any,
     quad: Any,

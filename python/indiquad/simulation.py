@@ -53,6 +53,16 @@ class Plant:
     :meth:`ideal` (every effect off), and change fields with :meth:`replace`. Field meanings
     and units follow their names (see the README's plant table). In :func:`simulate` the
     controller uses the plant's ``gravity_m_s2``.
+
+    Hardware timing (defaults and sources in the Rust ``indi_sim::options`` docs):
+    ``mocap_latency_s`` (18 ms, TCST 2021) with ``mocap_latency_jitter_s`` (1 ms σ);
+    ``mocap_velocity_from_positions`` (the tracker differentiates its own positions through a
+    ``mocap_velocity_cutoff_hz`` = 30 Hz Butterworth); ``imu_delay_s`` (2 ms);
+    ``vibration_accel_m_s2`` / ``vibration_gyro_rad_s`` (rotor-harmonic vibration, RMS per
+    axis at hover in the delivered IMU samples, 2.0 m/s² / 0.05 rad/s); ``encoder_delay_s``
+    (0.5 ms); ``actuator_delay_s`` (1 ms); ``motor_spin_down_ratio`` (τ_down/τ_up, 1.3) and
+    ``motor_tau_speed_exponent`` (0.5). :meth:`ideal` has none of them. :meth:`random_vehicle`
+    draws a per-seed true vehicle.
     """
 
     gravity_m_s2: float
@@ -72,6 +82,7 @@ class Plant:
     sensor_biases: bool
     mocap_latency: bool
     encoder_quantisation: bool
+    mocap_velocity_from_positions: bool
     rotor_drag_per_s: np.ndarray
     body_cd_a_m2: float
     drag_plate_cd_a_m2: float
@@ -85,11 +96,20 @@ class Plant:
     accel_bias_sigma_m_s2: float
     imu_dropout_start_s: float
     imu_dropout_duration_s: float
+    imu_delay_s: float
+    vibration_accel_m_s2: float
+    vibration_gyro_rad_s: float
     encoder_edge_jitter_s: float
+    encoder_delay_s: float
     mocap_position_noise_m: float
     mocap_attitude_noise_rad: float
     mocap_velocity_noise_m_s: float
     mocap_latency_s: float
+    mocap_latency_jitter_s: float
+    mocap_velocity_cutoff_hz: float
+    actuator_delay_s: float
+    motor_spin_down_ratio: float
+    motor_tau_speed_exponent: float
     initial_position_offset_m: np.ndarray
     initial_yaw_offset_rad: float
     mass_factor: float
@@ -132,6 +152,12 @@ class Plant:
     def replace(self, **changes: Any) -> Plant:
         """A copy with ``changes`` applied (validated)."""
         return dataclasses.replace(self, **changes)
+
+    def random_vehicle(self, seed: int) -> Plant:
+        """A copy whose true vehicle is drawn for ``seed`` (Rust ``Perturbation::random`` with
+        the default spread: ±10 % mass, ±15 % inertia per axis, ±5 % k_τ and ±15 % k_μz per
+        rotor, ±30 % J_rz, ±30 % τ_m, ±5 mm CoM per axis); every other field is kept."""
+        return self.replace(**_core.random_perturbation(as_int("seed", seed, 0, 2**64 - 1)))
 
 
 @dataclass(frozen=True)

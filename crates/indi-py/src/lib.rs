@@ -21,6 +21,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::Polynomial>()?;
     m.add_function(wrap_pyfunction!(plant::default_plant, m)?)?;
     m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
+    plant::register(m)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;

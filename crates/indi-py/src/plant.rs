@@ -50,6 +50,7 @@ macro_rules! plant_fields {
         $m!($s, $($extra)* sensor_biases, bool, options.sensor_biases);
         $m!($s, $($extra)* mocap_latency, bool, options.mocap_latency);
         $m!($s, $($extra)* encoder_quantisation, bool, options.encoder_quantisation);
+        $m!($s, $($extra)* mocap_velocity_from_positions, bool, options.mocap_velocity_from_positions);
         $m!($s, $($extra)* rotor_drag_per_s, 3, options.aero.rotor_drag_per_s);
         $m!($s, $($extra)* body_cd_a_m2, f64, options.aero.body_cd_a_m2);
         $m!($s, $($extra)* drag_plate_cd_a_m2, f64, options.aero.drag_plate_cd_a_m2);
@@ -63,11 +64,20 @@ macro_rules! plant_fields {
         $m!($s, $($extra)* accel_bias_sigma_m_s2, f64, options.imu.accel_bias_sigma_m_s2);
         $m!($s, $($extra)* imu_dropout_start_s, f64, options.imu.dropout_start_s);
         $m!($s, $($extra)* imu_dropout_duration_s, f64, options.imu.dropout_duration_s);
+        $m!($s, $($extra)* imu_delay_s, f64, options.imu.delay_s);
+        $m!($s, $($extra)* vibration_accel_m_s2, f64, options.imu.vibration_accel_m_s2);
+        $m!($s, $($extra)* vibration_gyro_rad_s, f64, options.imu.vibration_gyro_rad_s);
         $m!($s, $($extra)* encoder_edge_jitter_s, f64, options.encoder.edge_jitter_s);
+        $m!($s, $($extra)* encoder_delay_s, f64, options.encoder.delay_s);
         $m!($s, $($extra)* mocap_position_noise_m, f64, options.mocap.position_noise_m);
         $m!($s, $($extra)* mocap_attitude_noise_rad, f64, options.mocap.attitude_noise_rad);
         $m!($s, $($extra)* mocap_velocity_noise_m_s, f64, options.mocap.velocity_noise_m_s);
         $m!($s, $($extra)* mocap_latency_s, f64, options.mocap.latency_s);
+        $m!($s, $($extra)* mocap_latency_jitter_s, f64, options.mocap.latency_jitter_s);
+        $m!($s, $($extra)* mocap_velocity_cutoff_hz, f64, options.mocap.velocity_cutoff_hz);
+        $m!($s, $($extra)* actuator_delay_s, f64, options.actuator_delay_s);
+        $m!($s, $($extra)* motor_spin_down_ratio, f64, options.motor_spin_down_ratio);
+        $m!($s, $($extra)* motor_tau_speed_exponent, f64, options.motor_tau_speed_exponent);
         $m!($s, $($extra)* initial_position_offset_m, 3, options.initial_position_offset_m);
         $m!($s, $($extra)* initial_yaw_offset_rad, f64, options.initial_yaw_offset_rad);
         $m!($s, $($extra)* mass_factor, f64, perturbation.mass_factor);
@@ -136,6 +146,59 @@ pub fn default_plant(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
 #[pyfunction]
 pub fn ideal_plant(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     to_dict(py, &PlantSpec::ideal())
+}
+
+/// The mean delay of each signal path of `plant` flying `quad` \[s\]
+/// (`indi_sim::nominal_timing`: observed at the plant rate unless the plant fixes the
+/// controller rate): keys `mocap_latency_s`, `mocap_velocity_lag_s`, `imu_delay_s`,
+/// `encoder_delay_s`, `actuator_delay_s`. `controller_rate_hz` (optional): the rate at which the
+/// controller reads the held sensor samples (exact hold ages for that rate).
+#[pyfunction]
+#[pyo3(signature = (plant, quad, controller_rate_hz=None))]
+pub fn nominal_timing<'py>(
+    py: Python<'py>,
+    plant: &Bound<'py, PyAny>,
+    quad: &Bound<'py, PyAny>,
+    controller_rate_hz: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let s = plant_from_py(py, plant)?;
+    let q = crate::model::quad_from_py(py, quad)?;
+    let obs = controller_rate_hz
+        .or(s.options.controller_rate_hz)
+        .unwrap_or(s.options.plant_rate_hz);
+    let t = indi_sim::nominal_timing_at(&s.options, &q, obs).map_err(|e| crate::errors::sim_error(py, e))?;
+    let d = PyDict::new(py);
+    d.set_item("mocap_latency_s", t.mocap_latency_s)?;
+    d.set_item("mocap_velocity_lag_s", t.mocap_velocity_lag_s)?;
+    d.set_item("imu_delay_s", t.imu_delay_s)?;
+    d.set_item("encoder_delay_s", t.encoder_delay_s)?;
+    d.set_item("actuator_delay_s", t.actuator_delay_s)?;
+    Ok(d)
+}
+
+/// A random true vehicle for `seed` (`indi_sim::Perturbation::random` with the default
+/// spread): the `indiquad.Plant` perturbation fields `mass_factor`, `inertia_factors`,
+/// `k_tau_factors`, `k_mu_z_factors`, `j_rz_factor`, `motor_time_constant_factor`,
+/// `com_offset_m` (arm and ω_max factors stay 1).
+#[pyfunction]
+pub fn random_perturbation(py: Python<'_>, seed: u64) -> PyResult<Bound<'_, PyDict>> {
+    let p = Perturbation::random(seed, &indi_sim::PerturbationSpread::default());
+    let d = PyDict::new(py);
+    d.set_item("mass_factor", p.mass_factor)?;
+    d.set_item("inertia_factors", to_py1(py, p.inertia_factors.as_slice()))?;
+    d.set_item("k_tau_factors", to_py1(py, p.k_tau_factors.as_slice()))?;
+    d.set_item("k_mu_z_factors", to_py1(py, p.k_mu_z_factors.as_slice()))?;
+    d.set_item("j_rz_factor", p.j_rz_factor)?;
+    d.set_item("motor_time_constant_factor", p.motor_time_constant_factor)?;
+    d.set_item("com_offset_m", to_py1(py, p.com_offset_m.as_slice()))?;
+    Ok(d)
+}
+
+/// Registers the plant functions of this module that `lib.rs` does not list itself.
+pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(nominal_timing, m)?)?;
+    m.add_function(wrap_pyfunction!(random_perturbation, m)?)?;
+    Ok(())
 }
 
 /// Reads an `indiquad.Plant` (any object with its attributes). `disturbances` is a sequence

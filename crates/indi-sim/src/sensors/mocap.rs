@@ -31,7 +31,8 @@
 //!   Wi-Fi/Ethernet to the vehicle); not measured in the papers.
 //! * `velocity_cutoff_hz` = 30 Hz: the same 30 Hz cut-off as the paper's IMU/motor-speed
 //!   filter (Tal & Karaman 2018, Sec. IV-A); the resulting velocity noise at σ_x = 0.3 mm is
-//!   ≈ 2 cm/s (see the sensor tests), the lag ≈ 8.8 ms on top of the latency.
+//!   ≈ 2.4 cm/s RMS per axis (`tests/timing.rs`; 1.9 cm/s for exactly uniform sampling, the
+//!   plant-instant quantisation of the sample times adds the rest), the lag ≈ 8.8 ms on top of the latency.
 //! * `velocity_noise_m_s` = 0: the velocity noise now comes from the differenced positions;
 //!   the extra white noise stays available (it was the whole velocity model before, 0.01).
 use core::f64::consts::{PI, SQRT_2};
