@@ -59,7 +59,8 @@ pub struct Scenario {
 
 impl Default for Scenario {
     /// The paper's vehicle and gains at 500 Hz in the realistic plant with the typical
-    /// perturbation.
+    /// perturbation, the controller calibrated with the plant's nominal timing
+    /// ([`Scenario::with_nominal_timing`]).
     fn default() -> Self {
         Scenario {
             quad: Quadrotor::paper_default(),
@@ -68,16 +69,38 @@ impl Default for Scenario {
             plant: PlantOptions::default(),
             perturbation: Perturbation::default(),
         }
+        .with_nominal_timing()
     }
 }
 
 impl Scenario {
-    /// The paper's vehicle and gains at 500 Hz in the ideal plant, unperturbed.
+    /// The controller's timing calibration (`mocap_latency_s`, `mocap_velocity_lag_s`,
+    /// `imu_delay_s`, `encoder_delay_s` of [`ControllerConfig`]) set to the plant's nominal
+    /// timing as read at the controller rate ([`crate::timing::nominal_timing_at`]): what a
+    /// calibrated controller knows. Call again after changing the plant's timing; leaves the
+    /// configuration unchanged if the plant options are invalid (the flight then reports them).
+    pub fn with_nominal_timing(mut self) -> Self {
+        if let Ok(t) =
+            crate::timing::nominal_timing_at(&self.plant, &self.quad, self.controller.rate_hz)
+        {
+            self.controller.mocap_latency_s = t.mocap_latency_s;
+            self.controller.mocap_velocity_lag_s = t.mocap_velocity_lag_s;
+            self.controller.imu_delay_s = t.imu_delay_s;
+            self.controller.encoder_delay_s = t.encoder_delay_s;
+        }
+        self
+    }
+
+    /// The paper's vehicle and gains at 500 Hz in the ideal plant, unperturbed (and the
+    /// controller's timing calibration left at zero, as before the timing effects existed; the
+    /// ideal plant's only delays are the sample-and-hold ages).
     pub fn ideal() -> Self {
         Scenario {
+            quad: Quadrotor::paper_default(),
+            gains: Gains::paper_default(),
+            controller: ControllerConfig::default_for_rate(500.0),
             plant: PlantOptions::ideal(),
             perturbation: Perturbation::none(),
-            ..Self::default()
         }
     }
 

@@ -58,14 +58,40 @@ fn each_timing_effect_alone() {
             "tau exponent",
             Box::new(|o| o.motor_tau_speed_exponent = 0.5),
         ),
-        ("all (default)", Box::new(move |o| *o = d.clone())),
+        ("all (default)", Box::new(|o| *o = PlantOptions::default())),
+        (
+            "all but vibration",
+            Box::new(move |o| {
+                *o = PlantOptions::default();
+                o.imu.vibration_accel_m_s2 = 0.0;
+                o.imu.vibration_gyro_rad_s = 0.0;
+            }),
+        ),
+        (
+            "all, accel vibration 0.5",
+            Box::new(move |o| {
+                *o = PlantOptions::default();
+                o.imu.vibration_accel_m_s2 = 0.5;
+            }),
+        ),
     ];
+    let compensate = std::env::var("COMPENSATE").is_ok();
+    println!("controller told the nominal timing: {compensate}");
     for (name, f) in cases {
         let mut o = before();
         f(&mut o);
-        let s = Scenario {
+        let mut s = Scenario {
             plant: o,
             ..Scenario::default()
+        };
+        s = if compensate {
+            s.with_nominal_timing()
+        } else {
+            s.controller.mocap_latency_s = 0.0;
+            s.controller.mocap_velocity_lag_s = 0.0;
+            s.controller.imu_delay_s = 0.0;
+            s.controller.encoder_delay_s = 0.0;
+            s
         };
         let h = s.simulate_metrics(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.5), Some(5.0), 3);
         let l = s.simulate_metrics(&Lissajous::paper(0.9, 0.0).unwrap(), Some(3.0), 0);
