@@ -166,7 +166,8 @@ pub fn nominal_timing<'py>(
     let obs = controller_rate_hz
         .or(s.options.controller_rate_hz)
         .unwrap_or(s.options.plant_rate_hz);
-    let t = indi_sim::nominal_timing_at(&s.options, &q, obs).map_err(|e| crate::errors::sim_error(py, e))?;
+    let t = indi_sim::nominal_timing_at(&s.options, &q, obs)
+        .map_err(|e| crate::errors::sim_error(py, e))?;
     let d = PyDict::new(py);
     d.set_item("mocap_latency_s", t.mocap_latency_s)?;
     d.set_item("mocap_velocity_lag_s", t.mocap_velocity_lag_s)?;
