@@ -212,9 +212,15 @@ impl MotorShape {
         let inv_f = if self.exponent == 0.0 {
             1.0
         } else if w > 0.0 {
-            (w / self.omega_ref_rad_s)
-                .powf(self.exponent)
-                .clamp(0.5, 2.0)
+            let x = w / self.omega_ref_rad_s;
+            // e = 0.5 (the default) by a square root: 16 powf per plant step would cost a
+            // sizeable part of the step.
+            let p = if self.exponent == 0.5 {
+                x.sqrt()
+            } else {
+                x.powf(self.exponent)
+            };
+            p.clamp(0.5, 2.0)
         } else {
             0.5
         };

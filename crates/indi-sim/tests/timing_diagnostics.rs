@@ -1,6 +1,6 @@
 //! Diagnostics (ignored; run with `--ignored --nocapture`): each timing effect of issue 10 alone
 //! on top of the realistic plant as it was before, and all together, on hover and eq. (36).
-use indi_sim::{Hover, Lissajous, PlantOptions, Scenario};
+use indi_sim::{Hover, Lissajous, PlantOptions, Scenario, Trajectory};
 use nalgebra::Vector3;
 
 fn before() -> PlantOptions {
@@ -111,5 +111,66 @@ fn each_timing_effect_alone() {
             fmt(&l),
             fmt(&l2)
         );
+    }
+}
+
+#[test]
+#[ignore]
+fn speed_of_the_realistic_plant() {
+    let l = Lissajous::paper(0.9, 0.0).unwrap();
+    let d = PlantOptions::default();
+    let cases: Vec<(&str, Edit)> = vec![
+        ("before", Box::new(|_| {})),
+        (
+            "latency 18 ms + jitter",
+            Box::new(|o| {
+                o.mocap.latency_s = 0.018;
+                o.mocap.latency_jitter_s = 0.001
+            }),
+        ),
+        (
+            "velocity from positions",
+            Box::new(|o| o.mocap_velocity_from_positions = true),
+        ),
+        ("imu delay", Box::new(|o| o.imu.delay_s = 0.002)),
+        ("vibration", Box::new(move |o| o.imu = d.imu)),
+        ("encoder delay", Box::new(|o| o.encoder.delay_s = 0.0005)),
+        ("actuator delay", Box::new(|o| o.actuator_delay_s = 0.001)),
+        (
+            "motor shape",
+            Box::new(|o| {
+                o.motor_spin_down_ratio = 1.3;
+                o.motor_tau_speed_exponent = 0.5
+            }),
+        ),
+        ("all (default)", Box::new(|o| *o = PlantOptions::default())),
+    ];
+    for (name, f) in cases {
+        let mut o = before();
+        f(&mut o);
+        // uncalibrated controller: the plant's cost alone
+        let s = Scenario {
+            plant: o,
+            ..Scenario::ideal()
+        }
+        .with_perturbation();
+        let t0 = std::time::Instant::now();
+        let n = 5;
+        for seed in 0..n {
+            let _ = s.simulate_metrics(&l, Some(5.0), seed);
+        }
+        let wall = t0.elapsed().as_secs_f64() / n as f64;
+        println!("{name:26}: {:.0}x real time", 5.0 / wall);
+    }
+}
+
+trait WithPerturbation {
+    fn with_perturbation(self) -> Self;
+}
+
+impl WithPerturbation for Scenario {
+    fn with_perturbation(mut self) -> Self {
+        self.perturbation = indi_sim::Perturbation::typical();
+        self
     }
 }
