@@ -1,6 +1,6 @@
 //! Diagnostics (ignored; run with `--ignored --nocapture`): each timing effect of issue 10 alone
 //! on top of the realistic plant as it was before, and all together, on hover and eq. (36).
-use indi_sim::{Hover, Lissajous, PlantOptions, Scenario, Trajectory};
+use indi_sim::{Hover, Lissajous, PlantOptions, Scenario};
 use nalgebra::Vector3;
 
 fn before() -> PlantOptions {
