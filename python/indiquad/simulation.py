@@ -11,7 +11,7 @@ import numpy as np
 from . import _core
 from ._arrays import as_array, as_float, as_int, error, require_type
 from ._model import Features, FlatOutput, Gains, Quadrotor
-from .controller import ControllerOptions
+from .controller import TIMING_OPTIONS, ControllerOptions
 from .errors import ArgumentTypeError, NonPositiveParameterError
 
 
@@ -59,7 +59,9 @@ class Plant:
     ``mocap_velocity_from_positions`` (the tracker differentiates its own positions through a
     ``mocap_velocity_cutoff_hz`` = 30 Hz Butterworth); ``imu_delay_s`` (2 ms);
     ``vibration_accel_m_s2`` / ``vibration_gyro_rad_s`` (rotor-harmonic vibration, RMS per
-    axis at hover in the delivered IMU samples, 2.0 m/s² / 0.05 rad/s); ``encoder_delay_s``
+    axis at hover at the sensing element, 2.0 m/s² / 0.05 rad/s, attenuated by the IMU's
+    internal low-pass at ``imu_lowpass_hz`` = 100 Hz before the sampling aliases it: ≈ 0.44
+    m/s² / 0.011 rad/s in the delivered samples); ``encoder_delay_s``
     (0.5 ms); ``actuator_delay_s`` (1 ms); ``motor_spin_down_ratio`` (τ_down/τ_up, 1.3) and
     ``motor_tau_speed_exponent`` (0.5). :meth:`ideal` has none of them. :meth:`random_vehicle`
     draws a per-seed true vehicle.
@@ -99,6 +101,7 @@ class Plant:
     imu_delay_s: float
     vibration_accel_m_s2: float
     vibration_gyro_rad_s: float
+    imu_lowpass_hz: float
     encoder_edge_jitter_s: float
     encoder_delay_s: float
     mocap_position_noise_m: float
@@ -263,6 +266,20 @@ class Flight:
         return f"Flight(duration_s={getattr(self, 'duration_s', None)}, steps={len(self.time_s)}, metrics={self.metrics})"
 
 
+def nominal_timing(plant: Plant | None = None, quad: Quadrotor | None = None) -> dict[str, float]:
+    """The mean delay of each signal path of ``plant`` (default: the realistic plant) flying
+    ``quad`` (default: :meth:`Quadrotor.default`), as a calibration on the bench would measure
+    it: the :class:`~indiquad.ControllerOptions` fields ``mocap_latency_s``,
+    ``mocap_velocity_lag_s``, ``imu_delay_s`` and ``encoder_delay_s`` [s]. :func:`simulate` uses
+    it for every timing option left at ``None``. The terms of each are documented in the Rust
+    ``indi_sim::timing`` module."""
+    plant = plant if plant is not None else Plant.default()
+    require_type("plant", plant, Plant)
+    quad = quad if quad is not None else Quadrotor.default()
+    require_type("quad", quad, Quadrotor)
+    return {k: float(v) for k, v in _core.nominal_timing(plant, quad).items()}
+
+
 class TrajectoryLike(Protocol):
     """Anything with ``flat_output(t)``."""
 
@@ -322,6 +339,10 @@ def native_args(
     require_type("controller_options", opts, ControllerOptions)
     if features is not None:
         opts = opts.with_changes(features=features)
+    unset = [k for k in TIMING_OPTIONS if getattr(opts, k) is None]
+    if unset:
+        nominal = nominal_timing(plant, quad)
+        opts = opts.with_changes(**{k: nominal[k] for k in unset})
     d = None if duration_s is None else as_float("duration_s", duration_s, finite=True)
     if d is not None and d <= 0.0:
         raise error(NonPositiveParameterError, "duration_s", f"must be > 0, got {d}", d)

@@ -45,24 +45,27 @@ pub struct PoleDesign {
 impl PoleDesign {
     /// The design behind [`Gains::paper_default`].
     ///
-    /// Time-scale separation from the inside out. The motors (τ_m ≈ 30 ms, ≈ 33 rad/s) and the
-    /// 30 Hz filter (group delay ≈ 7.5 ms) bound the INDI angular-acceleration loop, so roll and
-    /// pitch are placed at 15 rad/s, critically damped. Yaw has ≈ 40× less authority (k_μz
-    /// against l·k_τ) and is placed at 6 rad/s. Position sits at 6 rad/s with ζ = 1.1, which is
-    /// 2.5× slower than tilt. The motor-speed integrator is slow (5 rad/s): it only has to
-    /// remove the slowly growing p(ω) mismatch caused by battery sag.
+    /// Time-scale separation from the inside out. The motors (τ_m ≈ 30 ms, ≈ 33 rad/s), the
+    /// 30 Hz filter (group delay ≈ 7.5 ms) and the IMU delay (≈ 6 ms at a 100 Hz IMU) bound the
+    /// INDI angular-acceleration loop, so roll and pitch are placed at 12 rad/s, critically
+    /// damped. Yaw has ≈ 40× less authority (k_μz against l·k_τ) and is placed at 6 rad/s.
+    /// Position sits at 5 rad/s with ζ = 1.1, 2.4× slower than tilt. The motor-speed integrator
+    /// is slow (5 rad/s): it only has to remove the slowly growing p(ω) mismatch of battery sag.
     ///
-    /// The numbers were chosen within the linear design by closed-loop sweeps in the realistic
-    /// plant: the Table II flights over five seeds, plus margins. With position ω × 1.2 or
-    /// × 0.8, tilt ω × 1.15 or × 0.85, or both × 1.1, every Table II flight stays below 3.5 cm
-    /// RMS. Tilt at 18–20 rad/s, or position above ≈ 2/5 of tilt, grows a slow roll/pitch
-    /// oscillation (the README's tuning section has the numbers).
+    /// Chosen in the realistic plant with the hardware timing of the TCST vehicle (18 ms motion
+    /// capture latency, compensated) on the Table II flights with the **tuning seeds 100–104**
+    /// only (the reported figures use other seeds): tilt 13 / position 5 tracks 3–10 % better but
+    /// diverges at τ_m × 1.6 in three of four columns; tilt 15 / position 6 (the design before
+    /// the timing model) diverges at ψ̇ = π on one tuning seed; tilt ≤ 11 or position ≤ 4.5 misses
+    /// the paper's Table II. The loop analysis of [`crate::design`] puts this design at a
+    /// sensitivity peak of ≈ 3 (stable, thin margins): it is where accuracy and margin meet for
+    /// a 100 Hz IMU, and [`crate::design::design_poles`] gives the conservative alternative.
     pub const fn paper_default() -> Self {
         PoleDesign {
-            position_omega_rad_s: 6.0,
+            position_omega_rad_s: 5.0,
             position_zeta: 1.1,
             k_a: 0.0,
-            tilt_omega_rad_s: 15.0,
+            tilt_omega_rad_s: 12.0,
             tilt_zeta: 1.0,
             yaw_omega_rad_s: 6.0,
             yaw_zeta: 1.0,

@@ -9,6 +9,7 @@ use std::alloc::{GlobalAlloc, Layout, System};
 use std::cell::Cell;
 use std::hint::black_box;
 
+use indi_core::gains::PoleDesign;
 use indi_core::kinematics::rotation_from_euler;
 use indi_core::{
     c, flatness, Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor,
@@ -198,7 +199,17 @@ fn run<T: Real>() -> (u64, Coverage) {
     let (ops, cov) = heap_operations(|| {
         let quad = Quadrotor::new(QuadrotorParams::paper_default().cast::<T>())
             .unwrap_or_else(|_| panic!("quad"));
-        let gains = Gains::paper_default().cast::<T>();
+        // Stiff gains (tilt 15, position 6 rad/s: the default before the timing model) so that
+        // the synthetic inputs below drive the motors into their bounds and the saturation
+        // priority runs: the test is about covering every path without the heap.
+        let stiff = PoleDesign {
+            position_omega_rad_s: 6.0,
+            tilt_omega_rad_s: 15.0,
+            ..PoleDesign::paper_default()
+        };
+        let gains = Gains::from_poles(&stiff, &Quadrotor::paper_default(), G)
+            .unwrap_or_else(|_| panic!("gains"))
+            .cast::<T>();
         let cfg = ControllerConfig::default_for_rate(c::<T>(RATE_HZ));
         let mut ctrl = Controller::new(quad, gains, cfg).unwrap_or_else(|_| panic!("controller"));
         let w_hover = QuadrotorParams::paper_default().mass_kg * G

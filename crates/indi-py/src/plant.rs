@@ -67,6 +67,7 @@ macro_rules! plant_fields {
         $m!($s, $($extra)* imu_delay_s, f64, options.imu.delay_s);
         $m!($s, $($extra)* vibration_accel_m_s2, f64, options.imu.vibration_accel_m_s2);
         $m!($s, $($extra)* vibration_gyro_rad_s, f64, options.imu.vibration_gyro_rad_s);
+        $m!($s, $($extra)* imu_lowpass_hz, f64, options.imu.lowpass_hz);
         $m!($s, $($extra)* encoder_edge_jitter_s, f64, options.encoder.edge_jitter_s);
         $m!($s, $($extra)* encoder_delay_s, f64, options.encoder.delay_s);
         $m!($s, $($extra)* mocap_position_noise_m, f64, options.mocap.position_noise_m);

@@ -204,7 +204,7 @@ fn hover_speed() -> f64 {
 fn vibration_rms_at_hover_is_the_configured_value_in_the_samples() {
     let wh = hover_speed();
     for seed in [1, 2, 3] {
-        let v = Vibration::new(2.0, 0.05, wh, seed).unwrap();
+        let v = Vibration::new(2.0, 0.05, wh, f64::INFINITY, seed).unwrap();
         // four rotors at slightly different speeds (they never are equal on a real vehicle)
         let w = Vector4::new(0.997, 1.002, 0.999, 1.001) * wh;
         let th0 = Vector4::new(0.1, 1.7, 3.2, 5.0);
@@ -229,13 +229,31 @@ fn vibration_rms_at_hover_is_the_configured_value_in_the_samples() {
             );
         }
     }
-    assert!(Vibration::new(0.0, 0.0, wh, 1).is_none());
+    assert!(Vibration::new(0.0, 0.0, wh, f64::INFINITY, 1).is_none());
+}
+
+#[test]
+fn vibration_is_attenuated_by_the_imus_internal_low_pass() {
+    // One rotor at exactly ω_hover: the delivered RMS is the raw one times 1/√(1 + (f/f_lp)⁴).
+    let wh = hover_speed();
+    let raw = Vibration::new(2.0, 0.05, wh, f64::INFINITY, 9).unwrap();
+    let lp = Vibration::new(2.0, 0.05, wh, 100.0, 9).unwrap();
+    let w = Vector4::repeat(wh);
+    let r = wh / (2.0 * PI) / 100.0;
+    let h = 1.0 / (1.0 + r.powi(4)).sqrt();
+    for k in 0..50 {
+        let th = Vector4::new(0.3, 1.1, 2.9, 4.4) + Vector4::repeat(0.37 * k as f64);
+        let (g0, a0) = raw.at(&th, &w);
+        let (g1, a1) = lp.at(&th, &w);
+        assert!((a1 - a0 * h).norm() < 1e-12 && (g1 - g0 * h).norm() < 1e-12);
+    }
+    assert!(h > 0.2 && h < 0.25, "{h}");
 }
 
 #[test]
 fn vibration_is_at_the_rotor_frequency_and_aliased_by_the_sampling() {
     let wh = hover_speed();
-    let v = Vibration::new(2.0, 0.05, wh, 5).unwrap();
+    let v = Vibration::new(2.0, 0.05, wh, f64::INFINITY, 5).unwrap();
     let w = Vector4::new(wh, 0.0, 0.0, 0.0); // one rotor
     let f_rot = wh / (2.0 * PI);
     let dft_peak = |rate: f64, n: usize| {
@@ -304,7 +322,15 @@ fn suite_adds_vibration_only_when_configured() {
     let a0 = measure(0.0);
     let a1 = measure(2.0);
     assert!((a0 - Vector3::new(0.0, 0.0, -G)).norm() < 1e-9, "{a0}");
-    let v = Vibration::new(2.0, 0.0, hover_speed(), 0).unwrap();
+    // The suite applies the IMU's internal low-pass of the options (ideal(): the default 100 Hz).
+    let v = Vibration::new(
+        2.0,
+        0.0,
+        hover_speed(),
+        PlantOptions::ideal().imu.lowpass_hz,
+        0,
+    )
+    .unwrap();
     let expect = v.at(&x0.rotor_angle_rad, &x0.motor_speed_rad_s).1;
     assert!(
         (a1 - a0 - expect).norm() < 1e-9 && expect.norm() > 0.1,

@@ -22,12 +22,14 @@
 //! Vibration ([`Vibration`]): rotor-harmonic vibration added to both sensors at the sample
 //! instant (so the 100 Hz sampling aliases it, as on a real vehicle). Per rotor i and sensor, a
 //! once-per-revolution sinusoid in the **true** rotor angle θ_r,i (integrated by the plant):
-//! `s_i(t) = (ω_i/ω_hover)² · a_i sin(θ_r,i + φ_i)`, with a fixed random direction and phase φ_i
+//! `s_i(t) = (ω_i/ω_hover)² · |H(ω_i)| · a_i sin(θ_r,i + φ_i)`, with `|H(ω)| = 1/√(1 + (ω/ω_lp)⁴)`
+//! the IMU's internal second-order low-pass (`lowpass_hz`, default 100 Hz), and a fixed random direction and phase φ_i
 //! per rotor and sensor drawn from the seed ([`Source::VibrationAccel`],
 //! [`Source::VibrationGyro`]), scaled per axis so that the RMS per axis at hover (rotors at
 //! ω_hover, at speeds that differ a little, as on any real vehicle, so that the rotors add
-//! incoherently) equals `vibration_accel_m_s2` / `vibration_gyro_rad_s` — the RMS as seen in
-//! the delivered IMU samples (sampling of an unsynchronised sinusoid keeps its RMS). Rotors
+//! incoherently) equals `vibration_accel_m_s2` / `vibration_gyro_rad_s` **before** the low-pass;
+//! the delivered samples carry `|H(ω_hover)|` of it (0.22 at 212 Hz: ≈ 0.44 m/s² and 0.011 rad/s
+//! by default); sampling an unsynchronised sinusoid keeps its RMS. Rotors
 //! phase-locked at exactly equal speeds would add coherently and give an RMS that depends on
 //! their relative phase. Defaults 2.0 m/s² and 0.05 rad/s: an **assumption**, adjustable; about
 //! an order of magnitude below ArduPilot's 30 m/s² "acceptable" VIBE bound on raw accelerometer
@@ -64,10 +66,17 @@ pub struct ImuOptions {
     pub dropout_duration_s: f64,
     /// Internal filter + transport delay \[s\] (0.002; see the module documentation).
     pub delay_s: f64,
-    /// Rotor-harmonic vibration, accelerometer RMS per axis at hover \[m/s²\] (2.0, assumption).
+    /// Rotor-harmonic vibration at the sensing element (before the IMU's internal low-pass),
+    /// accelerometer RMS per axis at hover \[m/s²\] (2.0, assumption).
     pub vibration_accel_m_s2: f64,
-    /// Rotor-harmonic vibration, gyro RMS per axis at hover \[rad/s\] (0.05, assumption).
+    /// Rotor-harmonic vibration at the sensing element, gyro RMS per axis at hover \[rad/s\]
+    /// (0.05, assumption).
     pub vibration_gyro_rad_s: f64,
+    /// −3 dB frequency of the IMU's internal second-order low-pass \[Hz\] (100; its DC group
+    /// delay √2/(2π·100 Hz) = 2.25 ms is what `delay_s` stands for). It attenuates the rotor
+    /// harmonics by `1/√(1 + (f/f_lp)⁴)` before the output sampling aliases them (0.22 at the
+    /// default vehicle's 212 Hz hover rotor frequency). `f64::INFINITY`: no attenuation.
+    pub lowpass_hz: f64,
 }
 
 impl Default for ImuOptions {
@@ -82,6 +91,7 @@ impl Default for ImuOptions {
             delay_s: 0.002,
             vibration_accel_m_s2: 2.0,
             vibration_gyro_rad_s: 0.05,
+            lowpass_hz: 100.0,
         }
     }
 }
@@ -110,6 +120,12 @@ impl ImuOptions {
         }
         non_negative("imu.vibration_accel_m_s2", self.vibration_accel_m_s2)?;
         non_negative("imu.vibration_gyro_rad_s", self.vibration_gyro_rad_s)?;
+        if self.lowpass_hz.is_nan() || self.lowpass_hz <= 0.0 {
+            return Err(SimError::InvalidArgument {
+                name: "imu.lowpass_hz",
+                value: self.lowpass_hz,
+            });
+        }
         Ok(())
     }
 }
@@ -284,16 +300,20 @@ pub struct Vibration {
     accel_phase: Vector4<f64>,
     gyro_phase: Vector4<f64>,
     inv_omega_hover_sq: f64,
+    /// 1 / ω_lp of the IMU's internal low-pass \[s/rad\] (0: none).
+    inv_omega_lowpass: f64,
 }
 
 impl Vibration {
-    /// Vibration with RMS per axis at hover `accel_rms_m_s2` and `gyro_rms_rad_s`, hover speed
-    /// `omega_hover_rad_s` (> 0), directions and phases drawn from `seed`. `None` if both RMS
+    /// Vibration with RMS per axis at hover `accel_rms_m_s2` and `gyro_rms_rad_s` at the sensing
+    /// element, hover speed `omega_hover_rad_s` (> 0), the IMU's internal low-pass at
+    /// `lowpass_hz` (∞: none), directions and phases drawn from `seed`. `None` if both RMS
     /// values are 0 (vibration off: no random numbers drawn, nothing added).
     pub fn new(
         accel_rms_m_s2: f64,
         gyro_rms_rad_s: f64,
         omega_hover_rad_s: f64,
+        lowpass_hz: f64,
         seed: u64,
     ) -> Option<Self> {
         if (accel_rms_m_s2 <= 0.0 && gyro_rms_rad_s <= 0.0)
@@ -315,6 +335,7 @@ impl Vibration {
             accel_phase,
             gyro_phase,
             inv_omega_hover_sq: 1.0 / (omega_hover_rad_s * omega_hover_rad_s),
+            inv_omega_lowpass: 1.0 / (2.0 * core::f64::consts::PI * lowpass_hz),
         })
     }
 
@@ -353,7 +374,10 @@ impl Vibration {
         let mut g = Vector3::zeros();
         let mut a = Vector3::zeros();
         for i in 0..4 {
-            let s = omega_rad_s[i] * omega_rad_s[i] * self.inv_omega_hover_sq;
+            // Imbalance force ∝ ω², then the IMU's internal low-pass at the rotor frequency ω.
+            let r2 = (omega_rad_s[i] * self.inv_omega_lowpass).powi(2);
+            let s =
+                omega_rad_s[i] * omega_rad_s[i] * self.inv_omega_hover_sq / (1.0 + r2 * r2).sqrt();
             a += self.accel_amp[i] * (s * (angle_rad[i] + self.accel_phase[i]).sin());
             g += self.gyro_amp[i] * (s * (angle_rad[i] + self.gyro_phase[i]).sin());
         }

@@ -61,6 +61,7 @@ impl SensorSuite {
             o.imu.vibration_accel_m_s2,
             o.imu.vibration_gyro_rad_s,
             plant.hover_speed_rad_s(),
+            o.imu.lowpass_hz,
             seed,
         );
         let mut s = SensorSuite {
