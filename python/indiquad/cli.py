@@ -1,16 +1,18 @@
 """The ``indiquad`` command line: fly the paper's trajectory, reproduce Table II, ablate.
 
     indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
-    indiquad table2 [--seed 0] [--out DIR]
+    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR]
     indiquad ablation [--seeds 3]
     indiquad faults [--seeds 3] [--quick]
     indiquad sweep [--runs 64] [--csv sweep.csv]
+    indiquad sensitivity [--columns 1|all] [--seeds 3] [--points 6] [--out DIR]
     indiquad hover
 """
 
 from __future__ import annotations
 
 import argparse
+import csv
 import dataclasses
 import math
 import pathlib
@@ -24,8 +26,10 @@ from . import paper
 from ._model import Features, FlatOutput, Measurement, Quadrotor
 from ._table import render
 from .controller import Controller
-from .errors import IndiquadError
+from .errors import FlightDivergedError, IndiquadError
+from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
 from .simulation import Flight, Plant, simulate
+from .sweep import fly_all, metrics_of
 from .trajectories import Lissajous
 
 
@@ -85,29 +89,127 @@ def cmd_fly(a: argparse.Namespace) -> int:
     return 0
 
 
+#: The gains were tuned on these seeds (issue 10); the reporting seeds (default 0–9) are disjoint.
+TUNING_SEEDS = range(100, 105)
+
+
+def _table2_seeds(a: argparse.Namespace) -> list[int] | str:
+    """The seeds of ``indiquad table2`` (``--seed`` is ``--seed-start S --seeds 1``), or an error message."""
+    if a.seed is not None:
+        if a.seeds is not None or a.seed_start is not None:
+            return "--seed flies one seed; use --seed-start with --seeds for several"
+        return [a.seed]
+    start = 0 if a.seed_start is None else a.seed_start
+    return list(range(start, start + (10 if a.seeds is None else a.seeds)))
+
+
+def _pm(mean: float, sd: float) -> str:
+    """``mean ± sd`` with the precision of the table renderer."""
+
+    if abs(mean) < 1e-2 and mean != 0.0:
+        return f"{mean:.3g} ± {sd:.2g}"
+    return f"{mean:.2f} ± {sd:.2f}"
+
+
+def _seed_span(seeds: Sequence[int]) -> str:
+    return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}–{seeds[-1]}"
+
+
 def cmd_table2(a: argparse.Namespace) -> int:
+    seeds = _table2_seeds(a)
+    if isinstance(seeds, str):
+        print(f"indiquad table2: error: argument --seed: {seeds}", file=sys.stderr)
+        return 2
+    out: pathlib.Path | None = None
+    if a.out:
+        w = writable_dir(a.out)
+        if isinstance(w, str):
+            print(f"indiquad table2: error: argument --out: {w}", file=sys.stderr)
+            return 2
+        out = w
     plant = _plant(a.plant)
+    n = len(seeds)
+    held_out = not set(seeds) & set(TUNING_SEEDS)
+    seed_note = (f"{_seed_span(seeds)}: " + ("held-out reporting seeds" if held_out else "INCLUDES TUNING SEEDS")
+                 + f"; gains tuned on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[-1]}")
+    laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
+    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({seed_note}), {a.plant} plant, {laps} each ...")
+    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s)
+            for c in paper.TABLE_II for s in seeds]
+    results = fly_all(scen, workers=a.workers, what="Table II flights")
+    per_col = [results[i * n : (i + 1) * n] for i in range(len(paper.TABLE_II))]
+
     headers = ["Table II row"]
     cols: list[list[object]] = [[label] for label, *_ in _ROWS]
-    flights = []
-    for i, c in enumerate(paper.TABLE_II, 1):
-        _progress(f"[{i}/{len(paper.TABLE_II)}] {c.label} ...")
-        f = _fly(c.k_rad_s, c.yaw_rate_rad_s, 1.0, a.seed, plant)
-        flights.append((c, f))
-        headers += [f"{c.label} paper", "sim"]
-        m = dataclasses.asdict(f.metrics)
+    cols.append(["diverged flights"])
+    flights: list[dict[str, object]] = []
+    notes = []
+    for c, res in zip(paper.TABLE_II, per_col):
+        headers += [f"{c.label} paper", "sim" if n == 1 else f"sim (n={n})"]
+        ok = [metrics_of(r) for r in res if not isinstance(r, FlightDivergedError)]
+        div = [s for s, r in zip(seeds, res) if isinstance(r, FlightDivergedError)]
         for row, (_, key, pkey, scale) in zip(cols, _ROWS):
-            row += [getattr(c, pkey), m[key] * scale]
-    print(render(headers, cols, title=f"Table II: paper vs indiquad ({a.plant} plant, one lap each, seed {a.seed})"))
-    if a.out:
-        out = pathlib.Path(a.out)
-        from .plots import write_all
+            vals = np.array([getattr(m, key) * scale for m in ok])
+            if vals.size == 0:
+                cell: object = "diverged"
+            elif n == 1:
+                cell = float(vals[0])
+            else:
+                cell = _pm(float(np.mean(vals)), float(np.std(vals, ddof=1)) if vals.size > 1 else math.nan)
+            row += [getattr(c, pkey), cell]
+        cols[-1] += ["—", f"{len(div)}/{n}"]
+        for s, r in zip(seeds, res):
+            m = metrics_of(r)
+            t_div = r.t_s if isinstance(r, FlightDivergedError) else None
+            rec: dict[str, object] = {"column": c.label, "k_rad_s": c.k_rad_s, "yaw_rate_rad_s": c.yaw_rate_rad_s, "seed": s,
+                                      "diverged": int(isinstance(r, FlightDivergedError)), "t_diverged_s": "" if t_div is None else t_div}
+            for _, key, pkey, scale in _ROWS:
+                rec[pkey] = getattr(m, key) * scale
+            flights.append(rec)
+        if ok:
+            mean_rms = float(np.mean([m.rms_pos_err_m for m in ok])) * 100.0
+            over = "" if not div else f" over the {len(ok)} finished flights"
+            note = f"{c.label}: mean RMS {mean_rms:.2f} cm = {mean_rms / c.rms_pos_err_cm:.2f}× the paper's {c.rms_pos_err_cm:g} cm{over}"
+        else:
+            note = f"{c.label}: every flight diverged (paper {c.rms_pos_err_cm:g} cm)"
+        note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
+        notes.append(note)
+    what = f"seed {seeds[0]}" if n == 1 else f"mean ± sd over {n} seeds"
+    title = f"Table II: paper vs indiquad ({a.plant} plant, {laps} each, {what}; {seed_note})"
+    print(render(headers, cols, title=title))
+    print()
+    for note in notes:
+        print(note)
+    if out is not None:
+        with open(out / "table2.csv", "w", newline="") as fh:
+            wr = csv.DictWriter(fh, fieldnames=list(flights[0]))
+            wr.writeheader()
+            wr.writerows(flights)
+        with open(out / "table2_summary.csv", "w", newline="") as fh:
+            wr2 = csv.writer(fh)
+            wr2.writerow(["column", "row", "paper", "mean", "sd", "finished", "diverged", "seeds"])
+            for c, res in zip(paper.TABLE_II, per_col):
+                ok = [metrics_of(r) for r in res if not isinstance(r, FlightDivergedError)]
+                for label, key, pkey, scale in _ROWS:
+                    vals = np.array([getattr(m, key) * scale for m in ok])
+                    mean = float(np.mean(vals)) if vals.size else math.nan
+                    sd = float(np.std(vals, ddof=1)) if vals.size > 1 else math.nan
+                    wr2.writerow([c.label, label, getattr(c, pkey), mean, sd, len(ok), n - len(ok), f"{seeds[0]}-{seeds[-1]}"])
+        written = ["table2.csv", "table2_summary.csv"]
+        if not a.no_plots:
+            from .plots import write_all
 
-        for c, f in flights:
-            d = out / f"k{c.k_rad_s:g}_yaw{c.yaw_rate_rad_s:.3f}"
-            write_all(f, d, c.label)
-            f.save_npz(str(d / "flight.npz"))
-        print(f"wrote plots and logs to {out}/")
+            # Plots and the full log of the first seed's flight of each column.
+            for c in paper.TABLE_II:
+                try:
+                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant)
+                except FlightDivergedError:
+                    continue
+                d = out / f"k{c.k_rad_s:g}_yaw{c.yaw_rate_rad_s:.3f}"
+                write_all(f, d, f"{c.label}, seed {seeds[0]}")
+                f.save_npz(str(d / "flight.npz"))
+            written.append(f"plots and flight.npz of seed {seeds[0]} per column")
+        print(f"\nwrote {', '.join(written)} to {out}/")
     return 0
 
 
@@ -182,10 +284,21 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--out", default="indiquad-out", help="directory for plots and the log (default indiquad-out)")
     f.add_argument("--no-plots", action="store_true")
     f.set_defaults(func=cmd_fly)
-    t = sub.add_parser("table2", help="all four columns of Table II, paper vs simulation")
-    t.add_argument("--seed", type=int, default=0)
+    t = sub.add_parser(
+        "table2",
+        help="all four columns of Table II, paper vs simulation, mean ± sd over held-out seeds",
+        description="Flies every Table II column for the seeds --seed-start … --seed-start + --seeds − 1 (default 0–9, the held-out "
+        f"REPORTING seeds; the gains were tuned on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[-1]}) and prints mean ± sd per row beside "
+        "the paper's numbers. A diverged flight is counted, not dropped.",
+    )
+    t.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 10: seeds 0–9, held-out reporting seeds)")
+    t.add_argument("--seed-start", type=nonnegative_int, default=None, help="first seed (default 0)")
+    t.add_argument("--seed", type=nonnegative_int, default=None, help="fly this one seed only (same as --seed-start S --seeds 1)")
+    t.add_argument("--laps", type=positive_float, default=1.0, help="laps of 6π/k s per flight (default 1)")
     t.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
-    t.add_argument("--out", default=None, help="also write plots and logs per column")
+    t.add_argument("--workers", type=positive_int, default=None, help="threads (default: one per CPU)")
+    t.add_argument("--out", default=None, help="also write table2.csv (per flight), table2_summary.csv and the first seed's plots and logs")
+    t.add_argument("--no-plots", action="store_true", help="with --out: only the CSV files")
     t.set_defaults(func=cmd_table2)
     b = sub.add_parser("ablation", help="switch parts of the controller off in turn")
     b.add_argument("--seeds", type=int, default=3)
@@ -193,6 +306,9 @@ def build_parser() -> argparse.ArgumentParser:
     from .sweep import add_parser as add_sweep
 
     add_sweep(sub)
+    from .sensitivity import add_parser as add_sensitivity
+
+    add_sensitivity(sub)
     h = sub.add_parser("hover", help="step the controller once at hover and print its output")
     h.set_defaults(func=cmd_hover)
     from .faults import cmd_faults

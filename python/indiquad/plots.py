@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import pathlib
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import matplotlib
 
 matplotlib.use("Agg")
+import matplotlib.ticker  # noqa: E402
 import matplotlib.pyplot as plt  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 import numpy as np  # noqa: E402
@@ -72,3 +75,83 @@ def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Pat
     ax.set_title(f"Yaw error, {title}")
     paths.append(_save(fig, out / "yaw_error.png"))
     return paths
+
+
+@dataclass(frozen=True)
+class SensitivityCurve:
+    """One line of a sensitivity plot: mean RMS [cm] of the finished flights at each value
+    ``x`` (NaN where every flight diverged), and how many of ``flights`` diverged there."""
+
+    label: str
+    column: str
+    variant: str
+    x: np.ndarray
+    rms_cm: np.ndarray
+    diverged: np.ndarray
+    flights: np.ndarray
+
+
+_VARIANT_STYLE = {"on": ("-", "o"), "off": ("--", "s"), "cal-12ms": (":", "v"), "cal+12ms": ("-.", "^")}
+
+
+def write_sensitivity(path: pathlib.Path, title: str, xlabel: str, curves: Sequence[SensitivityCurve],
+                      paper_rms_cm: Mapping[str, float]) -> pathlib.Path:
+    """RMS ‖x − x_ref‖ against a swept parameter: a colour per Table II column, a line style
+    per compensation variant, the paper's RMS as a dotted line per column; a value at which
+    flights diverged is marked × along the top (with the count), and the y axis is logarithmic
+    if anything diverged or the curves span more than a factor 20."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig, ax = plt.subplots(figsize=(8.5, 4.2))
+    columns = list(dict.fromkeys(c.column for c in curves))
+    variants = list(dict.fromkeys(c.variant for c in curves))
+    # One column: a colour per compensation variant; several: a colour per column.
+    by_col = len(columns) > 1
+    colours = {k: f"C{i}" for i, k in enumerate(columns if by_col else variants)}
+
+    def colour(c: SensitivityCurve) -> str:
+        return colours[c.column if by_col else c.variant]
+
+    finite = np.concatenate([c.rms_cm[np.isfinite(c.rms_cm)] for c in curves]) if curves else np.zeros(0)
+    any_div = any(int(np.sum(c.diverged)) > 0 for c in curves)
+    for c in curves:
+        ls, mk = _VARIANT_STYLE.get(c.variant, ("-", "o"))
+        ax.plot(c.x, c.rms_cm, linestyle=ls, marker=mk, ms=4, lw=1.2, color=colour(c), label=c.label)
+    for col in columns:
+        if col in paper_rms_cm:
+            ax.axhline(paper_rms_cm[col], color=colours[col] if by_col else "k", lw=0.8, ls=(0, (1, 3)), alpha=0.8,
+                       label=f"paper, {col}" if by_col else "paper (Table II)")
+    hi = max(float(np.max(finite)) if finite.size else 1.0, max(paper_rms_cm.values(), default=0.0))
+    lo = min(float(np.min(finite)) if finite.size else 1.0, min(paper_rms_cm.values(), default=hi))
+    n_div_rows = sum(1 for c in curves if int(np.sum(c.diverged)) > 0)
+    if any_div or (lo > 0 and hi / lo > 20.0):
+        ax.set_yscale("log")
+        # Room above the data for the divergence markers.
+        ax.set_ylim(lo / 1.5, hi * (2.0 * 1.6 ** n_div_rows))
+        ax.yaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+        fmt = matplotlib.ticker.FuncFormatter(lambda y, _: f"{y:g}")
+        ax.yaxis.set_major_formatter(fmt)
+        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+    else:
+        ax.set_ylim(0.0, hi * 1.15)
+    # Divergences: × markers in rows along the top (x in data, y in axes coordinates).
+    top = ax.get_xaxis_transform()
+    x_all = np.concatenate([c.x for c in curves]) if curves else np.zeros(1)
+    x_mid = 0.5 * (float(np.min(x_all)) + float(np.max(x_all)))
+    row = 0
+    for c in curves:
+        hit = c.diverged > 0
+        if np.any(hit):
+            y = 0.95 - 0.065 * row
+            ax.scatter(c.x[hit], np.full(int(np.sum(hit)), y), marker="x", s=45, color=colour(c), transform=top,
+                       clip_on=False, zorder=5, label="diverged (n/N flights)" if row == 0 else None)
+            for xv, n, t in zip(c.x[hit], c.diverged[hit], c.flights[hit]):
+                right = float(xv) > x_mid
+                ax.annotate(f"{c.label}: {int(n)}/{int(t)} diverged", (float(xv), y), xycoords=top, xytext=(-7 if right else 7, -3),
+                            textcoords="offset points", fontsize=7, color=colour(c), ha="right" if right else "left")
+            row += 1
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("RMS ‖x − x_ref‖ [cm]")
+    ax.set_title(title, fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(fontsize=7, ncol=2 if len(curves) > 4 else 1, loc="center left", bbox_to_anchor=(1.01, 0.5))
+    return _save(fig, path)

@@ -14,16 +14,81 @@ import argparse
 import csv
 import dataclasses
 import math
+import os
 import sys
 import time
-from typing import Any
+from collections.abc import Sequence
+from typing import Any, Union
 
 import numpy as np
 
 from ._table import render
 from .batch import simulate_many
-from .simulation import Plant
+from .errors import FlightDivergedError
+from .simulation import Metrics, Plant
 from .trajectories import Lissajous
+
+
+class Progress:
+    """One self-overwriting progress line on stderr: a bar, done/total, rate and ETA."""
+
+    def __init__(self, total: int, what: str = "flights") -> None:
+        self.total = total
+        self.what = what
+        self.t0 = time.perf_counter()
+
+    def update(self, done: int) -> None:
+        el = time.perf_counter() - self.t0
+        rate = done / el if el > 0 else math.inf
+        eta = (self.total - done) / rate if done and rate > 0 else math.nan
+        bar = "#" * int(30 * done / max(self.total, 1))
+        eta_s = "—" if math.isnan(eta) else f"{eta:.0f} s"
+        line = f"[{bar:<30}] {done}/{self.total} {self.what}, {rate:.0f}/s, {el:.1f} s, ETA {eta_s}"
+        print(f"\r{line}", end="", file=sys.stderr, flush=True)
+
+    def close(self) -> None:
+        print(file=sys.stderr, flush=True)
+
+    @property
+    def elapsed_s(self) -> float:
+        return time.perf_counter() - self.t0
+
+
+FlightResult = Union[Metrics, FlightDivergedError]
+
+
+def fly_all(scenarios: Sequence[dict[str, Any]], workers: int | None = None, what: str = "flights") -> list[FlightResult]:
+    """Flies ``scenarios`` (:func:`indiquad.simulate` arguments) metrics-only through
+    :func:`indiquad.simulate_many`, showing a :class:`Progress` line; each result is the
+    flight's :class:`~indiquad.Metrics` or, for a flight that diverged, its
+    :class:`~indiquad.errors.FlightDivergedError` (whose ``log["metrics"]`` covers the flight up
+    to the stop). Any other error is raised."""
+    results: list[FlightResult] = []
+    prog = Progress(len(scenarios), what)
+    chunk = max(8, 4 * (workers or os.cpu_count() or 1))
+    try:
+        for start in range(0, len(scenarios), chunk):
+            for r in simulate_many(scenarios[start : start + chunk], workers=workers, metrics_only=True, return_exceptions=True):
+                if isinstance(r, (FlightDivergedError, Metrics)):
+                    results.append(r)
+                else:
+                    raise r
+            prog.update(len(results))
+    finally:
+        prog.close()
+    return results
+
+
+def metrics_of(r: FlightResult) -> Metrics:
+    """The metrics of a result of :func:`fly_all` (of the flight up to the stop if it diverged)."""
+    if isinstance(r, Metrics):
+        return r
+    log = r.log
+    m = log.get("metrics") if isinstance(log, dict) else None
+    if isinstance(m, dict):
+        return Metrics(**m)
+    nan = math.nan
+    return Metrics(nan, r.position_error_m if r.position_error_m is not None else nan, nan, nan, nan, nan, nan, nan)
 
 
 def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:
@@ -50,12 +115,11 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     results: list[Any] = []
     t0 = time.perf_counter()
     chunk = max(1, min(16, args.runs // 20 or 1))
+    prog = Progress(len(sc))
     for start in range(0, len(sc), chunk):
         results += simulate_many(sc[start : start + chunk], workers=args.workers, metrics_only=True, return_exceptions=True)
-        done = len(results)
-        bar = "#" * int(30 * done / len(sc))
-        print(f"\r[{bar:<30}] {done}/{len(sc)} flights, {time.perf_counter() - t0:.1f} s", end="", file=sys.stderr, flush=True)
-    print(file=sys.stderr)
+        prog.update(len(results))
+    prog.close()
     rows = []
     for s, r in zip(sc, results):
         p: Plant = s["plant"]
