@@ -66,11 +66,13 @@ def test_indi_beats_the_baseline_under_wind_and_rope_pull(flights: dict, name: s
 
 
 def test_rope_pull_is_the_largest_error_of_the_hover_flight(flights: dict) -> None:
-    # The 5 N pull is what the hover flight reacts to: without it the hover error is mm-level.
+    # The 5 N pull is what the hover flight reacts to: without it the hover error stays near a
+    # centimetre (measured 10.5 mm max with the hardware timing: 18 ms mocap latency, IMU
+    # vibration; it was below 10 mm in the plant without them).
     hover = F.Fault("hover, no fault", lambda p: p, "hover")
     calm = F.fly(hover, F.FULL, 0, quick=True)
     pulled = flights[("rope pull 5 N, 2 s, in hover", "full", 0)]
-    assert calm.max_pos_err_m < 0.01
+    assert calm.max_pos_err_m < 0.015
     assert pulled.max_pos_err_m > 3 * calm.max_pos_err_m
 
 

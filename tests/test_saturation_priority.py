@@ -133,8 +133,11 @@ def flat(**kw):
 
 
 def tight_controller(quad, **kw):
-    return indiquad.Controller(quad, indiquad.Gains.default(quad), 500.0, newton_tol=TIGHT_TOL,
-                               newton_max_iter=TIGHT_ITER, **kw)
+    # Stiff attitude gains (tilt 15 rad/s, K_ξ̇ = 30/s: the default before the timing model) so
+    # that an 8 rad/s tumble asks for more roll/pitch moment than any thrust allows; these tests
+    # are about the allocation, not about the default gains.
+    gains = indiquad.Gains.from_poles(quad, position_omega_rad_s=6.0, tilt_omega_rad_s=15.0, yaw_omega_rad_s=6.0)
+    return indiquad.Controller(quad, gains, 500.0, newton_tol=TIGHT_TOL, newton_max_iter=TIGHT_ITER, **kw)
 
 
 # --------------------------------------------------------------------------------------------

@@ -266,18 +266,20 @@ class Flight:
         return f"Flight(duration_s={getattr(self, 'duration_s', None)}, steps={len(self.time_s)}, metrics={self.metrics})"
 
 
-def nominal_timing(plant: Plant | None = None, quad: Quadrotor | None = None) -> dict[str, float]:
+def nominal_timing(plant: Plant | None = None, quad: Quadrotor | None = None, rate_hz: float = 500.0) -> dict[str, float]:
     """The mean delay of each signal path of ``plant`` (default: the realistic plant) flying
-    ``quad`` (default: :meth:`Quadrotor.default`), as a calibration on the bench would measure
-    it: the :class:`~indiquad.ControllerOptions` fields ``mocap_latency_s``,
+    ``quad`` (default: :meth:`Quadrotor.default`) with a controller stepping at ``rate_hz``, as
+    a calibration on the bench would measure it: the :class:`~indiquad.ControllerOptions` fields ``mocap_latency_s``,
     ``mocap_velocity_lag_s``, ``imu_delay_s`` and ``encoder_delay_s`` [s]. :func:`simulate` uses
-    it for every timing option left at ``None``. The terms of each are documented in the Rust
+    it for every timing option left at ``None`` (and ignores ``actuator_delay_s``, which the
+    controller cannot compensate). The terms of each are documented in the Rust
     ``indi_sim::timing`` module."""
     plant = plant if plant is not None else Plant.default()
     require_type("plant", plant, Plant)
     quad = quad if quad is not None else Quadrotor.default()
     require_type("quad", quad, Quadrotor)
-    return {k: float(v) for k, v in _core.nominal_timing(plant, quad).items()}
+    r = as_float("rate_hz", rate_hz, finite=True)
+    return {k: float(v) for k, v in _core.nominal_timing(plant, quad, r).items()}
 
 
 class TrajectoryLike(Protocol):
@@ -341,7 +343,7 @@ def native_args(
         opts = opts.with_changes(features=features)
     unset = [k for k in TIMING_OPTIONS if getattr(opts, k) is None]
     if unset:
-        nominal = nominal_timing(plant, quad)
+        nominal = nominal_timing(plant, quad, rate_hz)
         opts = opts.with_changes(**{k: nominal[k] for k in unset})
     d = None if duration_s is None else as_float("duration_s", duration_s, finite=True)
     if d is not None and d <= 0.0:

@@ -727,8 +727,9 @@ class ReferenceController:
 
         # 0. Timing: latency compensation, then the alignment delay of the earlier signal.
         age = float(getattr(measurement, "mocap_age_s", 0.0))
+        h = self.mocap_latency_s + age if math.isfinite(age) and age >= 0 else -1.0
         x, v, R, uncompensated = self.latency.step(self.dt, vals["gyro"], vals["accel"], g, x, v, R,
-                                                   self.mocap_latency_s + age, self.mocap_velocity_lag_s)
+                                                   h, self.mocap_velocity_lag_s)
         imu_in = self.imu_delay.step(np.concatenate([vals["accel"], vals["gyro"]]))
         w_in = self.motor_delay.step(w_meas)
 

@@ -423,7 +423,14 @@ impl<T: Real> Controller<T> {
         let failsafe = self.invalid_count >= self.config.max_invalid_steps;
         let mut m = self.held.meas;
         let r = self.held.reference;
-        // Latency compensation (TCST Sec. V-A): the mocap sample moved to the present.
+        // Latency compensation (TCST Sec. V-A): the mocap sample moved to the present. An age
+        // that is not finite or negative makes h negative: no propagation, flagged.
+        let age = measurement.mocap_age_s;
+        let h = if age.is_finite() && age >= T::zero() {
+            self.config.mocap_latency_s + age
+        } else {
+            -T::one()
+        };
         let est = self.history.step(
             dt_step,
             &m.gyro_rad_s,
@@ -432,7 +439,7 @@ impl<T: Real> Controller<T> {
             &m.position_m,
             &m.velocity_m_s,
             &m.rotation,
-            self.config.mocap_latency_s + measurement.mocap_age_s,
+            h,
             self.config.mocap_velocity_lag_s,
         );
         m.position_m = est.position_m;
