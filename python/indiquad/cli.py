@@ -154,8 +154,10 @@ def cmd_table2(a: argparse.Namespace) -> int:
                 cell: object = "diverged"
             elif n == 1:
                 cell = float(vals[0])
+            elif vals.size == 1:
+                cell = f"{float(vals[0]):.2f} (1 flight)"
             else:
-                cell = _pm(float(np.mean(vals)), float(np.std(vals, ddof=1)) if vals.size > 1 else math.nan)
+                cell = _pm(float(np.mean(vals)), float(np.std(vals, ddof=1)))
             row += [getattr(c, pkey), cell]
         cols[-1] += ["—", f"{len(div)}/{n}"]
         for s, r in zip(seeds, res):

@@ -136,7 +136,10 @@ def write_sensitivity(path: pathlib.Path, title: str, xlabel: str, curves: Seque
     # Divergences: × markers in rows along the top (x in data, y in axes coordinates).
     top = ax.get_xaxis_transform()
     x_all = np.concatenate([c.x for c in curves]) if curves else np.zeros(1)
-    x_mid = 0.5 * (float(np.min(x_all)) + float(np.max(x_all)))
+    x0, x1 = float(np.min(x_all)), float(np.max(x_all))
+    pad = 0.05 * (x1 - x0) if x1 > x0 else 1.0
+    ax.set_xlim(x0 - pad, x1 + pad)  # the whole range, also where every flight diverged
+    x_mid = 0.5 * (x0 + x1)
     row = 0
     for c in curves:
         hit = c.diverged > 0
@@ -146,8 +149,9 @@ def write_sensitivity(path: pathlib.Path, title: str, xlabel: str, curves: Seque
                        clip_on=False, zorder=5, label="diverged (n/N flights)" if row == 0 else None)
             for xv, n, t in zip(c.x[hit], c.diverged[hit], c.flights[hit]):
                 right = float(xv) > x_mid
-                ax.annotate(f"{c.label}: {int(n)}/{int(t)} diverged", (float(xv), y), xycoords=top, xytext=(-7 if right else 7, -3),
-                            textcoords="offset points", fontsize=7, color=colour(c), ha="right" if right else "left")
+                ann = ax.annotate(f"{c.label}: {int(n)}/{int(t)} diverged", (float(xv), y), xycoords=top, xytext=(-7 if right else 7, -3),
+                                  textcoords="offset points", fontsize=7, color=colour(c), ha="right" if right else "left")
+                ann.set_in_layout(False)
             row += 1
     ax.set_xlabel(xlabel)
     ax.set_ylabel("RMS ‖x − x_ref‖ [cm]")

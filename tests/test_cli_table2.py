@@ -1,0 +1,130 @@
+"""``indiquad table2`` over several seeds: mean ± sd cells, the seeds named, divergences counted.
+
+The printed cells and the CSV are checked against :func:`indiquad.simulate` flown here.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import pathlib
+
+import numpy as np
+import pytest
+
+import indiquad as iq
+from indiquad import cli, paper
+from indiquad.cli import main
+
+LAPS = 0.25
+
+
+def _run(argv: list[str], capsys: pytest.CaptureFixture[str]) -> tuple[int, str, str]:
+    try:
+        rc = main(argv)
+    except SystemExit as e:
+        rc = int(e.code) if isinstance(e.code, int) else 2
+    cap = capsys.readouterr()
+    return rc, cap.out, cap.err
+
+
+def _rms_cm(col: paper.Table2Column, seed: int, plant: iq.Plant | None = None) -> float:
+    f = iq.simulate(iq.trajectories.Lissajous(col.k_rad_s, col.yaw_rate_rad_s), plant=plant, seed=seed,
+                    duration_s=LAPS * 6.0 * math.pi / col.k_rad_s)
+    return f.metrics.rms_pos_err_m * 100.0
+
+
+def _row(text: str, label: str) -> list[str]:
+    line = next(ln for ln in text.splitlines() if ln.startswith(label))
+    return [c.strip() for c in line[len(label):].split("  ") if c.strip()]
+
+
+def test_seeds_print_mean_sd_cells_equal_to_simulate(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, err = _run(["table2", "--seeds", "2", "--laps", str(LAPS), "--out", str(tmp_path), "--no-plots"], capsys)
+    assert rc == 0, err
+    assert "mean ± sd over 2 seeds" in out and "seeds 0–1" in out
+    assert "held-out reporting seeds" in out and "tuned on seeds 100–104" in out
+    rms = _row(out, "RMS ‖x − x_ref‖ [cm]")
+    assert len(rms) == 8  # paper, sim for each of the four columns
+    for i, col in enumerate(paper.TABLE_II):
+        vals = [_rms_cm(col, s) for s in (0, 1)]
+        assert float(rms[2 * i]) == col.rms_pos_err_cm
+        assert rms[2 * i + 1] == f"{np.mean(vals):.2f} ± {np.std(vals, ddof=1):.2f}"
+        ratio = next(ln for ln in out.splitlines() if ln.startswith(f"{col.label}: mean RMS"))
+        assert f"= {np.mean(vals) / col.rms_pos_err_cm:.2f}× the paper's" in ratio and "0/2 diverged" in ratio
+    for label, *_ in cli._ROWS:
+        assert all("±" in c for c in _row(out, label)[1::2]), label
+    assert _row(out, "diverged flights")[1::2] == ["0/2"] * 4
+    # Per-flight CSV: every flight, exactly as simulate() flies it.
+    with (tmp_path / "table2.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 4 * 2
+    for r in rows:
+        col = next(c for c in paper.TABLE_II if c.label == r["column"])
+        assert float(r["rms_pos_err_cm"]) == pytest.approx(_rms_cm(col, int(r["seed"])), rel=1e-12)
+        assert r["diverged"] == "0"
+    with (tmp_path / "table2_summary.csv").open(newline="") as fh:
+        summary = list(csv.DictReader(fh))
+    assert len(summary) == 4 * len(cli._ROWS)
+
+
+def test_seed_alias_flies_one_seed(capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, err = _run(["table2", "--seed", "3", "--laps", str(LAPS)], capsys)
+    assert rc == 0, err
+    assert "seed 3" in out and "±" not in _row(out, "RMS ‖x − x_ref‖ [cm]")[1]
+    assert _row(out, "RMS ‖x − x_ref‖ [cm]")[1] == f"{_rms_cm(paper.TABLE_II[0], 3):.2f}"
+    assert _row(out, "diverged flights")[1::2] == ["0/1"] * 4
+
+
+def test_diverged_flights_are_counted_and_named(monkeypatch: pytest.MonkeyPatch, tmp_path: pathlib.Path,
+                                                capsys: pytest.CaptureFixture[str]) -> None:
+    # 100 ms between command and motor: every column diverges.
+    bad = iq.Plant.default().replace(actuator_delay_s=0.1)
+    with pytest.raises(iq.errors.FlightDivergedError):
+        _rms_cm(paper.TABLE_II[0], 0, bad)
+    monkeypatch.setattr(cli, "_plant", lambda name: bad)
+    rc, out, err = _run(["table2", "--seeds", "2", "--laps", str(LAPS), "--out", str(tmp_path), "--no-plots"], capsys)
+    assert rc == 0, err
+    diverged = _row(out, "diverged flights")[1::2]
+    expected = []
+    for col in paper.TABLE_II:
+        seeds = []
+        for s in (0, 1):
+            try:
+                _rms_cm(col, s, bad)
+            except iq.errors.FlightDivergedError:
+                seeds.append(s)
+        expected.append(f"{len(seeds)}/2")
+        if seeds:
+            note = next(ln for ln in out.splitlines() if ln.startswith(f"{col.label}:"))
+            assert f"(seeds {', '.join(map(str, seeds))})" in note, note
+    assert diverged == expected and "2/2" in diverged
+    with (tmp_path / "table2.csv").open(newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 8 and sum(int(r["diverged"]) for r in rows) == sum(int(d.split("/")[0]) for d in diverged)
+
+
+@pytest.mark.parametrize(
+    ("argv", "arg"),
+    [
+        (["--seeds", "0"], "--seeds"),
+        (["--seeds", "x"], "--seeds"),
+        (["--seed-start", "-2"], "--seed-start"),
+        (["--seed", "1", "--seeds", "2"], "--seed"),
+        (["--laps", "-1"], "--laps"),
+        (["--out", "{file}/sub"], "--out"),
+    ],
+)
+def test_bad_arguments_exit_2_naming_the_argument(argv: list[str], arg: str, tmp_path: pathlib.Path,
+                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    blocker = tmp_path / "a-file"
+    blocker.write_text("")
+    rc, _, err = _run(["table2", *[a.replace("{file}", str(blocker)) for a in argv]], capsys)
+    assert rc == 2 and f"argument {arg}" in err, err
+
+
+def test_help_names_reporting_and_tuning_seeds(capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, _ = _run(["table2", "--help"], capsys)
+    assert rc == 0
+    text = " ".join(out.split())
+    assert "REPORTING" in text and "100–104" in text and "--seeds" in text and "--seed-start" in text
