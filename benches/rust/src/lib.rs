@@ -133,12 +133,20 @@ pub fn cast_flat<T: Real>(r: &FlatOutput<f64>) -> FlatOutput<T> {
 }
 
 /// The paper's vehicle, gains and 500 Hz configuration in scalar type `T` (what a flight
-/// computer would build).
+/// computer would build), calibrated to the realistic plant's timing as `Scenario::default`
+/// is (latency compensation and INDI alignment on, as in every simulated flight).
 pub fn setup<T: Real>() -> (Quadrotor<T>, Gains<T>, ControllerConfig<T>) {
     let quad = Quadrotor::new(QuadrotorParams::paper_default().cast::<T>())
         .unwrap_or_else(|e| panic!("quad: {e}"));
     let gains = Gains::paper_default().cast::<T>();
-    let config = ControllerConfig::default_for_rate(c::<T>(500.0));
+    let timed = Scenario::default().controller;
+    let config = ControllerConfig {
+        mocap_latency_s: c::<T>(timed.mocap_latency_s),
+        mocap_velocity_lag_s: c::<T>(timed.mocap_velocity_lag_s),
+        imu_delay_s: c::<T>(timed.imu_delay_s),
+        encoder_delay_s: c::<T>(timed.encoder_delay_s),
+        ..ControllerConfig::default_for_rate(c::<T>(500.0))
+    };
     (quad, gains, config)
 }
 

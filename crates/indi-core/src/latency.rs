@@ -67,12 +67,12 @@ pub struct Propagated<T: Real> {
     pub uncompensated: bool,
 }
 
-/// Small-angle rotation quaternion of the rotation vector `theta` (first order, normalised).
+/// Small-angle rotation quaternion of the rotation vector `theta` (first order, not normalised:
+/// the product it enters is normalised).
 #[inline]
 fn delta_q<T: Real>(theta: &Vector3<T>) -> Quaternion<T> {
     let h = c::<T>(0.5);
-    let q = Quaternion::new(T::one(), theta.x * h, theta.y * h, theta.z * h);
-    q / q.norm()
+    Quaternion::new(T::one(), theta.x * h, theta.y * h, theta.z * h)
 }
 
 /// Fixed-size history of the control intervals (module documentation).
@@ -176,15 +176,18 @@ impl<T: Real> ImuHistory<T> {
         let rot = if age_s > T::zero() {
             let mut elapsed = T::zero();
             let mut q_then = self.back(self.len - 1).q;
-            for i in 0..self.len - 1 {
-                let (e, before) = (self.back(i), self.back(i + 1));
+            let mut idx = self.head;
+            for _ in 0..self.len - 1 {
+                let before = (idx + HISTORY_LEN - 1) % HISTORY_LEN;
+                let e = &self.buf[idx];
                 if elapsed + e.dt_s >= age_s {
                     // Normalised linear interpolation between the ends of the interval.
                     let f = (age_s - elapsed) / e.dt_s;
-                    q_then = e.q * (T::one() - f) + before.q * f;
+                    q_then = e.q * (T::one() - f) + self.buf[before].q * f;
                     break;
                 }
                 elapsed += e.dt_s;
+                idx = before;
             }
             let rel = UnitQuaternion::new_normalize(q_then.conjugate() * q);
             rotation * rel.to_rotation_matrix().into_inner()
@@ -193,28 +196,39 @@ impl<T: Real> ImuHistory<T> {
         };
         self.buf[self.head].accel_m_s2 = rot * accel_body_m_s2 + g;
 
-        // Velocity and position: S_v(h), S_x(h), S_v(h + ℓ) in one walk back.
+        // Velocity and position: S_v(h), S_x(h) over the last h, then S_v over [h, h + ℓ).
         let half = c::<T>(0.5);
-        let (mut s_v_h, mut s_x_h, mut s_v_hl) =
+        let (mut s_v_h, mut s_x_h, mut s_v_lag) =
             (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         let mut elapsed = T::zero();
-        for i in 0..self.len {
-            if elapsed >= total {
+        let mut idx = self.head;
+        let mut left = self.len;
+        let step_back = |i: usize| (i + HISTORY_LEN - 1) % HISTORY_LEN;
+        while left > 0 && elapsed < age_s {
+            let e = &self.buf[idx];
+            let end = (elapsed + e.dt_s).min(age_s);
+            let o = end - elapsed;
+            s_v_h += e.accel_m_s2 * o;
+            s_x_h += e.accel_m_s2 * (o * (elapsed + end) * half);
+            if end < elapsed + e.dt_s {
+                // The interval straddles t − h: its older part belongs to the lag window.
                 break;
             }
-            let e = self.back(i);
-            let end = (elapsed + e.dt_s).min(total);
-            // Part of this interval within the last h seconds.
-            if elapsed < age_s {
-                let end_h = end.min(age_s);
-                let o = end_h - elapsed;
-                s_v_h += e.accel_m_s2 * o;
-                s_x_h += e.accel_m_s2 * (o * (elapsed + end_h) * half);
-            }
-            s_v_hl += e.accel_m_s2 * (end - elapsed);
             elapsed = end;
+            idx = step_back(idx);
+            left -= 1;
         }
-        let v_then = velocity_m_s + s_v_hl - s_v_h;
+        while left > 0 && elapsed < total {
+            let e = &self.buf[idx];
+            let start = elapsed.max(age_s);
+            let end = (elapsed + e.dt_s).min(total);
+            s_v_lag += e.accel_m_s2 * (end - start);
+            elapsed += e.dt_s;
+            idx = step_back(idx);
+            left -= 1;
+        }
+        let s_v_hl = s_v_h + s_v_lag;
+        let v_then = velocity_m_s + s_v_lag;
         Propagated {
             position_m: position_m + v_then * age_s + s_x_h,
             velocity_m_s: velocity_m_s + s_v_hl,
