@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import math
 import pathlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import matplotlib
 
@@ -96,66 +98,80 @@ _VARIANT_STYLE = {"on": ("-", "o"), "off": ("--", "s"), "cal-12ms": (":", "v"), 
 
 def write_sensitivity(path: pathlib.Path, title: str, xlabel: str, curves: Sequence[SensitivityCurve],
                       paper_rms_cm: Mapping[str, float]) -> pathlib.Path:
-    """RMS ‖x − x_ref‖ against a swept parameter: a colour per Table II column, a line style
-    per compensation variant, the paper's RMS as a dotted line per column; a value at which
-    flights diverged is marked × along the top (with the count), and the y axis is logarithmic
-    if anything diverged or the curves span more than a factor 20."""
+    """RMS ‖x − x_ref‖ against a swept parameter, one panel per Table II column: a colour and
+    line style per compensation variant, the paper's RMS dotted; a value at which flights
+    diverged is marked × along the top of its panel (with the count). The y axis (shared) is
+    logarithmic if anything diverged or the curves span more than a factor 20."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, ax = plt.subplots(figsize=(8.5, 4.2))
     columns = list(dict.fromkeys(c.column for c in curves))
     variants = list(dict.fromkeys(c.variant for c in curves))
-    # One column: a colour per compensation variant; several: a colour per column.
-    by_col = len(columns) > 1
-    colours = {k: f"C{i}" for i, k in enumerate(columns if by_col else variants)}
-
-    def colour(c: SensitivityCurve) -> str:
-        return colours[c.column if by_col else c.variant]
-
+    colours = {v: f"C{i}" for i, v in enumerate(variants)}
+    ncol = 1 if len(columns) <= 1 else 2
+    nrow = max(1, math.ceil(len(columns) / ncol))
+    fig, axes = plt.subplots(nrow, ncol, figsize=(7.0 if ncol == 1 else 11.0, 4.2 if nrow == 1 else 3.4 * nrow), sharex=True, sharey=True,
+                             squeeze=False)
     finite = np.concatenate([c.rms_cm[np.isfinite(c.rms_cm)] for c in curves]) if curves else np.zeros(0)
     any_div = any(int(np.sum(c.diverged)) > 0 for c in curves)
-    for c in curves:
-        ls, mk = _VARIANT_STYLE.get(c.variant, ("-", "o"))
-        ax.plot(c.x, c.rms_cm, linestyle=ls, marker=mk, ms=4, lw=1.2, color=colour(c), label=c.label)
-    for col in columns:
-        if col in paper_rms_cm:
-            ax.axhline(paper_rms_cm[col], color=colours[col] if by_col else "k", lw=0.8, ls=(0, (1, 3)), alpha=0.8,
-                       label=f"paper, {col}" if by_col else "paper (Table II)")
-    hi = max(float(np.max(finite)) if finite.size else 1.0, max(paper_rms_cm.values(), default=0.0))
-    lo = min(float(np.min(finite)) if finite.size else 1.0, min(paper_rms_cm.values(), default=hi))
-    n_div_rows = sum(1 for c in curves if int(np.sum(c.diverged)) > 0)
-    if any_div or (lo > 0 and hi / lo > 20.0):
-        ax.set_yscale("log")
-        # Room above the data for the divergence markers.
-        ax.set_ylim(lo / 1.5, hi * (2.0 * 1.6 ** n_div_rows))
-        ax.yaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
-        fmt = matplotlib.ticker.FuncFormatter(lambda y, _: f"{y:g}")
-        ax.yaxis.set_major_formatter(fmt)
-        ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
-    else:
-        ax.set_ylim(0.0, hi * 1.15)
-    # Divergences: × markers in rows along the top (x in data, y in axes coordinates).
-    top = ax.get_xaxis_transform()
+    papers = [paper_rms_cm[c] for c in columns if c in paper_rms_cm]
+    hi = max(float(np.max(finite)) if finite.size else 1.0, max(papers, default=0.0))
+    lo = min(float(np.min(finite)) if finite.size else 1.0, min(papers, default=hi))
+    n_div_rows = max((sum(1 for c in curves if c.column == col and int(np.sum(c.diverged)) > 0) for col in columns), default=0)
+    log = any_div or (lo > 0 and hi / lo > 20.0)
     x_all = np.concatenate([c.x for c in curves]) if curves else np.zeros(1)
     x0, x1 = float(np.min(x_all)), float(np.max(x_all))
     pad = 0.05 * (x1 - x0) if x1 > x0 else 1.0
-    ax.set_xlim(x0 - pad, x1 + pad)  # the whole range, also where every flight diverged
     x_mid = 0.5 * (x0 + x1)
-    row = 0
-    for c in curves:
-        hit = c.diverged > 0
-        if np.any(hit):
-            y = 0.95 - 0.065 * row
-            ax.scatter(c.x[hit], np.full(int(np.sum(hit)), y), marker="x", s=45, color=colour(c), transform=top,
-                       clip_on=False, zorder=5, label="diverged (n/N flights)" if row == 0 else None)
-            for xv, n, t in zip(c.x[hit], c.diverged[hit], c.flights[hit]):
-                right = float(xv) > x_mid
-                ann = ax.annotate(f"{c.label}: {int(n)}/{int(t)} diverged", (float(xv), y), xycoords=top, xytext=(-7 if right else 7, -3),
-                                  textcoords="offset points", fontsize=7, color=colour(c), ha="right" if right else "left")
-                ann.set_in_layout(False)
-            row += 1
-    ax.set_xlabel(xlabel)
-    ax.set_ylabel("RMS ‖x − x_ref‖ [cm]")
-    ax.set_title(title, fontsize=10)
-    ax.grid(True, which="both", alpha=0.3)
-    ax.legend(fontsize=7, ncol=2 if len(curves) > 4 else 1, loc="center left", bbox_to_anchor=(1.01, 0.5))
-    return _save(fig, path)
+    flat = [ax for row in axes for ax in row]
+    for ax in flat[len(columns):]:
+        ax.set_visible(False)
+    for ax, col in zip(flat, columns):
+        mine = [c for c in curves if c.column == col]
+        for c in mine:
+            ls, mk = _VARIANT_STYLE.get(c.variant, ("-", "o"))
+            ax.plot(c.x, c.rms_cm, linestyle=ls, marker=mk, ms=4, lw=1.2, color=colours[c.variant], label=c.variant)
+        if col in paper_rms_cm:
+            ax.axhline(paper_rms_cm[col], color="k", lw=0.8, ls=(0, (1, 3)), alpha=0.8, label="paper (Table II)")
+        if log:
+            ax.set_yscale("log")
+            # Room above the data for the divergence markers.
+            ax.set_ylim(lo / 1.5, hi * (2.0 * 1.6 ** n_div_rows))
+            ax.yaxis.set_major_locator(matplotlib.ticker.LogLocator(base=10.0, subs=(1.0, 2.0, 5.0)))
+            ax.yaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda y, _: f"{y:g}"))
+            ax.yaxis.set_minor_formatter(matplotlib.ticker.NullFormatter())
+        else:
+            ax.set_ylim(0.0, hi * 1.15)
+        ax.set_xlim(x0 - pad, x1 + pad)  # the whole range, also where every flight diverged
+        # Divergences: × markers in rows along the top (x in data, y in axes coordinates).
+        top = ax.get_xaxis_transform()
+        row = 0
+        for c in mine:
+            hit = c.diverged > 0
+            if np.any(hit):
+                y = 0.95 - 0.065 * row
+                ax.scatter(c.x[hit], np.full(int(np.sum(hit)), y), marker="x", s=45, color=colours[c.variant], transform=top,
+                           clip_on=False, zorder=5, label="diverged")
+                for xv, n, t in zip(c.x[hit], c.diverged[hit], c.flights[hit]):
+                    right = float(xv) > x_mid
+                    ann = ax.annotate(f"{c.variant}: {int(n)}/{int(t)} diverged", (float(xv), y), xycoords=top,
+                                      xytext=(-7 if right else 7, -3), textcoords="offset points", fontsize=7,
+                                      color=colours[c.variant], ha="right" if right else "left")
+                    ann.set_in_layout(False)
+                row += 1
+        if len(columns) > 1:
+            ax.set_title(col, fontsize=9)
+        ax.grid(True, which="both", alpha=0.3)
+    for ax in axes[-1]:
+        ax.set_xlabel(xlabel)
+    for row_axes in axes:
+        row_axes[0].set_ylabel("RMS ‖x − x_ref‖ [cm]")
+    # One legend for the figure: each label once.
+    handles: dict[str, Any] = {}
+    for ax in flat[: len(columns)]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            handles.setdefault(lab, h)
+    fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.legend(list(handles.values()), list(handles), fontsize=7, loc="center left", bbox_to_anchor=(1.0, 0.5))
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    plt.close(fig)
+    return path

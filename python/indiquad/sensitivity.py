@@ -254,15 +254,17 @@ def summary(rows: Sequence[dict[str, Any]], columns: Sequence[paper.Table2Column
         on40 = g.get(("mocap_latency_ms", 40.0, "on", c.label))
         if on0 and on40:
             a, b = cell(on0), cell(on40)
+            target = "; target ≤ 1.3" if c.k_rad_s == 1.125 else ""
             out.append(f"{c.label}: latency known, RMS at 40 ms / RMS at 0 ms = {b.mean_rms_cm / a.mean_rms_cm:.2f} "
-                       f"({b.mean_rms_cm:.2f} / {a.mean_rms_cm:.2f} cm; target ≤ 1.3 at k = 1.125)")
+                       f"({b.mean_rms_cm:.2f} / {a.mean_rms_cm:.2f} cm{target})")
     comp = [r for r in rows if r["compensation"] != "off"]
     for name, sel in (("compensation on (incl. ±12 ms calibration errors)", comp), ("compensation off", [r for r in rows if r["compensation"] == "off"])):
         if not sel:
             continue
         div = [r for r in sel if r["diverged"]]
         ok = [r for r in sel if not r["diverged"]]
-        line = f"{name}: {len(div)} of {len(sel)} flights diverged"
+        big = [r for r in ok if float(r["max_cm"]) >= MAX_ERROR_BOUND_CM]
+        line = f"{name}: {len(div)} of {len(sel)} flights diverged, {len(big)} more with max error ≥ {MAX_ERROR_BOUND_CM:g} cm"
         if ok:
             w = max(ok, key=lambda r: float(r["max_cm"]))
             line += (f"; worst max error of the others {w['max_cm']:.1f} cm ({w['parameter']} = {_fmt_value(w['value'])}, "
@@ -293,7 +295,8 @@ def write_plots(rows: Sequence[dict[str, Any]], sweeps: Sequence[Sweep], columns
                 curves.append(SensitivityCurve(label=f"{c.label}, {var}" if len(columns) > 1 else var, column=c.label, variant=var,
                                                x=np.array(vals), rms_cm=np.array([x.mean_rms_cm for x in cs]),
                                                diverged=np.array([x.diverged for x in cs]), flights=np.array([x.flights for x in cs])))
-        title = f"RMS position error vs {sw.label.split(' [')[0]} ({_seed_text(seeds)})"
+        where = f"{columns[0].label}; " if len(columns) == 1 else ""
+        title = f"RMS position error vs {sw.label.split(' [')[0]} ({where}{_seed_text(seeds)}, realistic plant)"
         paper_rms = {c.label: c.rms_pos_err_cm for c in columns}
         paths.append(write_sensitivity(out / f"{sw.name}.png", title, sw.label, curves, paper_rms))
     return paths
@@ -450,19 +453,36 @@ def _add_arguments(s: argparse.ArgumentParser) -> None:
                    help="directory for sensitivity.csv, sensitivity.md and one PNG per parameter (default indiquad-out/sensitivity)")
 
 
-_DESCRIPTION = __doc__.split("\n\n")[0] if __doc__ else None
+_DESCRIPTION = """\
+RMS position error of eq. (36) against one parameter at a time, changed from the realistic
+plant (Plant.default()), with the controller's latency compensation on and off:
+
+  mocap_latency_ms            0-50 ms   Plant.mocap_latency_s (also: calibration off by -12/+12 ms)
+  imu_delay_ms                0-6 ms    Plant.imu_delay_s
+  actuator_delay_ms           0-4 ms    Plant.actuator_delay_s
+  vibration_factor            0-3       vibration_accel_m_s2 and vibration_gyro_rad_s x factor
+  motor_time_constant_factor  0.6-1.6   Plant.motor_time_constant_factor (true tau_m / model)
+  mass_factor                 0.7-1.3   Plant.mass_factor (true mass / model)
+
+on: the controller is calibrated to the changed plant's nominal timing (indiquad.nominal_timing);
+off: ControllerOptions(mocap_latency_s=0, mocap_velocity_lag_s=0, imu_delay_s=0, encoder_delay_s=0).
+Seeds 0.. are the held-out REPORTING seeds; the gains were tuned on seeds 100-104. Diverged
+flights are kept (diverged = 1 in the CSV). Writes sensitivity.csv (parameter, value,
+compensation, column, seed, rms_cm, max_cm, diverged), sensitivity.md and <parameter>.png to --out
+and prints the markdown table.
+"""
 
 
 def add_parser(sub: Any) -> None:
     """Registers ``indiquad sensitivity``."""
     s = sub.add_parser("sensitivity", help="RMS error against latency, delays, vibration, τ_m and mass, compensation on/off",
-                       description=_DESCRIPTION)
+                       description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     _add_arguments(s)
     s.set_defaults(func=cmd_sensitivity)
 
 
 def build_args(argv: list[str]) -> argparse.Namespace:
     """The parsed ``indiquad sensitivity`` arguments for ``argv`` (for scripts and tests)."""
-    p = argparse.ArgumentParser(prog="indiquad sensitivity")
+    p = argparse.ArgumentParser(prog="indiquad sensitivity", description=_DESCRIPTION, formatter_class=argparse.RawDescriptionHelpFormatter)
     _add_arguments(p)
     return p.parse_args(argv)
