@@ -227,11 +227,11 @@ def markdown(rows: Sequence[dict[str, Any]], sweeps: Sequence[Sweep], columns: S
     g = _group(rows)
     lap_text = "one lap" if laps == 1.0 else f"{laps:g} lap(s)"
     lines = [
-        f"RMS ‖x − x_ref‖ [cm], mean over {_seed_text(seeds)} (held-out reporting seeds; gains tuned on seeds 100–104), "
+        (f"RMS ‖x − x_ref‖ [cm], mean over {_seed_text(seeds)} (held-out reporting seeds; gains tuned on seeds 100–104), "
         f"{lap_text} of eq. (36) per flight, realistic plant with one parameter changed. "
         f"on: latency compensation calibrated to the plant's nominal timing; off: no compensation; "
         f"cal±12ms: mocap latency calibration off by ±12 ms. † max error ≥ {MAX_ERROR_BOUND_CM:g} cm in a flight; "
-        f"(n/N div.): n of N flights diverged (mean over the others).",
+        f"(n/N div.): n of N flights diverged (mean over the others)."),
     ]
     for sw in sweeps:
         vals = sorted({r["value"] for r in rows if r["parameter"] == sw.name})
