@@ -105,7 +105,6 @@ def _table2_seeds(a: argparse.Namespace) -> list[int] | str:
 
 def _pm(mean: float, sd: float) -> str:
     """``mean ± sd`` with the precision of the table renderer."""
-
     if abs(mean) < 1e-2 and mean != 0.0:
         return f"{mean:.3g} ± {sd:.2g}"
     return f"{mean:.2f} ± {sd:.2f}"
@@ -171,9 +170,9 @@ def cmd_table2(a: argparse.Namespace) -> int:
         if ok:
             mean_rms = float(np.mean([m.rms_pos_err_m for m in ok])) * 100.0
             over = "" if not div else f" over the {len(ok)} finished flights"
-            note = f"{c.label}: mean RMS {mean_rms:.2f} cm = {mean_rms / c.rms_pos_err_cm:.2f}× the paper's {c.rms_pos_err_cm:g} cm{over}"
+            note = f"{c.label}: mean RMS {mean_rms:.2f} cm = {mean_rms / c.rms_pos_err_cm:.2f}× the paper's {c.rms_pos_err_cm:.1f} cm{over}"
         else:
-            note = f"{c.label}: every flight diverged (paper {c.rms_pos_err_cm:g} cm)"
+            note = f"{c.label}: every flight diverged (paper {c.rms_pos_err_cm:.1f} cm)"
         note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
         notes.append(note)
     what = f"seed {seeds[0]}" if n == 1 else f"mean ± sd over {n} seeds"
