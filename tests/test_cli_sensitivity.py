@@ -150,6 +150,7 @@ def test_a_diverging_configuration_is_reported_not_dropped(tmp_path: pathlib.Pat
     rc, text, err = _run(["sensitivity", "--parameters", "actuator_delay_ms", "--range", "actuator_delay_ms=0:100", "--points", "2",
                           "--seeds", "1", "--laps", "0.5", "--out", str(tmp_path)], capsys)
     assert rc == 0, err
+    assert "4/4 flights" in err and "/s" in err and "ETA" in err  # the progress line
     _, rows = _rows(tmp_path / "sensitivity.csv")
     assert len(rows) == 4  # 2 values × on/off, none dropped
     diverged = []

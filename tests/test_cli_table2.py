@@ -128,3 +128,9 @@ def test_help_names_reporting_and_tuning_seeds(capsys: pytest.CaptureFixture[str
     assert rc == 0
     text = " ".join(out.split())
     assert "REPORTING" in text and "100–104" in text and "--seeds" in text and "--seed-start" in text
+
+
+def test_tuning_seeds_are_flagged(capsys: pytest.CaptureFixture[str]) -> None:
+    rc, out, err = _run(["table2", "--seed-start", "99", "--seeds", "2", "--laps", "0.1"], capsys)
+    assert rc == 0, err
+    assert "seeds 99–100: INCLUDES TUNING SEEDS" in out

@@ -29,7 +29,7 @@ from .controller import Controller
 from .errors import FlightDivergedError, IndiquadError
 from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
 from .simulation import Flight, Plant, simulate
-from .sweep import fly_all, metrics_of
+from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
 from .trajectories import Lissajous
 
 
@@ -89,10 +89,6 @@ def cmd_fly(a: argparse.Namespace) -> int:
     return 0
 
 
-#: The gains were tuned on these seeds (issue 10); the reporting seeds (default 0–9) are disjoint.
-TUNING_SEEDS = range(100, 105)
-
-
 def _table2_seeds(a: argparse.Namespace) -> list[int] | str:
     """The seeds of ``indiquad table2`` (``--seed`` is ``--seed-start S --seeds 1``), or an error message."""
     if a.seed is not None:
@@ -110,10 +106,6 @@ def _pm(mean: float, sd: float) -> str:
     return f"{mean:.2f} ± {sd:.2f}"
 
 
-def _seed_span(seeds: Sequence[int]) -> str:
-    return f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}–{seeds[-1]}"
-
-
 def cmd_table2(a: argparse.Namespace) -> int:
     seeds = _table2_seeds(a)
     if isinstance(seeds, str):
@@ -128,11 +120,9 @@ def cmd_table2(a: argparse.Namespace) -> int:
         out = w
     plant = _plant(a.plant)
     n = len(seeds)
-    held_out = not set(seeds) & set(TUNING_SEEDS)
-    seed_note = (f"{_seed_span(seeds)}: " + ("held-out reporting seeds" if held_out else "INCLUDES TUNING SEEDS")
-                 + f"; gains tuned on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[-1]}")
+    note_seeds = seed_note(seeds)
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
-    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({seed_note}), {a.plant} plant, {laps} each ...")
+    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {laps} each ...")
     scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s)
             for c in paper.TABLE_II for s in seeds]
     results = fly_all(scen, workers=a.workers, what="Table II flights")
@@ -176,7 +166,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
         note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
         notes.append(note)
     what = f"seed {seeds[0]}" if n == 1 else f"mean ± sd over {n} seeds"
-    title = f"Table II: paper vs indiquad ({a.plant} plant, {laps} each, {what}; {seed_note})"
+    title = f"Table II: paper vs indiquad ({a.plant} plant, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()
     for note in notes:
@@ -289,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
         "table2",
         help="all four columns of Table II, paper vs simulation, mean ± sd over held-out seeds",
         description="Flies every Table II column for the seeds --seed-start … --seed-start + --seeds − 1 (default 0–9, the held-out "
-        f"REPORTING seeds; the gains were tuned on seeds {TUNING_SEEDS[0]}–{TUNING_SEEDS[-1]}) and prints mean ± sd per row beside "
+        f"REPORTING seeds; the gains were tuned on seeds {TUNING_SEEDS_TEXT}) and prints mean ± sd per row beside "
         "the paper's numbers. A diverged flight is counted, not dropped.",
     )
     t.add_argument("--seeds", type=positive_int, default=None, help="number of seeds (default 10: seeds 0–9, held-out reporting seeds)")

@@ -53,7 +53,7 @@ from . import paper
 from .controller import ControllerOptions
 from .errors import FlightDivergedError
 from .simulation import Plant, nominal_timing
-from .sweep import fly_all, metrics_of
+from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
 from .trajectories import Lissajous
 
 #: Controller options with every latency compensation and time alignment off.
@@ -227,7 +227,7 @@ def markdown(rows: Sequence[dict[str, Any]], sweeps: Sequence[Sweep], columns: S
     g = _group(rows)
     lap_text = "one lap" if laps == 1.0 else f"{laps:g} lap(s)"
     lines = [
-        (f"RMS ‖x − x_ref‖ [cm], mean over {_seed_text(seeds)} (held-out reporting seeds; gains tuned on seeds 100–104), "
+        (f"RMS ‖x − x_ref‖ [cm], mean over {seed_note(seeds)}; "
         f"{lap_text} of eq. (36) per flight, realistic plant with one parameter changed. "
         f"on: latency compensation calibrated to the plant's nominal timing; off: no compensation; "
         f"cal±12ms: mocap latency calibration off by ±12 ms. † max error ≥ {MAX_ERROR_BOUND_CM:g} cm in a flight; "
@@ -420,8 +420,8 @@ def cmd_sensitivity(a: argparse.Namespace) -> int:
     cfgs = configs(sweeps, a.columns, seeds, a.points, a.laps)
     ncols = ", ".join(c.label for c in a.columns)
     print(f"indiquad sensitivity: {len(cfgs)} flights ({len(sweeps)} parameter(s) × {a.points} values × compensation variants × "
-          f"{len(a.columns)} column(s) [{ncols}] × {len(seeds)} seed(s): {_seed_text(seeds)}, held-out reporting seeds; "
-          f"gains tuned on seeds 100–104)", file=sys.stderr)
+          f"{len(a.columns)} column(s) [{ncols}] × {len(seeds)} seed(s): {seed_note(seeds)})",
+          file=sys.stderr)
     rows = run(cfgs, workers=a.workers)
     csv_path = out / "sensitivity.csv"
     write_csv(rows, csv_path)
@@ -442,7 +442,7 @@ def _add_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("--parameters", type=parse_parameters, default=list(SWEEPS),
                    help=f"parameters to sweep: 'all' (default) or a comma-separated list of {', '.join(SWEEP_NAMES)}")
     s.add_argument("--seeds", type=positive_int, default=3,
-                   help="seeds per configuration (default 3: seeds 0–2, held-out reporting seeds; the gains were tuned on seeds 100–104)")
+                   help=f"seeds per configuration (default 3: seeds 0–2, held-out reporting seeds; the gains were tuned on seeds {TUNING_SEEDS_TEXT})")
     s.add_argument("--seed-start", type=nonnegative_int, default=0, help="first seed (default 0)")
     s.add_argument("--range", type=parse_range, action="append", metavar="NAME=LO:HI",
                    help="sweep parameter NAME over LO…HI instead of its default range (repeatable)")

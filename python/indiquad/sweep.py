@@ -29,6 +29,20 @@ from .simulation import Metrics, Plant
 from .trajectories import Lissajous
 
 
+#: The seeds the default gains were tuned on (issue 10). The reporting seeds of ``indiquad
+#: table2`` (default 0–9) and ``indiquad sensitivity`` (default 0–2) are disjoint from them.
+TUNING_SEEDS = range(100, 105)
+TUNING_SEEDS_TEXT = f"{TUNING_SEEDS[0]}–{TUNING_SEEDS[-1]}"
+
+
+def seed_note(seeds: Sequence[int]) -> str:
+    """``"seeds 0–9: held-out reporting seeds; gains tuned on seeds 100–104"`` (or a warning if
+    ``seeds`` include tuning seeds)."""
+    span = f"seed {seeds[0]}" if len(seeds) == 1 else f"seeds {seeds[0]}–{seeds[-1]}"
+    kind = "INCLUDES TUNING SEEDS" if set(seeds) & set(TUNING_SEEDS) else "held-out reporting seeds"
+    return f"{span}: {kind}; gains tuned on seeds {TUNING_SEEDS_TEXT}"
+
+
 class Progress:
     """One self-overwriting progress line on stderr: a bar, done/total, rate and ETA."""
 
