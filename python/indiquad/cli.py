@@ -165,7 +165,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
             note = f"{c.label}: every flight diverged (paper {c.rms_pos_err_cm:.1f} cm)"
         note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
         notes.append(note)
-    what = f"seed {seeds[0]}" if n == 1 else f"mean ± sd over {n} seeds"
+    what = "one seed" if n == 1 else f"mean ± sd over {n} seeds"
     title = f"Table II: paper vs indiquad ({a.plant} plant, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()
