@@ -128,9 +128,13 @@ class Gains:
         _core.check_gains(self)
 
     @classmethod
-    def default(cls, quad: Quadrotor | None = None) -> Gains:
-        """Pole-placement gains (see docs) for ``quad`` (default vehicle if ``None``)."""
-        return cls(**_core.default_gains(quad if quad is not None else Quadrotor.default()))
+    def default(cls, quad: Quadrotor | None = None, rate_hz: float = 500.0) -> Gains:
+        """Vehicle-aware gains for ``quad`` (default vehicle if ``None``) at ``rate_hz``: the
+        pole frequencies of :meth:`design_poles` (loop analysis with the vehicle's motor time
+        constant, the filter and typical hardware delays) placed by :meth:`from_poles`. For the
+        default vehicle at 500 Hz: tilt 12, position 5, yaw 6 rad/s."""
+        q = quad if quad is not None else Quadrotor.default()
+        return cls(**_core.default_gains(q, rate_hz=as_float("rate_hz", rate_hz, finite=True)))
 
     @classmethod
     def from_poles(
@@ -168,7 +172,7 @@ class Gains:
         *,
         rate_hz: float = 500.0,
         filter_cutoff_rad_s: float = 188.5,
-        imu_delay_s: float = 0.0075,
+        imu_delay_s: float = 0.006,
         actuator_delay_s: float = 0.001,
         position_delay_s: float = 0.001,
     ) -> dict[str, float]:
@@ -198,7 +202,10 @@ class Features:
     jerk_feedforward / snap_feedforward → only the yaw derivatives; newton_inversion → one
     linearised step; flatness_with_f_ext → the feed-forward of eqs. (10), (13) evaluated at
     a_ref − g i_z instead of a_ref − g i_z − f̂_ext/m; saturation_priority → Newton iterates only
-    clamped to the speed bounds (instead of yaw, then thrust, then roll/pitch giving way).
+    clamped to the speed bounds (instead of yaw, then thrust, then roll/pitch giving way);
+    measured_thrust_direction → the direction of the eq. (20) thrust vector anchored at the
+    modelled τ_f as the paper writes it, instead of the measured specific thrust (a_f^b)_z (not
+    in the paper; it keeps a mass model error from scaling the tilt loop).
     """
 
     linear_indi: bool = True
@@ -208,6 +215,7 @@ class Features:
     newton_inversion: bool = True
     flatness_with_f_ext: bool = True
     saturation_priority: bool = True
+    measured_thrust_direction: bool = True
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

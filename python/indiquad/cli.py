@@ -213,6 +213,7 @@ ABLATIONS: tuple[tuple[str, Features], ...] = (
     ("linearised inversion (no Newton)", Features(newton_inversion=False)),
     ("feed-forward without f̂_ext", Features(flatness_with_f_ext=False)),
     ("no saturation priority", Features(saturation_priority=False)),
+    ("thrust direction from the model τ_f (eq. 20 as printed)", Features(measured_thrust_direction=False)),
 )
 
 

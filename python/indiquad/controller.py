@@ -89,7 +89,7 @@ class Controller:
 
     Args:
         quad: vehicle parameters.
-        gains: gains (default: :meth:`Gains.default` for ``quad``).
+        gains: gains (default: :meth:`Gains.default` for ``quad`` and ``rate_hz``).
         rate_hz: control rate [Hz] (the controller period, also the filter's sample rate).
         options: a :class:`ControllerOptions`; keyword arguments with its field names
             (``features=...``, ``inversion_dt_s=...``) change single fields.
@@ -111,7 +111,7 @@ class Controller:
     ) -> None:
         require_type("quad", quad, Quadrotor)
         if gains is None:
-            gains = Gains.default(quad)
+            gains = Gains.default(quad, rate_hz=rate_hz)
         require_type("gains", gains, Gains)
         if options is None:
             options = ControllerOptions()

@@ -333,7 +333,7 @@ def native_args(
         raise error(ArgumentTypeError, "trajectory", f"needs a flat_output(t) method, got {type(trajectory).__name__}", trajectory)
     quad = quad if quad is not None else Quadrotor.default()
     require_type("quad", quad, Quadrotor)
-    gains = gains if gains is not None else Gains.default(quad)
+    gains = gains if gains is not None else Gains.default(quad, rate_hz=rate_hz)
     require_type("gains", gains, Gains)
     plant = plant if plant is not None else Plant.default()
     require_type("plant", plant, Plant)

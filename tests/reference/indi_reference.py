@@ -594,6 +594,7 @@ class ReferenceController:
         self.newton_inversion = feat("newton_inversion")
         self.flatness_with_f_ext = feat("flatness_with_f_ext")
         self.saturation_priority = feat("saturation_priority")
+        self.measured_thrust_direction = feat("measured_thrust_direction")
 
         # Vehicle
         self.m = float(quad.mass_kg)
@@ -767,7 +768,9 @@ class ReferenceController:
 
         # 7. Eqs. (22), (23) with n = -t_c/||t_c|| (or b_z if ||t_c|| < 1e-6)
         psi_ref = float(ref["yaw"])
-        phi_c, theta_c = attitude_from_thrust_vector(t_c, psi_ref, bz)
+        # Direction anchored at the measured specific thrust (feature measured_thrust_direction).
+        t_dir = a_fb[2] * bz + a_c - a_f if (self.linear_indi and self.measured_thrust_direction) else t_c
+        phi_c, theta_c = attitude_from_thrust_vector(t_dir, psi_ref, bz)
         xi_c = np.array([phi_c, theta_c, psi_ref])
 
         # 8. Flatness feed-forward on the reference state, eqs. (10), (13)-(15)

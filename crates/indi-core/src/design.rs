@@ -19,16 +19,21 @@
 //! The robustness measure is the peak of the sensitivity `M_s = max_ω |1 / (1 + L(jω))|`
 //! (M_s ≤ 2 guarantees a gain margin ≥ 6 dB and a phase margin ≥ 29°). The tilt natural
 //! frequency ω_t (critically damped, `K_ξ = ω_t²`, `K_ξ̇ = 2ω_t`) is the largest on a 0.25 rad/s
-//! grid for which, at the model's τ_m, `M_s ≤ ms_nominal` for `L_att` and for the INDI loop of
-//! `G_a`, and, at τ_m × 0.6 and τ_m × 1.6 (the motor uncertainty the controller must survive),
-//! `M_s ≤ ms_robust`. Scanning upwards from a slow, stable design and stopping at the first
+//! grid for which `M_s ≤ ms_nominal` for `L_att` and for the INDI loop of `G_a` at the model's
+//! τ_m, and `M_s ≤ ms_robust` at τ_m × 1.6 (slow motors are the critical side; × 0.6 only
+//! improves the margins). Scanning upwards from a slow, stable design and stopping at the first
 //! failure keeps the whole family stable: 1 + L cannot pass through zero while M_s stays
-//! bounded. The position frequency ω_p (damping ζ_p) is chosen the same way on `L_pos` and
-//! capped at ω_t / 2.5 (time-scale separation) and by the authority: `K_x · 0.2 m` must not
-//! exceed half the vehicle's spare specific thrust. Yaw gets `0.4 ω_t` (its authority k_μz is
-//! far below l k_τ).
+//! bounded. Position gets `ω_p = ω_t / POSITION_RATIO`, capped by the authority (`K_x · 0.2 m`
+//! at most half the vehicle's spare specific thrust), yaw `YAW_RATIO · ω_t` (its authority k_μz
+//! is far below l k_τ). `L_pos` is computed for inspection; its peak is dominated by the
+//! ω_t/ω_p ratio and did not predict the simulated position loop, so it does not enter the rule.
 use crate::gains::PoleDesign;
 use crate::{Quadrotor, Real};
+
+/// Tilt natural frequency over position natural frequency (time-scale separation).
+pub const POSITION_RATIO: f64 = 2.4;
+/// Yaw natural frequency over tilt natural frequency (yaw authority k_μz ≪ l k_τ).
+pub const YAW_RATIO: f64 = 0.5;
 
 /// Timing and robustness targets of a design.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -51,19 +56,22 @@ pub struct LoopTiming {
 
 impl LoopTiming {
     /// The realistic plant's timing at `rate_hz`: IMU 100 Hz with a 2 ms internal delay
-    /// (d_i ≈ 2 + 5 + 0.5 ms), 1 ms actuation delay, 30 Hz filter, the motion-capture latency
-    /// compensated to within 1 ms; M_s ≤ 2.0 nominal (the upper end of the usual 1.2–2.0,
-    /// Åström & Murray, *Feedback Systems*: gain margin ≥ 6 dB, phase margin ≥ 29°) and ≤ 3.0
-    /// at the τ_m extremes (gain margin ≥ 3.5 dB, phase margin ≥ 19°: stable, not pretty).
+    /// (d_i ≈ 6 ms: the 2 ms plus the mean age of the held 100 Hz sample at 500 Hz), 1 ms actuation delay, 30 Hz filter, the motion-capture latency
+    /// compensated to within 1 ms; M_s ≤ 3.0 at the model's τ_m and ≤ 4.7 at τ_m × 1.6. These
+    /// two bounds are the attitude loop's values at the default vehicle's tuned design (tilt 12
+    /// rad/s, chosen on the tuning seeds 100–104), so that the rule reproduces it and moves other
+    /// vehicles by their motor lag and delays. They are above the textbook 1.2–2.0 (Åström &
+    /// Murray, *Feedback Systems*): with a 100 Hz IMU, flatness feed-forward carries the tracking
+    /// and the feedback runs on thin margins (in the simulator the loop diverges from ≈ 4.5–5).
     pub fn typical(rate_hz: f64) -> Self {
         LoopTiming {
             rate_hz,
             filter_cutoff_rad_s: 188.5,
-            imu_delay_s: 0.0075,
+            imu_delay_s: 0.006,
             actuator_delay_s: 0.001,
             position_delay_s: 0.001,
-            ms_nominal: 2.0,
-            ms_robust: 3.0,
+            ms_nominal: 3.0,
+            ms_robust: 4.7,
         }
     }
 }
@@ -199,9 +207,8 @@ pub fn design_poles<T: Real>(quad: &Quadrotor<T>, g_m_s2: T, t: &LoopTiming) -> 
     let step = 0.25;
     let tilt_ok = |wt: f64| {
         let (a, i, _) = peaks(tau, t, wt, 0.0, zp);
-        let (a_lo, i_lo, _) = peaks(0.6 * tau, t, wt, 0.0, zp);
         let (a_hi, i_hi, _) = peaks(1.6 * tau, t, wt, 0.0, zp);
-        a <= t.ms_nominal && i <= t.ms_nominal && a_lo.max(i_lo).max(a_hi).max(i_hi) <= t.ms_robust
+        a.max(i) <= t.ms_nominal && a_hi.max(i_hi) <= t.ms_robust
     };
     let mut wt = 2.0;
     while wt + step <= 60.0 && tilt_ok(wt + step) {
@@ -213,21 +220,11 @@ pub fn design_poles<T: Real>(quad: &Quadrotor<T>, g_m_s2: T, t: &LoopTiming) -> 
         4.0 * f(p.k_tau_n_s2_rad2) * f(p.omega_max_rad_s) * f(p.omega_max_rad_s) / f(p.mass_kg);
     let spare = (tau_max - g).max(0.5);
     let wp_auth = <f64 as nalgebra::ComplexField>::sqrt(0.5 * spare / 0.2);
-    let wp_cap = (wt / 2.5).min(wp_auth);
-    let pos_ok = |wp: f64| {
-        let (_, _, m) = peaks(tau, t, wt, wp, zp);
-        let (_, _, m_lo) = peaks(0.6 * tau, t, wt, wp, zp);
-        let (_, _, m_hi) = peaks(1.6 * tau, t, wt, wp, zp);
-        m <= t.ms_nominal && m_lo.max(m_hi) <= t.ms_robust
-    };
-    let mut wp = 0.5;
-    while wp + step <= wp_cap && pos_ok(wp + step) {
-        wp += step;
-    }
+    let wp = (wt / POSITION_RATIO).min(wp_auth);
     PoleDesign {
         position_omega_rad_s: wp,
         tilt_omega_rad_s: wt,
-        yaw_omega_rad_s: 0.4 * wt,
+        yaw_omega_rad_s: YAW_RATIO * wt,
         ..base
     }
 }
@@ -258,7 +255,27 @@ mod tests {
         };
         let l = design_poles(&q, 9.80665, &late);
         assert!(l.tilt_omega_rad_s < d.tilt_omega_rad_s, "{l:?} vs {d:?}");
-        assert!(d.position_omega_rad_s <= d.tilt_omega_rad_s / 2.5 + 1e-12);
+        assert!((d.position_omega_rad_s - d.tilt_omega_rad_s / POSITION_RATIO).abs() < 1e-12);
+    }
+
+    /// The rule reproduces the tuned default design for the default vehicle and timing.
+    #[test]
+    fn default_vehicle_gets_the_tuned_design() {
+        let d = design_poles(
+            &Quadrotor::paper_default(),
+            9.80665,
+            &LoopTiming::typical(500.0),
+        );
+        let p = PoleDesign::paper_default();
+        assert_eq!(d.tilt_omega_rad_s, p.tilt_omega_rad_s, "{d:?}");
+        assert!(
+            (d.position_omega_rad_s - p.position_omega_rad_s).abs() < 1e-12,
+            "{d:?}"
+        );
+        assert!(
+            (d.yaw_omega_rad_s - p.yaw_omega_rad_s).abs() < 1e-12,
+            "{d:?}"
+        );
     }
 
     /// Closed form: ideal actuator and sensors, ζ = 1 PD on 1/s²: S = s²/(s + ω)², whose

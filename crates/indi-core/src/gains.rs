@@ -115,6 +115,18 @@ impl<T: Real> Gains<T> {
         })
     }
 
+    /// The vehicle-aware default: the pole frequencies of the loop analysis
+    /// ([`crate::design::design_poles`], with [`crate::design::LoopTiming::typical`] at
+    /// `rate_hz`) placed by [`Gains::from_poles`]. For [`Quadrotor::paper_default`] at 500 Hz
+    /// this is [`PoleDesign::paper_default`]; slower motors, a lower rate or less authority
+    /// give slower gains.
+    pub fn for_vehicle(quad: &Quadrotor<T>, g_m_s2: T, rate_hz: f64) -> Result<Self, ConfigError> {
+        check::positive("rate_hz", c::<T>(rate_hz))?;
+        let d =
+            crate::design::design_poles(quad, g_m_s2, &crate::design::LoopTiming::typical(rate_hz));
+        Gains::from_poles(&d, quad, g_m_s2)
+    }
+
     /// Validates: every gain finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check::non_negative_all("k_x", self.k_x.as_slice())?;
@@ -180,6 +192,14 @@ pub struct Features {
     /// Saturation priority before eq. (34) (yaw, then thrust, then roll/pitch give way);
     /// off: the Newton iterates are only clamped to the speed bounds.
     pub saturation_priority: bool,
+    /// Direction of the eq. (20) thrust vector anchored at the **measured** specific thrust,
+    /// the body-z component of the filtered accelerometer `(a_f^b)_z`, instead of the modelled
+    /// τ_f: `(τ b_z)_dir = (a_f^b)_z b_z + a_c − a_f` gives φ_c, θ_c of eqs. (22), (23); the
+    /// magnitude, eq. (21), stays the paper's incremental `‖τ_f b_z + a_c − a_f‖`. With a mass
+    /// (or k_τ) model error, τ_f is off by m_true/m_model and the paper's anchor scales every
+    /// tilt increment by m_model/m_true, which eats the tilt/position time-scale separation: a
+    /// true mass × 0.7 diverges. Not in the paper; off: eq. (20) for both.
+    pub measured_thrust_direction: bool,
 }
 
 impl Default for Features {
@@ -192,6 +212,7 @@ impl Default for Features {
             newton_inversion: true,
             flatness_with_f_ext: true,
             saturation_priority: true,
+            measured_thrust_direction: true,
         }
     }
 }

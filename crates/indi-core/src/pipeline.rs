@@ -496,7 +496,12 @@ impl<T: Real> Controller<T> {
             linear_accel::thrust_vector_model(&a_c, g)
         };
         let thrust_c = linear_accel::thrust_command(q.mass_kg(), &t_c);
-        let (phi_c, theta_c) = linear_accel::tilt_from_thrust_vector(&t_c, r.yaw_rad, &b_z);
+        let t_dir = if feat.linear_indi && feat.measured_thrust_direction {
+            linear_accel::thrust_vector_incremental(a_f_body[2], &b_z, &a_c, &a_f)
+        } else {
+            t_c
+        };
+        let (phi_c, theta_c) = linear_accel::tilt_from_thrust_vector(&t_dir, r.yaw_rad, &b_z);
         let xi_c = Vector3::new(phi_c, theta_c, r.yaw_rad);
 
         // Eqs. (10), (13)–(15).

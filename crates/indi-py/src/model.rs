@@ -80,6 +80,7 @@ pub fn features_from_py(f: &Bound<'_, PyAny>) -> PyResult<Features> {
         newton_inversion: b("newton_inversion")?,
         flatness_with_f_ext: b("flatness_with_f_ext")?,
         saturation_priority: b("saturation_priority")?,
+        measured_thrust_direction: b("measured_thrust_direction")?,
     })
 }
 
@@ -115,17 +116,20 @@ fn gains_dict<'py>(py: Python<'py>, g: &Gains<f64>) -> PyResult<Bound<'py, PyDic
     Ok(d)
 }
 
-/// Default gains (pole placement of `PoleDesign::paper_default`) for `quad` as a dict.
+/// Default gains for `quad` at `rate_hz` as a dict: the loop-analysis design
+/// (`indi_core::design::design_poles` with `LoopTiming::typical(rate_hz)`) placed by
+/// `Gains::from_poles`; for the default vehicle at 500 Hz this is `PoleDesign::paper_default`.
 #[pyfunction]
-#[pyo3(signature = (quad, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
+#[pyo3(signature = (quad, gravity_m_s2 = STANDARD_GRAVITY_M_S2, rate_hz = 500.0))]
 pub fn default_gains<'py>(
     py: Python<'py>,
     quad: &Bound<'py, PyAny>,
     gravity_m_s2: f64,
+    rate_hz: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let q = quad_from_py(py, quad)?;
-    let g = Gains::from_poles(&PoleDesign::paper_default(), &q, gravity_m_s2)
-        .map_err(|e| config_error(py, "gains", e))?;
+    let g =
+        Gains::for_vehicle(&q, gravity_m_s2, rate_hz).map_err(|e| config_error(py, "gains", e))?;
     gains_dict(py, &g)
 }
 

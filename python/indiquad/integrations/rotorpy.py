@@ -454,7 +454,10 @@ class IndiController:
             is built from it alone (:func:`quadrotor_from_params`).
         rate_hz: the controller rate, which must equal RotorPy's ``sim_rate`` (default 100,
             RotorPy's default); checked on every call.
-        gains: indiquad gains (default ``Gains.default`` of the mapped vehicle).
+        gains: indiquad gains (default: :meth:`Gains.default` of the mapped vehicle at
+            ``rate_hz``, designed for hardware delays; RotorPy's plant has none, so stiffer gains
+            from :meth:`Gains.design_poles` with small delays track it closer, with thinner
+            margins).
         imu: a ``rotorpy.sensors.imu.Imu`` supplying noise, bias and sensor pose (default: a
             fresh ``Imu(sampling_rate=rate_hz)`` with RotorPy's default noise). Its readings
             are rotated from the sensor frame back to the body frame with its ``R_BS``.
@@ -502,6 +505,8 @@ class IndiController:
         self.rate_hz = as_float("rate_hz", rate_hz, finite=True)
         self.gravity_m_s2 = as_float("gravity_m_s2", gravity_m_s2, finite=True)
         cutoff = _default_cutoff(self.rate_hz) if filter_cutoff_rad_s is None else filter_cutoff_rad_s
+        if gains is None:
+            gains = Gains.default(self.quadrotor, rate_hz=self.rate_hz)
         self.controller = Controller(
             self.quadrotor,
             gains,
