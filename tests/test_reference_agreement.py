@@ -59,7 +59,8 @@ EXACT_OUTPUTS = [
 # every step, failsafe or not.
 
 FEATURES = ["linear_indi", "angular_indi", "jerk_feedforward", "snap_feedforward", "newton_inversion",
-            "flatness_with_f_ext", "saturation_priority", "measured_thrust_direction"]
+            "flatness_with_f_ext", "saturation_priority", "measured_thrust_direction",
+            "unfiltered_rate_feedback"]
 
 MEASUREMENT_CHANNELS = ["position", "velocity", "rotation", "gyro", "accel", "motor_speeds"]
 

@@ -349,15 +349,15 @@ def test_px4_trajectory_is_within_limits() -> None:
 
 
 def test_px4_indi_beats_se3_with_aero_and_wind(px4_flights: dict[str, dict[str, Any]]) -> None:
-    """Measured (6 s, seed 0): indiquad 0.55 cm RMS, SE3 8.38 cm, ratio 15.3, with the
-    vehicle-aware default gains (tilt 9, position 3.75 rad/s for this 50 ms-motor vehicle,
+    """Measured (6 s, seed 0): indiquad 0.41 cm RMS, SE3 8.38 cm, ratio 20.3, with the
+    vehicle-aware default gains (tilt 9.75, position 4.18 rad/s for this 50 ms-motor vehicle,
     designed for hardware delays). The fixed tilt-15 / position-6 gains used before gave 0.20 cm
     here, but left the vehicle 1.37 m off after 6 s from a 0.2 m start offset."""
     indi, se3 = (rms_pos_err_m(px4_flights[k]) for k in ("indi", "se3"))
     for r in px4_flights.values():
         assert r["exit"].name == "TIMEOUT"
-    assert indi < 0.0075
-    assert se3 / indi > 10.0
+    assert indi < 0.006
+    assert se3 / indi > 15.0
     control = px4_flights["indi"]["control"]
     assert not control["failsafe"].any() and not control["saturated"].any()
 
@@ -454,7 +454,7 @@ def test_indiquad_plant_matches_rotorpy_plant_on_the_same_motor_inputs() -> None
 @pytest.mark.parametrize("name", ["px4_sihsim_quadx", "hummingbird", "crazyflie"])
 def test_default_gains_settle_every_bundled_vehicle_from_a_20_cm_offset(name: str) -> None:
     """Issue target: the vehicle-aware default gains settle from a 0.2 m start offset to within
-    2 cm in 5 s. Measured (seed 0): 0.17 / 0.00 / 0.02 cm at 5 s. With the fixed tilt-15 /
+    2 cm in 5 s. Measured (seed 0): 0.85 / 0.00 / 0.82 cm at 5 s. With the fixed tilt-15 /
     position-6 gains of the previous default the px4 vehicle was still 1.37 m off after 6 s."""
     from rotorpy.trajectories.hover_traj import HoverTraj
 

@@ -205,7 +205,10 @@ class Features:
     clamped to the speed bounds (instead of yaw, then thrust, then roll/pitch giving way);
     measured_thrust_direction → the direction of the eq. (20) thrust vector anchored at the
     modelled τ_f as the paper writes it, instead of the measured specific thrust (a_f^b)_z (not
-    in the paper; it keeps a mass model error from scaling the tilt loop).
+    in the paper; it keeps a mass model error from scaling the tilt loop);
+    unfiltered_rate_feedback → the attitude-rate feedback of eq. (28) on the filtered gyro Ω_f
+    as the paper writes it, instead of the unfiltered gyro (not in the paper; the filter's delay
+    in the damping term costs the margin that slow motors need).
     """
 
     linear_indi: bool = True
@@ -216,6 +219,7 @@ class Features:
     flatness_with_f_ext: bool = True
     saturation_priority: bool = True
     measured_thrust_direction: bool = True
+    unfiltered_rate_feedback: bool = True
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):

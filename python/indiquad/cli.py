@@ -214,6 +214,7 @@ ABLATIONS: tuple[tuple[str, Features], ...] = (
     ("feed-forward without f̂_ext", Features(flatness_with_f_ext=False)),
     ("no saturation priority", Features(saturation_priority=False)),
     ("thrust direction from the model τ_f (eq. 20 as printed)", Features(measured_thrust_direction=False)),
+    ("rate feedback on the filtered gyro Ω_f (eq. 28 as printed)", Features(unfiltered_rate_feedback=False)),
 )
 
 

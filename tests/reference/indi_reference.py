@@ -595,6 +595,7 @@ class ReferenceController:
         self.flatness_with_f_ext = feat("flatness_with_f_ext")
         self.saturation_priority = feat("saturation_priority")
         self.measured_thrust_direction = feat("measured_thrust_direction")
+        self.unfiltered_rate_feedback = feat("unfiltered_rate_feedback")
 
         # Vehicle
         self.m = float(quad.mass_kg)
@@ -783,9 +784,10 @@ class ReferenceController:
         xi_ref_dot = ff["xi_ref_dot"] if self.jerk_ff else np.array([0.0, 0.0, ref["yaw_rate"]])
         xi_ref_ddot = ff["xi_ref_ddot"] if self.snap_ff else np.array([0.0, 0.0, ref["yaw_acc"]])
 
-        # 9. Eq. (28)
+        # 9. Eq. (28); the rate feedback on the unfiltered gyro (feature unfiltered_rate_feedback)
+        om_fb = vals["gyro"] if self.unfiltered_rate_feedback else om_f
         S = s_matrix(xi[0], xi[1])
-        xi_dot_f = S @ om_f
+        xi_dot_f = S @ om_fb
         e_xi = np.array([wrap_angle(d) for d in (xi_c - xi)])
         u = self.k_xi * e_xi + self.k_xi_dot * (xi_ref_dot - xi_dot_f)
 
@@ -794,7 +796,7 @@ class ReferenceController:
 
         # 11. Eq. (30), L_f^2 h = S_dot Omega
         sdot = s_dot(xi[0], xi[1], xi_dot_f[0], xi_dot_f[1])
-        om_dot_c = s_inverse(xi[0], xi[1]) @ (xi_ddot_c - sdot @ om_f)
+        om_dot_c = s_inverse(xi[0], xi[1]) @ (xi_ddot_c - sdot @ om_fb)
 
         # 12. Eq. (31) (mu_f from eq. (5) with filtered motor speeds)
         mu_f = (self.G1 @ (w_f * w_f) + self.G2 @ w_f_dot)[0:3]

@@ -24,14 +24,15 @@
 //! improves the margins). Scanning upwards from a slow, stable design and stopping at the first
 //! failure keeps the whole family stable: 1 + L cannot pass through zero while M_s stays
 //! bounded. Position gets `ω_p = ω_t / POSITION_RATIO`, capped by the authority (`K_x · 0.2 m`
-//! at most half the vehicle's spare specific thrust), yaw `YAW_RATIO · ω_t` (its authority k_μz
+//! at most half the vehicle's spare specific thrust and at most the 8 m/s² feedback limit of
+//! eq. (17)), yaw `YAW_RATIO · ω_t` (its authority k_μz
 //! is far below l k_τ). `L_pos` is computed for inspection; its peak is dominated by the
 //! ω_t/ω_p ratio and did not predict the simulated position loop, so it does not enter the rule.
 use crate::gains::PoleDesign;
 use crate::{Quadrotor, Real};
 
 /// Tilt natural frequency over position natural frequency (time-scale separation).
-pub const POSITION_RATIO: f64 = 2.4;
+pub const POSITION_RATIO: f64 = 14.0 / 6.0;
 /// Yaw natural frequency over tilt natural frequency (yaw authority k_μz ≪ l k_τ).
 pub const YAW_RATIO: f64 = 0.5;
 
@@ -48,6 +49,9 @@ pub struct LoopTiming {
     pub actuator_delay_s: f64,
     /// Motion-capture delay left after the latency compensation \[s\].
     pub position_delay_s: f64,
+    /// The attitude-rate feedback goes through the Butterworth (the paper's eq. (28)); `false`
+    /// for [`crate::Features::unfiltered_rate_feedback`] (the default).
+    pub filtered_rate_feedback: bool,
     /// M_s bound at the model's τ_m.
     pub ms_nominal: f64,
     /// M_s bound at τ_m × 0.6 and × 1.6.
@@ -57,12 +61,13 @@ pub struct LoopTiming {
 impl LoopTiming {
     /// The realistic plant's timing at `rate_hz`: IMU 100 Hz with a 2 ms internal delay
     /// (d_i ≈ 6 ms: the 2 ms plus the mean age of the held 100 Hz sample at 500 Hz), 1 ms actuation delay, 30 Hz filter, the motion-capture latency
-    /// compensated to within 1 ms; M_s ≤ 3.0 at the model's τ_m and ≤ 4.7 at τ_m × 1.6. These
-    /// two bounds are the attitude loop's values at the default vehicle's tuned design (tilt 12
-    /// rad/s, chosen on the tuning seeds 100–104), so that the rule reproduces it and moves other
-    /// vehicles by their motor lag and delays. They are above the textbook 1.2–2.0 (Åström &
-    /// Murray, *Feedback Systems*): with a 100 Hz IMU, flatness feed-forward carries the tracking
-    /// and the feedback runs on thin margins (in the simulator the loop diverges from ≈ 4.5–5).
+    /// compensated to within 1 ms, rate feedback on the unfiltered gyro; M_s ≤ 2.45 at the
+    /// model's τ_m and ≤ 3.7 at τ_m × 1.6. These two bounds are the attitude loop's values at
+    /// the default vehicle's tuned design (tilt 14 rad/s, chosen on the tuning seeds 100–104), so
+    /// that the rule reproduces it and moves other vehicles by their motor lag and delays. They
+    /// are above the textbook 1.2–2.0 (Åström & Murray, *Feedback Systems*): flatness
+    /// feed-forward carries the tracking and the feedback runs on thin margins (in the
+    /// simulator the tilt loop diverges from M_s ≈ 4.5).
     pub fn typical(rate_hz: f64) -> Self {
         LoopTiming {
             rate_hz,
@@ -70,8 +75,9 @@ impl LoopTiming {
             imu_delay_s: 0.006,
             actuator_delay_s: 0.001,
             position_delay_s: 0.001,
-            ms_nominal: 3.0,
-            ms_robust: 4.7,
+            filtered_rate_feedback: false,
+            ms_nominal: 2.45,
+            ms_robust: 3.7,
         }
     }
 }
@@ -147,7 +153,9 @@ fn loops(w: f64, tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> Loops {
     let a = Cx::delay(w, d_a).div(s.scale(tau).add(ONE));
     let di = Cx::delay(w, t.imu_delay_s);
     let (k_xi, k_xi_dot) = (wt * wt, 2.0 * wt);
-    let pd = Cx::new(k_xi, 0.0).add(s.mul(f).scale(k_xi_dot));
+    // Rate feedback on the unfiltered gyro (Features::unfiltered_rate_feedback), or through F.
+    let rate_path = if t.filtered_rate_feedback { f } else { ONE };
+    let pd = Cx::new(k_xi, 0.0).add(s.mul(rate_path).scale(k_xi_dot));
     let s2 = s.mul(s);
     let l_att = a.mul(pd).mul(di).div(s2);
     let t_att = a.scale(k_xi).div(s2.add(a.mul(pd).mul(di)));
@@ -214,12 +222,13 @@ pub fn design_poles<T: Real>(quad: &Quadrotor<T>, g_m_s2: T, t: &LoopTiming) -> 
     while wt + step <= 60.0 && tilt_ok(wt + step) {
         wt += step;
     }
-    // Authority: K_x · 0.2 m ≤ half of the spare specific thrust.
+    // Authority: K_x · 0.2 m within half of the spare specific thrust and within the default
+    // feedback limit of eq. (17) (8 m/s²), so a 0.2 m error is corrected linearly.
     let g = f(g_m_s2);
     let tau_max =
         4.0 * f(p.k_tau_n_s2_rad2) * f(p.omega_max_rad_s) * f(p.omega_max_rad_s) / f(p.mass_kg);
     let spare = (tau_max - g).max(0.5);
-    let wp_auth = <f64 as nalgebra::ComplexField>::sqrt(0.5 * spare / 0.2);
+    let wp_auth = <f64 as nalgebra::ComplexField>::sqrt((0.5 * spare).min(8.0) / 0.2);
     let wp = (wt / POSITION_RATIO).min(wp_auth);
     PoleDesign {
         position_omega_rad_s: wp,
@@ -288,6 +297,7 @@ mod tests {
             imu_delay_s: 0.0,
             actuator_delay_s: 0.0,
             position_delay_s: 0.0,
+            filtered_rate_feedback: true,
             ms_nominal: 1.6,
             ms_robust: 2.2,
         };

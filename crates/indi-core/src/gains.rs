@@ -45,29 +45,29 @@ pub struct PoleDesign {
 impl PoleDesign {
     /// The design behind [`Gains::paper_default`].
     ///
-    /// Time-scale separation from the inside out. The motors (τ_m ≈ 30 ms, ≈ 33 rad/s), the
-    /// 30 Hz filter (group delay ≈ 7.5 ms) and the IMU delay (≈ 6 ms at a 100 Hz IMU) bound the
-    /// INDI angular-acceleration loop, so roll and pitch are placed at 12 rad/s, critically
-    /// damped. Yaw has ≈ 40× less authority (k_μz against l·k_τ) and is placed at 6 rad/s.
-    /// Position sits at 5 rad/s with ζ = 1.1, 2.4× slower than tilt. The motor-speed integrator
-    /// is slow (5 rad/s): it only has to remove the slowly growing p(ω) mismatch of battery sag.
+    /// Time-scale separation from the inside out. The motors (τ_m ≈ 30 ms, ≈ 33 rad/s) and the
+    /// IMU delay (≈ 6 ms at a 100 Hz IMU) bound the INDI angular-acceleration loop, so roll and
+    /// pitch are placed at 14 rad/s, critically damped (with the rate feedback on the unfiltered
+    /// gyro, [`Features::unfiltered_rate_feedback`]). Yaw has ≈ 40× less authority (k_μz
+    /// against l·k_τ) and is placed at 7 rad/s. Position sits at 6 rad/s with ζ = 1.1, 2.33×
+    /// slower than tilt. The motor-speed integrator is slow (5 rad/s): it only has to remove the
+    /// slowly growing p(ω) mismatch of battery sag.
     ///
     /// Chosen in the realistic plant with the hardware timing of the TCST vehicle (18 ms motion
     /// capture latency, compensated) on the Table II flights with the **tuning seeds 100–104**
-    /// only (the reported figures use other seeds): tilt 13 / position 5 tracks 3–10 % better but
-    /// diverges at τ_m × 1.6 in three of four columns; tilt 15 / position 6 (the design before
-    /// the timing model) diverges at ψ̇ = π on one tuning seed; tilt ≤ 11 or position ≤ 4.5 misses
-    /// the paper's Table II. The loop analysis of [`crate::design`] puts this design at a
-    /// sensitivity peak of ≈ 3 (stable, thin margins): it is where accuracy and margin meet for
-    /// a 100 Hz IMU, and [`crate::design::design_poles`] gives the conservative alternative.
+    /// only (the reported figures use seeds 0–9), checked at true τ_m × 1.6 and mass × 0.7 / 1.3.
+    /// Mean RMS on the tuning seeds: 12 / 5 / 6 gives 2.64 / 1.57 / 1.67 / 2.60 cm; 14 / 6 / 7
+    /// gives 1.74 / 1.05 / 1.08 / 1.35 cm and stays below 5 cm max error at τ_m × 1.6; 15 / 6
+    /// diverges at τ_m × 1.6 (ψ̇ = π/2, π) and 16 / 6.5 at mass × 0.7. [`crate::design`] puts
+    /// this design at a sensitivity peak of 2.4 (3.65 at τ_m × 1.6).
     pub const fn paper_default() -> Self {
         PoleDesign {
-            position_omega_rad_s: 5.0,
+            position_omega_rad_s: 6.0,
             position_zeta: 1.1,
             k_a: 0.0,
-            tilt_omega_rad_s: 12.0,
+            tilt_omega_rad_s: 14.0,
             tilt_zeta: 1.0,
-            yaw_omega_rad_s: 6.0,
+            yaw_omega_rad_s: 7.0,
             yaw_zeta: 1.0,
             motor_integral_omega_rad_s: 5.0,
         }
@@ -200,6 +200,12 @@ pub struct Features {
     /// tilt increment by m_model/m_true, which eats the tilt/position time-scale separation: a
     /// true mass × 0.7 diverges. Not in the paper; off: eq. (20) for both.
     pub measured_thrust_direction: bool,
+    /// The attitude-rate feedback of eq. (28) (ξ̇ = S Ω, and the L_f²h = ṠΩ term of eq. (30))
+    /// uses the **unfiltered** (validated) gyro instead of the Butterworth output Ω_f. INDI needs
+    /// the filter for Ω̇_f and to match μ_f (eqs. 31–33), not for the damping term, where its
+    /// 7.5 ms group delay costs phase margin: with Ω_f a true τ_m × 1.6 diverges at k = 0.9.
+    /// Not in the paper; off: Ω_f as eq. (28) writes it.
+    pub unfiltered_rate_feedback: bool,
 }
 
 impl Default for Features {
@@ -213,6 +219,7 @@ impl Default for Features {
             flatness_with_f_ext: true,
             saturation_priority: true,
             measured_thrust_direction: true,
+            unfiltered_rate_feedback: true,
         }
     }
 }

@@ -528,7 +528,11 @@ impl<T: Real> Controller<T> {
             &ff.xi_ref_dot,
             &ff.xi_ref_ddot,
             &xi,
-            &gyro_f,
+            if feat.unfiltered_rate_feedback {
+                &m.gyro_rad_s
+            } else {
+                &gyro_f
+            },
         );
 
         // Eqs. (31)–(33).

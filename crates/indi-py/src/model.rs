@@ -81,6 +81,7 @@ pub fn features_from_py(f: &Bound<'_, PyAny>) -> PyResult<Features> {
         flatness_with_f_ext: b("flatness_with_f_ext")?,
         saturation_priority: b("saturation_priority")?,
         measured_thrust_direction: b("measured_thrust_direction")?,
+        unfiltered_rate_feedback: b("unfiltered_rate_feedback")?,
     })
 }
 
