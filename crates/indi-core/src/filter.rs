@@ -54,7 +54,7 @@ impl<T: Real> Butterworth2Coeffs<T> {
         }
         let dt = T::one() / rate_hz;
         let two = c::<T>(2.0);
-        let wc = two / dt * (cutoff_rad_s * dt / two).tan(); // prewarped
+        let wc = two / dt * (cutoff_rad_s * dt / two).ftan(); // prewarped
         let a21 = -wc * wc;
         let a22 = -c::<T>(core::f64::consts::SQRT_2) * wc; // −√2 ω_c'
         let h = dt / two;

@@ -92,17 +92,17 @@ fn tilt_rates_from<T: Real>(rot: &Matrix3<T>, tau: T, cos_phi: T, v: &Vector3<T>
 
 /// The yaw column of eqs. (10) and (13): `[sin θ, −cos θ tan φ, 1]`.
 fn yaw_column<T: Real>(xi: &Vector3<T>, cos_phi: T) -> Vector3<T> {
-    let (st, ct) = xi[1].sin_cos();
-    Vector3::new(st, -ct * xi[0].sin() / cos_phi, T::one())
+    let (st, ct) = xi[1].fsin_cos();
+    Vector3::new(st, -ct * xi[0].fsin() / cos_phi, T::one())
 }
 
 /// Eq. (14): C(φ, θ, ψ, τ) = [τ ∂b_z/∂φ, τ ∂b_z/∂θ, b_z], the Jacobian of τ b_z with respect
 /// to (φ, θ, τ). Used to state eq. (13); the step evaluates `diag(1,1,0) C⁻¹ e` through the
 /// equivalent rows of eq. (10) (see [`reference()`]).
 pub fn c_matrix<T: Real>(xi: &Vector3<T>, tau: T) -> Matrix3<T> {
-    let (sf, cf) = xi[0].sin_cos();
-    let (st, ct) = xi[1].sin_cos();
-    let (sp, cp) = xi[2].sin_cos();
+    let (sf, cf) = xi[0].fsin_cos();
+    let (st, ct) = xi[1].fsin_cos();
+    let (sp, cp) = xi[2].fsin_cos();
     #[rustfmt::skip]
     let m = Matrix3::new(
         tau * (cf * sp - cp * sf * st), tau * cf * cp * ct, sp * sf + cp * st * cf,
@@ -156,14 +156,14 @@ pub fn reference_at<T: Real>(
     snap_ff: bool,
 ) -> FlatnessReference<T> {
     let t_ref = *t_ref;
-    let norm = t_ref.norm();
+    let norm = T::fnorm(&t_ref);
     let mut degenerate = norm.is_nan_value() || norm < tau_min_m_s2;
     let tau = -norm.max(tau_min_m_s2);
     let psi = r.yaw_rad;
     let (phi, theta) = tilt_from_thrust_vector(&t_ref, psi, &Vector3::z());
     let xi = Vector3::new(phi, theta, psi);
     let rot = rotation_from_euler(&xi);
-    let cos_phi = guard_cos(phi.cos());
+    let cos_phi = guard_cos(phi.fcos());
     let w = yaw_column(&xi, cos_phi);
     let psi_dot = r.yaw_rate_rad_s;
     let psi_ddot = r.yaw_acc_rad_s2;
@@ -180,7 +180,7 @@ pub fn reference_at<T: Real>(
     // wherever C is invertible, and without the cond(C)² rounding of a 3×3 inverse near φ = ±90°.
     let e = e_vector(&rot, &xi, &xi_dot, &omega, tau, tau_dot);
     let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
-    degenerate |= phi.cos().abs() < c::<T>(crate::kinematics::MIN_COS);
+    degenerate |= phi.fcos().abs() < c::<T>(crate::kinematics::MIN_COS);
 
     let xi_dot_ff = if jerk_ff {
         xi_dot

@@ -46,9 +46,9 @@ pub fn wrap_pi<T: Real>(a: T) -> T {
 
 /// `R = Rz(ψ) Ry(θ) Rx(φ)` from ξ = [φ θ ψ].
 pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].sin_cos();
-    let (st, ct) = xi[1].sin_cos();
-    let (sp, cp) = xi[2].sin_cos();
+    let (sf, cf) = xi[0].fsin_cos();
+    let (st, ct) = xi[1].fsin_cos();
+    let (sp, cp) = xi[2].fsin_cos();
     #[rustfmt::skip]
     let r = Matrix3::new(
         cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
@@ -62,16 +62,16 @@ pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     let s31 = r[(2, 0)].clamp(-T::one(), T::one());
     Vector3::new(
-        r[(2, 1)].atan2(r[(2, 2)]),
-        -s31.asin(),
-        r[(1, 0)].atan2(r[(0, 0)]),
+        r[(2, 1)].fatan2(r[(2, 2)]),
+        -s31.fasin(),
+        r[(1, 0)].fatan2(r[(0, 0)]),
     )
 }
 
 /// Eq. (3): S(ξ) with ξ̇ = S Ω (cos θ guarded).
 pub fn s_matrix<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].sin_cos();
-    let (st, ct) = xi[1].sin_cos();
+    let (sf, cf) = xi[0].fsin_cos();
+    let (st, ct) = xi[1].fsin_cos();
     let ct = guard_cos(ct);
     let tt = st / ct;
     let (o, z) = (T::one(), T::zero());
@@ -86,8 +86,8 @@ pub fn s_matrix<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 
 /// S⁻¹(ξ) with Ω = S⁻¹ ξ̇ (defined everywhere).
 pub fn s_inv<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].sin_cos();
-    let (st, ct) = xi[1].sin_cos();
+    let (sf, cf) = xi[0].fsin_cos();
+    let (st, ct) = xi[1].fsin_cos();
     let (o, z) = (T::one(), T::zero());
     #[rustfmt::skip]
     let s = Matrix3::new(
@@ -100,8 +100,8 @@ pub fn s_inv<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 
 /// Ṡ(ξ, ξ̇) = ∂S/∂φ φ̇ + ∂S/∂θ θ̇, used in eqs. (12), (15) and L_f²h = ṠΩ of eq. (30).
 pub fn s_dot<T: Real>(xi: &Vector3<T>, xi_dot: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].sin_cos();
-    let (st, ct) = xi[1].sin_cos();
+    let (sf, cf) = xi[0].fsin_cos();
+    let (st, ct) = xi[1].fsin_cos();
     let ct = guard_cos(ct);
     let (fd, td) = (xi_dot[0], xi_dot[1]);
     let tt = st / ct;

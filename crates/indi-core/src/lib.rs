@@ -44,6 +44,7 @@ pub mod flatness;
 pub mod gains;
 pub mod kinematics;
 pub mod linear_accel;
+pub mod math32;
 pub mod motor;
 pub mod pipeline;
 pub mod position;
@@ -56,8 +57,11 @@ pub use vehicle::{Quadrotor, QuadrotorParams};
 
 /// Floating-point scalar the controller is generic over (`f32` or `f64`).
 ///
-/// Every transcendental function goes through [`nalgebra::RealField`], which uses `libm`
-/// in `no_std` builds.
+/// Linear algebra goes through [`nalgebra::RealField`]. The elementary functions that a
+/// controller step evaluates go through the methods below, so that each precision can pick
+/// its implementation: `f64` delegates to `RealField` (that is `libm`, bit-identical to the
+/// calls used before these methods existed), `f32` uses [`math32`] (single-precision
+/// polynomials and the hardware square root, no `f64` arithmetic anywhere).
 pub trait Real: nalgebra::RealField + Copy {
     /// `true` for NaN (nalgebra's `RealField` has `is_finite` but no `is_nan`).
     #[inline(always)]
@@ -65,8 +69,88 @@ pub trait Real: nalgebra::RealField + Copy {
     fn is_nan_value(self) -> bool {
         self != self
     }
+    /// (sin x, cos x), x in radians.
+    fn fsin_cos(self) -> (Self, Self);
+    /// sin x, x in radians.
+    fn fsin(self) -> Self;
+    /// cos x, x in radians.
+    fn fcos(self) -> Self;
+    /// tan x, x in radians.
+    fn ftan(self) -> Self;
+    /// atan2(self, x) ∈ [−π, π] in radians.
+    fn fatan2(self, x: Self) -> Self;
+    /// asin x ∈ [−π/2, π/2] in radians (NaN outside [−1, 1]).
+    fn fasin(self) -> Self;
+    /// √x, correctly rounded.
+    fn fsqrt(self) -> Self;
+    /// Euclidean norm of a 3-vector, `√(v·v)` (the same operations as nalgebra's `norm`).
+    #[inline(always)]
+    fn fnorm(v: &nalgebra::Vector3<Self>) -> Self {
+        v.norm_squared().fsqrt()
+    }
 }
-impl<T: nalgebra::RealField + Copy> Real for T {}
+
+impl Real for f64 {
+    #[inline(always)]
+    fn fsin_cos(self) -> (f64, f64) {
+        nalgebra::ComplexField::sin_cos(self)
+    }
+    #[inline(always)]
+    fn fsin(self) -> f64 {
+        nalgebra::ComplexField::sin(self)
+    }
+    #[inline(always)]
+    fn fcos(self) -> f64 {
+        nalgebra::ComplexField::cos(self)
+    }
+    #[inline(always)]
+    fn ftan(self) -> f64 {
+        nalgebra::ComplexField::tan(self)
+    }
+    #[inline(always)]
+    fn fatan2(self, x: f64) -> f64 {
+        nalgebra::RealField::atan2(self, x)
+    }
+    #[inline(always)]
+    fn fasin(self) -> f64 {
+        nalgebra::ComplexField::asin(self)
+    }
+    #[inline(always)]
+    fn fsqrt(self) -> f64 {
+        nalgebra::ComplexField::sqrt(self)
+    }
+}
+
+impl Real for f32 {
+    #[inline(always)]
+    fn fsin_cos(self) -> (f32, f32) {
+        math32::sin_cos(self)
+    }
+    #[inline(always)]
+    fn fsin(self) -> f32 {
+        math32::sin_cos(self).0
+    }
+    #[inline(always)]
+    fn fcos(self) -> f32 {
+        math32::sin_cos(self).1
+    }
+    #[inline(always)]
+    fn ftan(self) -> f32 {
+        math32::tan(self)
+    }
+    #[inline(always)]
+    fn fatan2(self, x: f32) -> f32 {
+        math32::atan2(self, x)
+    }
+    #[inline(always)]
+    fn fasin(self) -> f32 {
+        math32::asin(self)
+    }
+    #[inline(always)]
+    fn fsqrt(self) -> f32 {
+        math32::sqrt(self)
+    }
+}
 
 /// Converts an `f64` literal to the scalar type `T`.
 #[inline(always)]

@@ -43,7 +43,7 @@ pub fn thrust_vector_model<T: Real>(a_c: &Vector3<T>, g_m_s2: T) -> Vector3<T> {
 /// Eq. (21): `T_c = −m ‖(τ b_z)_c‖` \[N\] (negative: thrust acts along −b_z).
 #[inline]
 pub fn thrust_command<T: Real>(mass_kg: T, thrust_vector: &Vector3<T>) -> T {
-    -mass_kg * thrust_vector.norm()
+    -mass_kg * T::fnorm(thrust_vector)
 }
 
 /// Eqs. (22), (23): roll and pitch that align −b_z with the thrust vector for yaw ψ.
@@ -59,16 +59,16 @@ pub fn tilt_from_thrust_vector<T: Real>(
     psi: T,
     fallback_b_z: &Vector3<T>,
 ) -> (T, T) {
-    let norm = thrust_vector.norm();
+    let norm = T::fnorm(thrust_vector);
     let n = if norm > c::<T>(MIN_THRUST_VECTOR_M_S2) && norm.is_finite() {
         -thrust_vector / norm
     } else {
         *fallback_b_z
     };
-    let (sp, cp) = psi.sin_cos();
+    let (sp, cp) = psi.fsin_cos();
     let roll_arg = (n[0] * sp - n[1] * cp).clamp(-T::one(), T::one());
-    let phi = roll_arg.asin();
-    let theta = (n[0] * cp + n[1] * sp).atan2(n[2]);
+    let phi = roll_arg.fasin();
+    let theta = (n[0] * cp + n[1] * sp).fatan2(n[2]);
     (phi, theta)
 }
 

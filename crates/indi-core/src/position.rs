@@ -37,7 +37,7 @@ pub fn accel_command<T: Real>(
     let fb = k_x.component_mul(&(x_ref - x))
         + k_v.component_mul(&(v_ref - v))
         + k_a.component_mul(&(a_ref - a_f));
-    let n = fb.norm();
+    let n = T::fnorm(&fb);
     let fb = if n > max_feedback_m_s2 && n.is_finite() {
         fb * (max_feedback_m_s2 / n)
     } else {

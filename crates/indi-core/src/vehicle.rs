@@ -263,7 +263,7 @@ impl<T: Real> Quadrotor<T> {
 
     /// Speed of every motor at hover, `sqrt(m g / (4 k_τ))` [rad/s].
     pub fn hover_speed_rad_s(&self, g_m_s2: T) -> T {
-        (self.params.mass_kg * g_m_s2 / (c::<T>(4.0) * self.params.k_tau_n_s2_rad2)).sqrt()
+        (self.params.mass_kg * g_m_s2 / (c::<T>(4.0) * self.params.k_tau_n_s2_rad2)).fsqrt()
     }
 
     /// p(ω) of eq. (35), the static PWM that gives speed ω (normalised duty).
