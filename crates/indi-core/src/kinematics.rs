@@ -45,6 +45,7 @@ pub fn wrap_pi<T: Real>(a: T) -> T {
 }
 
 /// `R = Rz(ψ) Ry(θ) Rx(φ)` from ξ = [φ θ ψ].
+#[inline(always)]
 pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
     let (sf, cf) = xi[0].fsin_cos();
     let (st, ct) = xi[1].fsin_cos();
@@ -59,6 +60,7 @@ pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 }
 
 /// ZYX Euler angles of a rotation matrix: φ = atan2(R₃₂, R₃₃), θ = −asin(R₃₁), ψ = atan2(R₂₁, R₁₁).
+#[inline(always)]
 pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     let s31 = r[(2, 0)].clamp(-T::one(), T::one());
     Vector3::new(
@@ -69,6 +71,7 @@ pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
 }
 
 /// Eq. (3): S(ξ) with ξ̇ = S Ω (cos θ guarded).
+#[inline(always)]
 pub fn s_matrix<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
     let (sf, cf) = xi[0].fsin_cos();
     let (st, ct) = xi[1].fsin_cos();
@@ -85,6 +88,7 @@ pub fn s_matrix<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 }
 
 /// S⁻¹(ξ) with Ω = S⁻¹ ξ̇ (defined everywhere).
+#[inline(always)]
 pub fn s_inv<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
     let (sf, cf) = xi[0].fsin_cos();
     let (st, ct) = xi[1].fsin_cos();
@@ -99,6 +103,7 @@ pub fn s_inv<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 }
 
 /// Ṡ(ξ, ξ̇) = ∂S/∂φ φ̇ + ∂S/∂θ θ̇, used in eqs. (12), (15) and L_f²h = ṠΩ of eq. (30).
+#[inline(always)]
 pub fn s_dot<T: Real>(xi: &Vector3<T>, xi_dot: &Vector3<T>) -> Matrix3<T> {
     let (sf, cf) = xi[0].fsin_cos();
     let (st, ct) = xi[1].fsin_cos();

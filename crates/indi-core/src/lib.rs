@@ -169,5 +169,8 @@ pub(crate) fn all_finite<T: Real, R: nalgebra::Dim, C: nalgebra::Dim, S>(
 where
     S: nalgebra::RawStorage<T, R, C>,
 {
-    m.iter().all(|x| x.is_finite())
+    // x·0 is ±0 for finite x and NaN for ±∞ and NaN, so the sum is 0 exactly when every
+    // element is finite: the same answer as `iter().all(is_finite)`, without a branch per
+    // element (this runs on every input channel and in every Newton iteration).
+    m.iter().fold(T::zero(), |acc, &x| acc + x * T::zero()) == T::zero()
 }

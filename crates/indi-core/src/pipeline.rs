@@ -212,7 +212,11 @@ pub struct Controller<T: Real> {
 }
 
 fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
-    v.map(|x| if x.is_finite() { x } else { T::zero() })
+    if crate::all_finite(&v) {
+        v // the common case, one test for the whole vector
+    } else {
+        v.map(|x| if x.is_finite() { x } else { T::zero() })
+    }
 }
 
 impl<T: Real> Controller<T> {

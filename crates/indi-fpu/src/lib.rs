@@ -28,19 +28,23 @@ extern crate std;
 pub fn sqrtf(x: f32) -> f32 {
     #[cfg(all(target_arch = "arm", target_abi = "eabihf"))]
     {
-        let y: f32;
-        // SAFETY: `vsqrt.f32` reads one single-precision register and writes another; it
-        // touches no memory and no stack, and every eabihf Arm target has the VFP unit
-        // (feature `vfp2` or later) that the `sreg` register class requires.
+        let bits: u32;
+        // SAFETY: `vsqrt.f32` on s0, which is declared clobbered; the value travels through
+        // core registers (the `sreg` operand class needs the double-precision `vfp2`
+        // feature, which single-precision FPUs such as the M4F's do not have). No memory,
+        // no stack. Every eabihf target has the VFP unit.
         unsafe {
             core::arch::asm!(
-                "vsqrt.f32 {y}, {x}",
-                y = lateout(sreg) y,
-                x = in(sreg) x,
+                "vmov s0, {x}",
+                "vsqrt.f32 s0, s0",
+                "vmov {y}, s0",
+                x = in(reg) x.to_bits(),
+                y = lateout(reg) bits,
+                out("s0") _,
                 options(pure, nomem, nostack, preserves_flags),
             );
         }
-        y
+        f32::from_bits(bits)
     }
     #[cfg(not(all(target_arch = "arm", target_abi = "eabihf")))]
     {
