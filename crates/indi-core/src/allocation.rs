@@ -223,13 +223,17 @@ fn newton<T: Real>(
     let (g1, g1_inv) = (quad.g1(), quad.g1_inv());
     let g2_yaw_dt = quad.g2().row(2).transpose() / dt_s;
     let target = Vector4::new(mu[0], mu[1], mu[2], thrust);
-    let w_max2 = w_max * w_max;
-    let scale = Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2);
+    let scale = *quad.residual_scale();
     let w_floor = w_max * c::<T>(1e-3);
+    // Projection onto [ω_min, ω_max]; NaN and ±∞ go to ω_min. Written with the finite-range
+    // test first (two comparisons in the common case); same result as
+    // `if x.is_finite() { x.clamp(w_min, w_max) } else { w_min }`.
     let clamp = |w: Vector4<T>| {
         w.map(|x| {
-            if x.is_finite() {
-                x.clamp(w_min, w_max)
+            if x >= w_min && x <= w_max {
+                x
+            } else if x > w_max && x.is_finite() {
+                w_max
             } else {
                 w_min
             }
@@ -252,7 +256,8 @@ fn newton<T: Real>(
     let mut iterations = 0u8;
     let done = |r: T| r < settings.tol; // false for NaN: keep iterating
     while iterations < max_iter && (!settings.full_newton || !done(r)) {
-        let two_w = w.map(|x| x.max(w_floor) * c::<T>(2.0));
+        // w is finite here (clamped), so a plain comparison equals `max`.
+        let two_w = w.map(|x| (if x > w_floor { x } else { w_floor }) * c::<T>(2.0));
         let Some(step) = newton_step(g1_inv, &g2_yaw_dt, &two_w, &f) else {
             break;
         };

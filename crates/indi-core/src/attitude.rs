@@ -5,7 +5,7 @@
 //! `ū = ṠΩ + S Ω̇` and its inverse (30) is `Ω̇_c = S⁻¹(ξ̈_c − ṠΩ)`.
 use nalgebra::Vector3;
 
-use crate::kinematics::{s_dot, s_inv, s_matrix, wrap_pi};
+use crate::kinematics::{s_dot_rp, s_inv_rp, s_matrix_rp, wrap_pi, RollPitchTrig};
 use crate::Real;
 
 /// Output of the NDI attitude controller.
@@ -40,12 +40,14 @@ pub fn angular_accel_command<T: Real>(
     xi: &Vector3<T>,
     omega_f: &Vector3<T>,
 ) -> AttitudeCommand<T> {
-    let xi_dot_f = s_matrix(xi) * omega_f;
+    // S, Ṡ and S⁻¹ of the same ξ: one sin/cos evaluation each for φ and θ.
+    let trig = RollPitchTrig::new(xi);
+    let xi_dot_f = s_matrix_rp(&trig) * omega_f;
     let u = k_xi.component_mul(&attitude_error(xi_c, xi))
         + k_xi_dot.component_mul(&(xi_ref_dot - xi_dot_f));
     let xi_ddot_c = u + xi_ref_ddot;
-    let l_f2_h = s_dot(xi, &xi_dot_f) * omega_f;
-    let omega_dot_c = s_inv(xi) * (xi_ddot_c - l_f2_h);
+    let l_f2_h = s_dot_rp(&trig, &xi_dot_f) * omega_f;
+    let omega_dot_c = s_inv_rp(&trig) * (xi_ddot_c - l_f2_h);
     AttitudeCommand {
         xi_dot_f,
         u,
@@ -57,6 +59,7 @@ pub fn angular_accel_command<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::s_matrix;
 
     #[test]
     fn ndi_inverts_the_euler_kinematics() {

@@ -9,7 +9,7 @@
 //! ([`crate::Features::flatness_with_f_ext`]); [`reference()`] is the disturbance-free case.
 use nalgebra::{Matrix3, Vector3};
 
-use crate::kinematics::{guard_cos, rotation_from_euler, s_dot, s_inv, skew};
+use crate::kinematics::{guard_cos, rotation_rp, s_dot_rp, s_inv_rp, skew, RollPitchTrig};
 use crate::linear_accel::tilt_from_thrust_vector;
 use crate::{c, Real};
 
@@ -121,10 +121,22 @@ pub fn e_vector<T: Real>(
     tau: T,
     tau_dot: T,
 ) -> Vector3<T> {
+    e_vector_rp(rot, &RollPitchTrig::new(xi), xi_dot, omega, tau, tau_dot)
+}
+
+/// [`e_vector`] from the roll/pitch trigonometry of ξ.
+fn e_vector_rp<T: Real>(
+    rot: &Matrix3<T>,
+    trig: &RollPitchTrig<T>,
+    xi_dot: &Vector3<T>,
+    omega: &Vector3<T>,
+    tau: T,
+    tau_dot: T,
+) -> Vector3<T> {
     let iz_x_t = skew(&Vector3::z()).transpose();
     let two = c::<T>(2.0);
     let first = (Matrix3::identity() * (two * tau_dot) + skew(omega) * tau) * (iz_x_t * omega);
-    let second = iz_x_t * (s_inv(xi) * (s_dot(xi, xi_dot) * omega)) * tau;
+    let second = iz_x_t * (s_inv_rp(trig) * (s_dot_rp(trig, xi_dot) * omega)) * tau;
     rot * (first - second)
 }
 
@@ -162,7 +174,10 @@ pub fn reference_at<T: Real>(
     let psi = r.yaw_rad;
     let (phi, theta) = tilt_from_thrust_vector(&t_ref, psi, &Vector3::z());
     let xi = Vector3::new(phi, theta, psi);
-    let rot = rotation_from_euler(&xi);
+    // R, S⁻¹ and Ṡ below share one sin/cos evaluation per angle.
+    let trig = RollPitchTrig::new(&xi);
+    let (sp, cp) = psi.fsin_cos();
+    let rot = rotation_rp(&trig, sp, cp);
     let cos_phi = guard_cos(phi.fcos());
     let w = yaw_column(&xi, cos_phi);
     let psi_dot = r.yaw_rate_rad_s;
@@ -172,13 +187,13 @@ pub fn reference_at<T: Real>(
     // switches only decide what is fed forward.
     let xi_dot = tilt_rates_from(&rot, tau, cos_phi, &r.jerk_m_s3) + w * psi_dot;
     let tau_dot = rot.column(2).dot(&r.jerk_m_s3);
-    let omega = s_inv(&xi) * xi_dot;
+    let omega = s_inv_rp(&trig) * xi_dot;
 
     // Eqs. (13)–(15). The rows of diag(1,1,0) C⁻¹ equal the left factor of eq. (10)
     // (`c_inverse_rows_equal_eq10_factor` checks it), so C⁻¹e is evaluated as
     // (1/τ)[−b_yᵀe, b_xᵀe/cos φ, 0] with the guarded cos φ: identical to the printed form
     // wherever C is invertible, and without the cond(C)² rounding of a 3×3 inverse near φ = ±90°.
-    let e = e_vector(&rot, &xi, &xi_dot, &omega, tau, tau_dot);
+    let e = e_vector_rp(&rot, &trig, &xi_dot, &omega, tau, tau_dot);
     let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
     degenerate |= phi.fcos().abs() < c::<T>(crate::kinematics::MIN_COS);
 
@@ -206,6 +221,7 @@ pub fn reference_at<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::rotation_from_euler;
 
     /// Eq. (36) with analytic derivatives, written out independently here.
     fn lissajous(t: f64, k: f64, yaw_rate: f64) -> FlatOutput<f64> {

@@ -32,6 +32,11 @@ pub fn wrap_pi<T: Real>(a: T) -> T {
     if !a.is_finite() {
         return T::zero();
     }
+    // Fast path, bit-identical to the formula below: for |a| ≤ π/2, (a + π)/2π ∈ [1/4, 3/4]
+    // floors to 0 and the formula returns a − 0 = a.
+    if a.abs() <= T::frac_pi_2() {
+        return a;
+    }
     let two_pi = T::two_pi();
     let mut w = a - two_pi * ((a + T::pi()) / two_pi).floor();
     // w ∈ [−π, π); move −π to +π.
@@ -44,12 +49,41 @@ pub fn wrap_pi<T: Real>(a: T) -> T {
     w
 }
 
+/// sin and cos of roll φ and pitch θ, computed once and shared by [`s_matrix_rp`],
+/// [`s_inv_rp`], [`s_dot_rp`] and [`rotation_rp`] (a step needs S, S⁻¹ and Ṡ of the same
+/// angles several times; each sin/cos pair is the most expensive part of those matrices).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollPitchTrig<T> {
+    /// sin φ.
+    pub sf: T,
+    /// cos φ.
+    pub cf: T,
+    /// sin θ.
+    pub st: T,
+    /// cos θ (not guarded).
+    pub ct: T,
+}
+
+impl<T: Real> RollPitchTrig<T> {
+    /// From ξ = [φ θ ψ] (ψ unused).
+    #[inline]
+    pub fn new(xi: &Vector3<T>) -> Self {
+        let (sf, cf) = xi[0].fsin_cos();
+        let (st, ct) = xi[1].fsin_cos();
+        RollPitchTrig { sf, cf, st, ct }
+    }
+}
+
 /// `R = Rz(ψ) Ry(θ) Rx(φ)` from ξ = [φ θ ψ].
-#[inline(always)]
 pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].fsin_cos();
-    let (st, ct) = xi[1].fsin_cos();
     let (sp, cp) = xi[2].fsin_cos();
+    rotation_rp(&RollPitchTrig::new(xi), sp, cp)
+}
+
+/// [`rotation_from_euler`] from the roll/pitch trigonometry and (sin ψ, cos ψ).
+#[inline]
+pub fn rotation_rp<T: Real>(t: &RollPitchTrig<T>, sp: T, cp: T) -> Matrix3<T> {
+    let RollPitchTrig { sf, cf, st, ct } = *t;
     #[rustfmt::skip]
     let r = Matrix3::new(
         cp * ct, cp * st * sf - sp * cf, cp * st * cf + sp * sf,
@@ -60,7 +94,6 @@ pub fn rotation_from_euler<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 }
 
 /// ZYX Euler angles of a rotation matrix: φ = atan2(R₃₂, R₃₃), θ = −asin(R₃₁), ψ = atan2(R₂₁, R₁₁).
-#[inline(always)]
 pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
     let s31 = r[(2, 0)].clamp(-T::one(), T::one());
     Vector3::new(
@@ -71,11 +104,15 @@ pub fn euler_from_rotation<T: Real>(r: &Matrix3<T>) -> Vector3<T> {
 }
 
 /// Eq. (3): S(ξ) with ξ̇ = S Ω (cos θ guarded).
-#[inline(always)]
 pub fn s_matrix<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].fsin_cos();
-    let (st, ct) = xi[1].fsin_cos();
-    let ct = guard_cos(ct);
+    s_matrix_rp(&RollPitchTrig::new(xi))
+}
+
+/// [`s_matrix`] from the roll/pitch trigonometry.
+#[inline]
+pub fn s_matrix_rp<T: Real>(t: &RollPitchTrig<T>) -> Matrix3<T> {
+    let (sf, cf, st) = (t.sf, t.cf, t.st);
+    let ct = guard_cos(t.ct);
     let tt = st / ct;
     let (o, z) = (T::one(), T::zero());
     #[rustfmt::skip]
@@ -88,10 +125,14 @@ pub fn s_matrix<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 }
 
 /// S⁻¹(ξ) with Ω = S⁻¹ ξ̇ (defined everywhere).
-#[inline(always)]
 pub fn s_inv<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].fsin_cos();
-    let (st, ct) = xi[1].fsin_cos();
+    s_inv_rp(&RollPitchTrig::new(xi))
+}
+
+/// [`s_inv`] from the roll/pitch trigonometry.
+#[inline]
+pub fn s_inv_rp<T: Real>(t: &RollPitchTrig<T>) -> Matrix3<T> {
+    let RollPitchTrig { sf, cf, st, ct } = *t;
     let (o, z) = (T::one(), T::zero());
     #[rustfmt::skip]
     let s = Matrix3::new(
@@ -103,11 +144,15 @@ pub fn s_inv<T: Real>(xi: &Vector3<T>) -> Matrix3<T> {
 }
 
 /// Ṡ(ξ, ξ̇) = ∂S/∂φ φ̇ + ∂S/∂θ θ̇, used in eqs. (12), (15) and L_f²h = ṠΩ of eq. (30).
-#[inline(always)]
 pub fn s_dot<T: Real>(xi: &Vector3<T>, xi_dot: &Vector3<T>) -> Matrix3<T> {
-    let (sf, cf) = xi[0].fsin_cos();
-    let (st, ct) = xi[1].fsin_cos();
-    let ct = guard_cos(ct);
+    s_dot_rp(&RollPitchTrig::new(xi), xi_dot)
+}
+
+/// [`s_dot`] from the roll/pitch trigonometry.
+#[inline]
+pub fn s_dot_rp<T: Real>(t: &RollPitchTrig<T>, xi_dot: &Vector3<T>) -> Matrix3<T> {
+    let (sf, cf, st) = (t.sf, t.cf, t.st);
+    let ct = guard_cos(t.ct);
     let (fd, td) = (xi_dot[0], xi_dot[1]);
     let tt = st / ct;
     let sec2 = T::one() / (ct * ct);

@@ -123,6 +123,8 @@ pub struct Quadrotor<T> {
     g1: Matrix4<T>,
     g1_inv: Matrix4<T>,
     g2: Matrix4<T>,
+    /// Residual scale of eq. (34), `Σⱼ |G1ᵢⱼ| ω_max²` per row (N·m or N).
+    residual_scale: Vector4<T>,
 }
 
 impl<T: Real> Quadrotor<T> {
@@ -209,12 +211,15 @@ impl<T: Real> Quadrotor<T> {
         );
         // G1 is invertible whenever l_x, l_y, k_τ, k_μz > 0 (its rows are orthogonal).
         let g1_inv = g1.try_inverse().unwrap_or_else(Matrix4::zeros);
+        let w_max2 = params.omega_max_rad_s * params.omega_max_rad_s;
+        let residual_scale = Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2);
         Quadrotor {
             params,
             inertia_inv,
             g1,
             g1_inv,
             g2,
+            residual_scale,
         }
     }
 
@@ -241,6 +246,11 @@ impl<T: Real> Quadrotor<T> {
     /// G1⁻¹, mapping [μ; T] to the squared speeds ω°² of a steady state.
     pub fn g1_inv(&self) -> &Matrix4<T> {
         &self.g1_inv
+    }
+    /// Per-row scale of the eq. (34) residual, `Σⱼ |G1ᵢⱼ| ω_max²` (N·m for the moment rows,
+    /// N for the thrust row), computed once here instead of in every inversion.
+    pub fn residual_scale(&self) -> &Vector4<T> {
+        &self.residual_scale
     }
     /// Eq. (7): G2, mapping ω̇ to [μ; T] (rotor spin-up reaction on yaw).
     pub fn g2(&self) -> &Matrix4<T> {

@@ -369,6 +369,8 @@ pub struct Coverage {
     pub dt_rejected: u32,
     /// Steps with a non-finite command (must stay 0).
     pub non_finite: u32,
+    /// Newton iterations of eq. (34), summed over the steps.
+    pub newton_iterations: u32,
 }
 
 impl Coverage {
@@ -380,6 +382,7 @@ impl Coverage {
         self.invalid += u32::from(s.invalid_inputs != 0);
         self.failsafe += u32::from(s.failsafe);
         self.dt_rejected += u32::from(s.dt_rejected);
+        self.newton_iterations += u32::from(s.newton_iterations);
         let finite = o.pwm.iter().chain(o.motor_speed_cmd_rad_s.iter()).all(|x| x.is_finite());
         self.non_finite += u32::from(!finite);
     }
