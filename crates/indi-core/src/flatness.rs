@@ -91,9 +91,8 @@ fn tilt_rates_from<T: Real>(rot: &Matrix3<T>, tau: T, cos_phi: T, v: &Vector3<T>
 }
 
 /// The yaw column of eqs. (10) and (13): `[sin θ, −cos θ tan φ, 1]`.
-fn yaw_column<T: Real>(xi: &Vector3<T>, cos_phi: T) -> Vector3<T> {
-    let (st, ct) = xi[1].fsin_cos();
-    Vector3::new(st, -ct * xi[0].fsin() / cos_phi, T::one())
+fn yaw_column<T: Real>(trig: &RollPitchTrig<T>, cos_phi: T) -> Vector3<T> {
+    Vector3::new(trig.st, -trig.ct * trig.sf / cos_phi, T::one())
 }
 
 /// Eq. (14): C(φ, θ, ψ, τ) = [τ ∂b_z/∂φ, τ ∂b_z/∂θ, b_z], the Jacobian of τ b_z with respect
@@ -178,8 +177,8 @@ pub fn reference_at<T: Real>(
     let trig = RollPitchTrig::new(&xi);
     let (sp, cp) = psi.fsin_cos();
     let rot = rotation_rp(&trig, sp, cp);
-    let cos_phi = guard_cos(phi.fcos());
-    let w = yaw_column(&xi, cos_phi);
+    let cos_phi = guard_cos(trig.cf);
+    let w = yaw_column(&trig, cos_phi);
     let psi_dot = r.yaw_rate_rad_s;
     let psi_ddot = r.yaw_acc_rad_s2;
 
@@ -195,7 +194,7 @@ pub fn reference_at<T: Real>(
     // wherever C is invertible, and without the cond(C)² rounding of a 3×3 inverse near φ = ±90°.
     let e = e_vector_rp(&rot, &trig, &xi_dot, &omega, tau, tau_dot);
     let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
-    degenerate |= phi.fcos().abs() < c::<T>(crate::kinematics::MIN_COS);
+    degenerate |= trig.cf.abs() < c::<T>(crate::kinematics::MIN_COS);
 
     let xi_dot_ff = if jerk_ff {
         xi_dot

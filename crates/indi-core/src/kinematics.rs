@@ -66,7 +66,7 @@ pub struct RollPitchTrig<T> {
 
 impl<T: Real> RollPitchTrig<T> {
     /// From ξ = [φ θ ψ] (ψ unused).
-    #[inline]
+    #[inline(always)]
     pub fn new(xi: &Vector3<T>) -> Self {
         let (sf, cf) = xi[0].fsin_cos();
         let (st, ct) = xi[1].fsin_cos();

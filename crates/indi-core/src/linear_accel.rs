@@ -54,6 +54,7 @@ pub fn thrust_command<T: Real>(mass_kg: T, thrust_vector: &Vector3<T>) -> T {
 /// (see docs/controller-step.md); (23) is a ratio and unaffected, and atan2 extends it past
 /// 90° tilt. If the thrust vector is shorter than [`MIN_THRUST_VECTOR_M_S2`], `fallback_b_z`
 /// is used as n. Returns `(φ, θ)` \[rad\].
+#[inline(always)]
 pub fn tilt_from_thrust_vector<T: Real>(
     thrust_vector: &Vector3<T>,
     psi: T,
