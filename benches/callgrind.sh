@@ -15,7 +15,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 N1=${N1:-1000}
 N2=${N2:-6000}
-BUDGET_F32=${BUDGET_F32:-4800}
+BUDGET_F32=${BUDGET_F32:-4000}
 BUDGET_F64=${BUDGET_F64:-6100}
 
 command -v valgrind >/dev/null || { echo "valgrind not found (apt-get install valgrind)" >&2; exit 2; }

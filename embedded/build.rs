@@ -20,7 +20,10 @@ fn main() {
     println!("cargo:rustc-link-search={}", out.display());
 
     let (digest, cov) = indi_scenario::run::<f32>().expect("scenario controller configuration");
-    assert_eq!(cov.non_finite, 0, "host scenario produced non-finite commands");
+    assert_eq!(
+        cov.non_finite, 0,
+        "host scenario produced non-finite commands"
+    );
     fs::write(
         out.join("expected.rs"),
         format!(

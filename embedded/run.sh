@@ -5,7 +5,8 @@
 #      (FUZZ_STEPS steps each for Controller<f32> and Controller<f64>);
 #   2. builds the firmware for thumbv7em-none-eabihf (Cortex-M4F, M7),
 #      thumbv8m.main-none-eabihf (M33) and thumbv7m-none-eabi (M3, soft float);
-#   3. checks every ELF: no f64 soft-float routine reachable from the step (none at all in the
+#   3. proves at link time that no panic is reachable (feature link-time-nopanic) and checks
+#      every ELF: no f64 soft-float routine reachable from the step (none at all in the
 #      hard-float images), vsqrt.f32 in the step on hard-float targets (check_elf.py);
 #   4. runs the scenario in QEMU with -icount shift=0: M4F on mps2-an386, M7 on mps2-an500,
 #      M33 on mps2-an505, M3 on mps2-an385; each firmware exits non-zero if its digest differs
@@ -108,6 +109,18 @@ esac
 TARGET_DIR=${CARGO_TARGET_DIR:-$PWD/target}
 echo "toolchain route: $ROUTE ($("${CARGO[@]}" --version); $(${RUSTC:-rustc} --version))"
 
+# Lints with the rustup toolchain only: on the Debian route `cargo clippy` would find rustup's
+# cargo-clippy (another rustc) on PATH, or none.
+if [ "$ROUTE" = rustup ] && cargo fmt --version >/dev/null 2>&1 && cargo clippy --version >/dev/null 2>&1; then
+    step "cargo fmt --check and clippy -D warnings (firmware for thumbv7em, scenario on the host)"
+    "${CARGO[@]}" fmt --all -- --check
+    "${CARGO[@]}" clippy --release --locked -q -p indi-scenario --all-targets -- -D warnings
+    "${CARGO[@]}" clippy --release --locked -q --target thumbv7em-none-eabihf "${BUILD_STD[@]}" \
+        --lib --bins -- -D warnings
+else
+    echo "(cargo fmt/clippy: skipped on the $ROUTE route)"
+fi
+
 step "host: scenario tests and the expected digest"
 "${CARGO[@]}" test --release --locked -q -p indi-scenario
 HOST_OUT=$("${CARGO[@]}" run --release --locked -q -p indi-scenario --bin digest)
@@ -120,7 +133,13 @@ step "host: hostile-input loop ($FUZZ_STEPS steps per precision, release)"
     die "hostile-input loop: panic or non-finite/out-of-range command"
 
 for t in "${TARGETS[@]}"; do
-    step "build $t"
+    step "build $t (first the link-time no-panic proof, then the measured images)"
+    # The panic handler of this build calls an undefined symbol: the link fails if any panic
+    # path is reachable from Controller::new + step_dt (footprint-controller) or from the
+    # whole measured firmware (the on-target counterpart of ci/nopanic-check).
+    "${CARGO[@]}" build --release --locked --target "$t" "${BUILD_STD[@]}" \
+        --features link-time-nopanic --bin footprint-controller --bin indi-firmware ||
+        die "$t: a panic path is reachable (link-time no-panic check)"
     "${CARGO[@]}" build --release --locked --target "$t" "${BUILD_STD[@]}" --bins
 done
 

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite (README command 2): Rust formatting and lints, Rust tests, the API
-# docs, the no_std/no-alloc and no-panic build checks, then pytest against the installed wheel.
+# docs, the no_std/no-alloc and no-panic build checks, pytest against the installed wheel, then
+# the Cortex-M firmware under QEMU (embedded/run.sh, which installs its targets and QEMU).
 # Uses ./.venv (created, and the package installed from this checkout, if missing).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -35,3 +36,6 @@ fi
 
 step "pytest (against the installed wheel)"
 .venv/bin/python -m pytest tests
+
+step "embedded: Cortex-M4F/M7/M33/M3 firmware under QEMU, digests, ELF and budget checks, hostile-input loop (embedded/run.sh installs its toolchain and QEMU)"
+bash embedded/run.sh

@@ -164,14 +164,16 @@ impl Board for MockBoard {
         Some([self.w_hover_rad_s; 4])
     }
     fn mocap(&mut self) -> Option<MocapSample> {
-        (self.tick % 8 == 0).then_some(MocapSample {
+        self.tick.is_multiple_of(8).then_some(MocapSample {
             position_m: [0.0; 3],
             velocity_m_s: [0.0; 3],
             rotation: [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]],
         })
     }
     fn write_pwm(&mut self, duty: &[f32; 4]) {
-        self.pwm_ok &= duty.iter().all(|d| d.is_finite() && (0.0..=1.0).contains(d));
+        self.pwm_ok &= duty
+            .iter()
+            .all(|d| d.is_finite() && (0.0..=1.0).contains(d));
     }
 }
 

@@ -9,7 +9,7 @@ use core::arch::asm;
 use core::panic::PanicInfo;
 
 use cortex_m::peripheral::{syst::SystClkSource, SYST};
-use cortex_m_semihosting::{debug, hprintln};
+use cortex_m_semihosting::debug;
 
 /// Ends the QEMU run with status 0 (`true`) or 1 (`false`), through semihosting.
 pub fn exit(success: bool) -> ! {
@@ -24,10 +24,26 @@ pub fn exit(success: bool) -> ! {
     }
 }
 
+#[cfg(not(feature = "link-time-nopanic"))]
 #[panic_handler]
 fn panic(info: &PanicInfo) -> ! {
-    hprintln!("PANIC: {}", info);
+    cortex_m_semihosting::hprintln!("PANIC: {}", info);
     exit(false)
+}
+
+#[cfg(feature = "link-time-nopanic")]
+extern "C" {
+    /// Defined nowhere on purpose (like ci/nopanic-check): any reference that survives LTO
+    /// fails the link.
+    fn indi_firmware_reachable_panic() -> !;
+}
+
+/// With `--features link-time-nopanic` the link fails if any panic path is reachable.
+#[cfg(feature = "link-time-nopanic")]
+#[panic_handler]
+fn panic(_: &PanicInfo) -> ! {
+    // SAFETY: never executes if the link succeeds (the symbol does not exist).
+    unsafe { indi_firmware_reachable_panic() }
 }
 
 /// Starts SysTick as a free-running 24-bit down-counter on the core clock (no interrupt).

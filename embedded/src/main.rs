@@ -15,8 +15,8 @@ use cortex_m_rt::entry;
 use cortex_m_semihosting::hprintln;
 use indi_core::{ControlOutput, Controller};
 use indi_firmware::{
-    calibrate, core_name, exit, flight_loop, paint_stack, stack_used, start_systick,
-    systick_now, ticks_between, Stats, STACK_WINDOW,
+    calibrate, core_name, exit, flight_loop, paint_stack, stack_used, start_systick, systick_now,
+    ticks_between, Stats, STACK_WINDOW,
 };
 use indi_scenario::{Coverage, Digest, Input, Scenario, REALISTIC, SEGMENTS, STEPS};
 

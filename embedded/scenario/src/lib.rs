@@ -230,7 +230,12 @@ impl<T: Scalar> Scenario<T> {
         let dt: T = T::one() / k(RATE_HZ);
         let z = Vector3::zeros();
         let t_of = |j: usize| k::<T>(j as f32) * dt;
-        let (aggr, sat, inv, rec) = (&SEGMENTS[1].1, &SEGMENTS[2].1, &SEGMENTS[3].1, &SEGMENTS[4].1);
+        let (aggr, sat, inv, rec) = (
+            &SEGMENTS[1].1,
+            &SEGMENTS[2].1,
+            &SEGMENTS[3].1,
+            &SEGMENTS[4].1,
+        );
         let mut dt_s = None;
         let (measurement, reference) = if aggr.contains(&i) {
             let r = lissajous(t_of(i - aggr.start));
@@ -383,7 +388,11 @@ impl Coverage {
         self.failsafe += u32::from(s.failsafe);
         self.dt_rejected += u32::from(s.dt_rejected);
         self.newton_iterations += u32::from(s.newton_iterations);
-        let finite = o.pwm.iter().chain(o.motor_speed_cmd_rad_s.iter()).all(|x| x.is_finite());
+        let finite = o
+            .pwm
+            .iter()
+            .chain(o.motor_speed_cmd_rad_s.iter())
+            .all(|x| x.is_finite());
         self.non_finite += u32::from(!finite);
     }
 }
@@ -412,7 +421,10 @@ mod tests {
         for cov in [run::<f32>().map(|r| r.1), run::<f64>().map(|r| r.1)] {
             let cov = cov.expect("controller");
             assert!(cov.saturated > 0 && cov.prioritised > 0, "{cov:?}");
-            assert!(cov.invalid >= 60 && cov.failsafe > 0 && cov.dt_rejected >= 3, "{cov:?}");
+            assert!(
+                cov.invalid >= 60 && cov.failsafe > 0 && cov.dt_rejected >= 3,
+                "{cov:?}"
+            );
             assert_eq!(cov.non_finite, 0, "{cov:?}");
         }
     }
@@ -431,6 +443,9 @@ mod tests {
                 assert!(e.norm() < 0.01, "{i}: {e}");
             }
         }
-        assert!(peak_acc > 5.0, "peak reference acceleration {peak_acc} m/s²");
+        assert!(
+            peak_acc > 5.0,
+            "peak reference acceleration {peak_acc} m/s²"
+        );
     }
 }

@@ -12,12 +12,7 @@ use indi_firmware::exit;
 use nalgebra::{Matrix3, Vector3, Vector4};
 
 #[inline(never)]
-fn step(
-    ctrl: &mut Controller<f32>,
-    m: &Measurement<f32>,
-    r: &FlatOutput<f32>,
-    dt_s: f32,
-) -> f32 {
+fn step(ctrl: &mut Controller<f32>, m: &Measurement<f32>, r: &FlatOutput<f32>, dt_s: f32) -> f32 {
     ctrl.step_dt(m, r, dt_s).pwm.sum()
 }
 

@@ -7,7 +7,10 @@ fn main() {
     println!("host f32 digest {:016x} {c32:?}", d32.0);
     println!("host f64 digest {:016x} {c64:?}", d64.0);
     // Newton iterations per step over the realistic part (hover + eq. (36)).
-    for (name, n) in [("f32", realistic_iterations::<f32>()), ("f64", realistic_iterations::<f64>())] {
+    for (name, n) in [
+        ("f32", realistic_iterations::<f32>()),
+        ("f64", realistic_iterations::<f64>()),
+    ] {
         println!("host {name}: {n:.2} Newton iterations per step (hover + eq. (36) segments)");
     }
     if c32.non_finite != 0 || c64.non_finite != 0 {
@@ -20,7 +23,11 @@ fn realistic_iterations<T: indi_scenario::Scalar>() -> f64 {
     let mut sc = indi_scenario::Scenario::<T>::new();
     let mut it = 0u32;
     for i in indi_scenario::REALISTIC {
-        it += u32::from(indi_scenario::step(&mut ctrl, &sc.input(i)).status.newton_iterations);
+        it += u32::from(
+            indi_scenario::step(&mut ctrl, &sc.input(i))
+                .status
+                .newton_iterations,
+        );
     }
     f64::from(it) / indi_scenario::REALISTIC.len() as f64
 }

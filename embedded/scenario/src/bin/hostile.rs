@@ -106,10 +106,7 @@ fn inputs(rng: &mut Rng, t: f64, p: f64) -> (Measurement<f64>, FlatOutput<f64>, 
     (m, r, dt)
 }
 
-fn cast<T: Real>(
-    m: &Measurement<f64>,
-    r: &FlatOutput<f64>,
-) -> (Measurement<T>, FlatOutput<T>) {
+fn cast<T: Real>(m: &Measurement<f64>, r: &FlatOutput<f64>) -> (Measurement<T>, FlatOutput<T>) {
     let v = |x: &Vector3<f64>| x.map(c::<T>);
     (
         Measurement {
@@ -146,7 +143,9 @@ fn sane<T: Real>(o: &ControlOutput<T>, pwm_lo: T, pwm_hi: T) -> bool {
         &o.f_ext_est_n,
         &o.mu_ext_est_nm,
     ];
-    o.pwm.iter().all(|&d| d.is_finite() && d >= pwm_lo && d <= pwm_hi)
+    o.pwm
+        .iter()
+        .all(|&d| d.is_finite() && d >= pwm_lo && d <= pwm_hi)
         && o.motor_speed_cmd_rad_s.iter().all(|x| x.is_finite())
         && o.thrust_cmd_n.is_finite()
         && o.status.newton_residual.is_finite()
@@ -192,7 +191,10 @@ fn run<T: Real + indi_scenario::Scalar>(steps: u64, seed: u64) -> u64 {
 
 fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let steps: u64 = args.first().and_then(|s| s.parse().ok()).unwrap_or(1_000_000);
+    let steps: u64 = args
+        .first()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(1_000_000);
     let seed: u64 = args
         .get(1)
         .and_then(|s| u64::from_str_radix(s.trim_start_matches("0x"), 16).ok())
