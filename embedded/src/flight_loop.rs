@@ -25,7 +25,7 @@
 //!    compare registers right away, before any logging, to keep the output latency constant.
 //!
 //! At 2 kHz the step budget is 500 µs; an f32 step on a 168 MHz Cortex-M4F costs about
-//! 4 000 instructions (≈ 25–30 µs with flash wait states), see embedded/README.md.
+//! 3 500 instructions (a few tens of µs with flash wait states), see embedded/README.md.
 //! [`demo`] runs this loop against a mock board in QEMU (part of `embedded/run.sh`).
 
 use indi_core::{ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement};

@@ -59,9 +59,13 @@ pub use vehicle::{Quadrotor, QuadrotorParams};
 ///
 /// Linear algebra goes through [`nalgebra::RealField`]. The elementary functions that a
 /// controller step evaluates go through the methods below, so that each precision can pick
-/// its implementation: `f64` delegates to `RealField` (that is `libm`, bit-identical to the
-/// calls used before these methods existed), `f32` uses [`math32`] (single-precision
-/// polynomials and the hardware square root, no `f64` arithmetic anywhere).
+/// its implementation:
+///
+/// - `f64` delegates to `RealField`, which is libm under `no_std` and std's functions with
+///   nalgebra's `std` feature. These are exactly the calls used before these methods
+///   existed, so f64 results are bit-identical.
+/// - `f32` uses [`math32`]: single-precision polynomials and the hardware square root, with
+///   no `f64` arithmetic anywhere.
 pub trait Real: nalgebra::RealField + Copy {
     /// `true` for NaN (nalgebra's `RealField` has `is_finite` but no `is_nan`).
     #[inline(always)]
