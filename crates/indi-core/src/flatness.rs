@@ -9,7 +9,7 @@
 //! ([`crate::Features::flatness_with_f_ext`]); [`reference()`] is the disturbance-free case.
 use nalgebra::{Matrix3, Vector3};
 
-use crate::kinematics::{guard_cos, rotation_from_euler, s_dot, s_inv, skew};
+use crate::kinematics::{guard_cos, rotation_rp, s_dot_rp, s_inv_rp, skew, RollPitchTrig};
 use crate::linear_accel::tilt_from_thrust_vector;
 use crate::{c, Real};
 
@@ -91,18 +91,17 @@ fn tilt_rates_from<T: Real>(rot: &Matrix3<T>, tau: T, cos_phi: T, v: &Vector3<T>
 }
 
 /// The yaw column of eqs. (10) and (13): `[sin θ, −cos θ tan φ, 1]`.
-fn yaw_column<T: Real>(xi: &Vector3<T>, cos_phi: T) -> Vector3<T> {
-    let (st, ct) = xi[1].sin_cos();
-    Vector3::new(st, -ct * xi[0].sin() / cos_phi, T::one())
+fn yaw_column<T: Real>(trig: &RollPitchTrig<T>, cos_phi: T) -> Vector3<T> {
+    Vector3::new(trig.st, -trig.ct * trig.sf / cos_phi, T::one())
 }
 
 /// Eq. (14): C(φ, θ, ψ, τ) = [τ ∂b_z/∂φ, τ ∂b_z/∂θ, b_z], the Jacobian of τ b_z with respect
 /// to (φ, θ, τ). Used to state eq. (13); the step evaluates `diag(1,1,0) C⁻¹ e` through the
 /// equivalent rows of eq. (10) (see [`reference()`]).
 pub fn c_matrix<T: Real>(xi: &Vector3<T>, tau: T) -> Matrix3<T> {
-    let (sf, cf) = xi[0].sin_cos();
-    let (st, ct) = xi[1].sin_cos();
-    let (sp, cp) = xi[2].sin_cos();
+    let (sf, cf) = xi[0].fsin_cos();
+    let (st, ct) = xi[1].fsin_cos();
+    let (sp, cp) = xi[2].fsin_cos();
     #[rustfmt::skip]
     let m = Matrix3::new(
         tau * (cf * sp - cp * sf * st), tau * cf * cp * ct, sp * sf + cp * st * cf,
@@ -121,10 +120,22 @@ pub fn e_vector<T: Real>(
     tau: T,
     tau_dot: T,
 ) -> Vector3<T> {
+    e_vector_rp(rot, &RollPitchTrig::new(xi), xi_dot, omega, tau, tau_dot)
+}
+
+/// [`e_vector`] from the roll/pitch trigonometry of ξ.
+fn e_vector_rp<T: Real>(
+    rot: &Matrix3<T>,
+    trig: &RollPitchTrig<T>,
+    xi_dot: &Vector3<T>,
+    omega: &Vector3<T>,
+    tau: T,
+    tau_dot: T,
+) -> Vector3<T> {
     let iz_x_t = skew(&Vector3::z()).transpose();
     let two = c::<T>(2.0);
     let first = (Matrix3::identity() * (two * tau_dot) + skew(omega) * tau) * (iz_x_t * omega);
-    let second = iz_x_t * (s_inv(xi) * (s_dot(xi, xi_dot) * omega)) * tau;
+    let second = iz_x_t * (s_inv_rp(trig) * (s_dot_rp(trig, xi_dot) * omega)) * tau;
     rot * (first - second)
 }
 
@@ -156,15 +167,18 @@ pub fn reference_at<T: Real>(
     snap_ff: bool,
 ) -> FlatnessReference<T> {
     let t_ref = *t_ref;
-    let norm = t_ref.norm();
+    let norm = T::fnorm(&t_ref);
     let mut degenerate = norm.is_nan_value() || norm < tau_min_m_s2;
     let tau = -norm.max(tau_min_m_s2);
     let psi = r.yaw_rad;
     let (phi, theta) = tilt_from_thrust_vector(&t_ref, psi, &Vector3::z());
     let xi = Vector3::new(phi, theta, psi);
-    let rot = rotation_from_euler(&xi);
-    let cos_phi = guard_cos(phi.cos());
-    let w = yaw_column(&xi, cos_phi);
+    // R, S⁻¹ and Ṡ below share one sin/cos evaluation per angle.
+    let trig = RollPitchTrig::new(&xi);
+    let (sp, cp) = psi.fsin_cos();
+    let rot = rotation_rp(&trig, sp, cp);
+    let cos_phi = guard_cos(trig.cf);
+    let w = yaw_column(&trig, cos_phi);
     let psi_dot = r.yaw_rate_rad_s;
     let psi_ddot = r.yaw_acc_rad_s2;
 
@@ -172,15 +186,15 @@ pub fn reference_at<T: Real>(
     // switches only decide what is fed forward.
     let xi_dot = tilt_rates_from(&rot, tau, cos_phi, &r.jerk_m_s3) + w * psi_dot;
     let tau_dot = rot.column(2).dot(&r.jerk_m_s3);
-    let omega = s_inv(&xi) * xi_dot;
+    let omega = s_inv_rp(&trig) * xi_dot;
 
     // Eqs. (13)–(15). The rows of diag(1,1,0) C⁻¹ equal the left factor of eq. (10)
     // (`c_inverse_rows_equal_eq10_factor` checks it), so C⁻¹e is evaluated as
     // (1/τ)[−b_yᵀe, b_xᵀe/cos φ, 0] with the guarded cos φ: identical to the printed form
     // wherever C is invertible, and without the cond(C)² rounding of a 3×3 inverse near φ = ±90°.
-    let e = e_vector(&rot, &xi, &xi_dot, &omega, tau, tau_dot);
+    let e = e_vector_rp(&rot, &trig, &xi_dot, &omega, tau, tau_dot);
     let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
-    degenerate |= phi.cos().abs() < c::<T>(crate::kinematics::MIN_COS);
+    degenerate |= trig.cf.abs() < c::<T>(crate::kinematics::MIN_COS);
 
     let xi_dot_ff = if jerk_ff {
         xi_dot
@@ -206,6 +220,7 @@ pub fn reference_at<T: Real>(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::kinematics::rotation_from_euler;
 
     /// Eq. (36) with analytic derivatives, written out independently here.
     fn lissajous(t: f64, k: f64, yaw_rate: f64) -> FlatOutput<f64> {
