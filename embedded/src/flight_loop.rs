@@ -77,6 +77,8 @@ pub struct FlightLoop {
     meas: Measurement<f32>,
     period_us: u32,
     last_us: Option<u32>,
+    /// Board time of the newest mocap sample's arrival [µs].
+    mocap_arrival_us: Option<u32>,
     t_s: f32,
     /// Ticks whose measured period exceeded 1.5 nominal periods.
     pub missed_deadlines: u32,
@@ -94,6 +96,7 @@ impl FlightLoop {
             ctrl,
             meas: initial,
             last_us: None,
+            mocap_arrival_us: None,
             t_s: 0.0,
             missed_deadlines: 0,
         }
@@ -119,7 +122,13 @@ impl FlightLoop {
             self.meas.velocity_m_s = Vector3::from(p.velocity_m_s);
             let r = p.rotation;
             self.meas.rotation = Matrix3::from_fn(|i, j| r[i][j]);
+            self.mocap_arrival_us = Some(now);
         }
+        // Time since the mocap sample arrived: the controller adds the calibrated transport
+        // latency (`ControllerConfig::mocap_latency_s`) and propagates the sample over both.
+        self.meas.mocap_age_s = self
+            .mocap_arrival_us
+            .map_or(0.0, |t| now.wrapping_sub(t) as f32 * 1e-6);
         // 2. Measured period (the first tick assumes the nominal one).
         let dt_us = self
             .last_us
@@ -196,7 +205,12 @@ pub fn demo() -> bool {
     let Ok(ctrl) = Controller::new(
         quad,
         indi_core::Gains::paper_default().cast(),
-        ControllerConfig::default_for_rate(FlightLoop::RATE_HZ),
+        ControllerConfig {
+            // The TCST hardware: 18 ms mocap latency; tracker velocity ≈ 9 ms behind.
+            mocap_latency_s: 0.018,
+            mocap_velocity_lag_s: 0.009,
+            ..ControllerConfig::default_for_rate(FlightLoop::RATE_HZ)
+        },
     ) else {
         return false;
     };
@@ -208,6 +222,7 @@ pub fn demo() -> bool {
         gyro_rad_s: Vector3::zeros(),
         accel_m_s2: Vector3::new(0.0, 0.0, -indi_scenario::G_M_S2),
         motor_speeds_rad_s: Vector4::repeat(w),
+        mocap_age_s: 0.0,
     };
     let mut fl = FlightLoop::new(ctrl, rest);
     let mut board = MockBoard {

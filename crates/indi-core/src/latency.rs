@@ -75,6 +75,14 @@ fn delta_q<T: Real>(theta: &Vector3<T>) -> Quaternion<T> {
     Quaternion::new(T::one(), theta.x * h, theta.y * h, theta.z * h)
 }
 
+/// `q / ‖q‖` with the scalar type's own square root ([`Real::fsqrt`]: the hardware instruction
+/// in f32 on Cortex-M).
+#[inline]
+fn normalized<T: Real>(q: Quaternion<T>) -> Quaternion<T> {
+    let n2 = q.w * q.w + q.i * q.i + q.j * q.j + q.k * q.k;
+    q / n2.fsqrt()
+}
+
 /// Fixed-size history of the control intervals (module documentation).
 #[derive(Debug, Clone)]
 pub struct ImuHistory<T: Real> {
@@ -133,14 +141,14 @@ impl<T: Real> ImuHistory<T> {
             self.back(0).q
         };
         let q = q_prev * delta_q(&(gyro_rad_s * dt));
-        let q = q / q.norm();
+        let q = normalized(q);
         if self.len == HISTORY_LEN {
             self.span_s -= self.buf[(self.head + 1) % HISTORY_LEN].dt_s;
         }
         self.head = (self.head + 1) % HISTORY_LEN;
         self.len = (self.len + 1).min(HISTORY_LEN);
         self.span_s += dt;
-        self.buf[self.head] = Interval {
+        self.buf[self.head % HISTORY_LEN] = Interval {
             dt_s: dt,
             q,
             accel_m_s2: Vector3::zeros(),
@@ -161,14 +169,14 @@ impl<T: Real> ImuHistory<T> {
         let mut g = Vector3::zeros();
         g[2] = g_m_s2;
         if !ok || !crate::all_finite(rotation) {
-            self.buf[self.head].accel_m_s2 = rotation * accel_body_m_s2 + g;
+            self.buf[self.head % HISTORY_LEN].accel_m_s2 = rotation * accel_body_m_s2 + g;
             return Propagated {
                 uncompensated: true,
                 ..raw
             };
         }
         if total <= T::zero() {
-            self.buf[self.head].accel_m_s2 = rotation * accel_body_m_s2 + g;
+            self.buf[self.head % HISTORY_LEN].accel_m_s2 = rotation * accel_body_m_s2 + g;
             return raw;
         }
 
@@ -176,7 +184,7 @@ impl<T: Real> ImuHistory<T> {
         let rot = if age_s > T::zero() {
             let mut elapsed = T::zero();
             let mut q_then = self.back(self.len - 1).q;
-            let mut idx = self.head;
+            let mut idx = self.head % HISTORY_LEN;
             for _ in 0..self.len - 1 {
                 let before = (idx + HISTORY_LEN - 1) % HISTORY_LEN;
                 let e = &self.buf[idx];
@@ -189,19 +197,19 @@ impl<T: Real> ImuHistory<T> {
                 elapsed += e.dt_s;
                 idx = before;
             }
-            let rel = UnitQuaternion::new_normalize(q_then.conjugate() * q);
+            let rel = UnitQuaternion::new_unchecked(normalized(q_then.conjugate() * q));
             rotation * rel.to_rotation_matrix().into_inner()
         } else {
             *rotation
         };
-        self.buf[self.head].accel_m_s2 = rot * accel_body_m_s2 + g;
+        self.buf[self.head % HISTORY_LEN].accel_m_s2 = rot * accel_body_m_s2 + g;
 
         // Velocity and position: S_v(h), S_x(h) over the last h, then S_v over [h, h + ℓ).
         let half = c::<T>(0.5);
         let (mut s_v_h, mut s_x_h, mut s_v_lag) =
             (Vector3::zeros(), Vector3::zeros(), Vector3::zeros());
         let mut elapsed = T::zero();
-        let mut idx = self.head;
+        let mut idx = self.head % HISTORY_LEN;
         let mut left = self.len;
         let step_back = |i: usize| (i + HISTORY_LEN - 1) % HISTORY_LEN;
         while left > 0 && elapsed < age_s {
@@ -295,7 +303,7 @@ impl<T: Real, const N: usize> DelayLine<T, N> {
             self.filled = true;
         }
         self.head = (self.head + 1) % DELAY_LEN;
-        self.buf[self.head] = *u;
+        self.buf[self.head % DELAY_LEN] = *u;
         let at = |i: usize| self.buf[(self.head + DELAY_LEN - i) % DELAY_LEN];
         let a = at(self.whole);
         if self.frac > T::zero() {

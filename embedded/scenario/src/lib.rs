@@ -85,14 +85,22 @@ const R_XY_M: f32 = 1.5;
 const R_Z_M: f32 = 0.5;
 const YAW_RATE_RAD_S: f32 = 0.5;
 
-/// The controller of the scenario: paper vehicle and gains, default configuration at
-/// [`RATE_HZ`].
+/// The controller of the scenario: paper vehicle and gains at [`RATE_HZ`], calibrated to the
+/// timing of the TCST hardware as the simulator's realistic plant models it (18.5 ms motion
+/// capture latency, 8.7 ms tracker velocity lag, IMU 6.0 ms and encoders 6.3 ms behind): the
+/// latency compensation and the INDI alignment run on every step.
 pub fn controller<T: Scalar>() -> Result<Controller<T>, ConfigError> {
     let quad = Quadrotor::new(QuadrotorParams::paper_default().cast::<T>())?;
     Controller::new(
         quad,
         Gains::paper_default().cast::<T>(),
-        ControllerConfig::default_for_rate(k(RATE_HZ)),
+        ControllerConfig {
+            mocap_latency_s: k(0.0185),
+            mocap_velocity_lag_s: k(0.0087),
+            imu_delay_s: k(0.0060),
+            encoder_delay_s: k(0.0063),
+            ..ControllerConfig::default_for_rate(k(RATE_HZ))
+        },
     )
 }
 
@@ -222,6 +230,7 @@ impl<T: Scalar> Scenario<T> {
                     self.noise.next(),
                     self.noise.next(),
                 ) * k::<T>(10.0),
+            mocap_age_s: T::zero(),
         }
     }
 
@@ -285,6 +294,17 @@ impl<T: Scalar> Scenario<T> {
             let r = FlatOutput::hover(z, yaw);
             (self.consistent(&r, z, z), r)
         };
+        // A 360 Hz tracker read by a 500 Hz loop: the sample is 0, 2 or 4 ms old on arrival
+        // of the step; one step with an unusable age (no propagation, flagged).
+        let mut measurement = measurement;
+        measurement.mocap_age_s = match i % 7 {
+            0 | 3 | 5 => T::zero(),
+            1 | 4 | 6 => dt,
+            _ => dt * k(2.0),
+        };
+        if i == 600 {
+            measurement.mocap_age_s = -dt;
+        }
         Input {
             measurement,
             reference,

@@ -29,6 +29,7 @@ fn main() -> ! {
         gyro_rad_s: Vector3::zeros(),
         accel_m_s2: Vector3::new(0.0, 0.0, -9.80665),
         motor_speeds_rad_s: Vector4::repeat(1000.0),
+        mocap_age_s: 0.0,
     });
     let r = black_box(FlatOutput::hover(Vector3::zeros(), 0.0));
     let s = step(&mut ctrl, &m, &r, black_box(0.002));

@@ -86,6 +86,10 @@ fn inputs(rng: &mut Rng, t: f64, p: f64) -> (Measurement<f64>, FlatOutput<f64>, 
             let n = Vector4::from_fn(|_, _| w + rng.sym(50.0));
             n.map(|x| rng.maybe(x, p))
         },
+        mocap_age_s: {
+            let age = 0.004 * (1.0 + rng.sym(1.0));
+            rng.maybe(age, p)
+        },
     };
     let r = FlatOutput {
         position_m: rng.v3(Vector3::new((t * 0.7).sin(), (t * 0.5).cos(), -1.0), p),
@@ -116,6 +120,7 @@ fn cast<T: Real>(m: &Measurement<f64>, r: &FlatOutput<f64>) -> (Measurement<T>, 
             gyro_rad_s: v(&m.gyro_rad_s),
             accel_m_s2: v(&m.accel_m_s2),
             motor_speeds_rad_s: m.motor_speeds_rad_s.map(c::<T>),
+            mocap_age_s: c::<T>(m.mocap_age_s),
         },
         FlatOutput {
             position_m: v(&r.position_m),
