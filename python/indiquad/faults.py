@@ -182,7 +182,7 @@ FAULTS: tuple[Fault, ...] = (
     Fault("accel bias σ = 0.5 m/s² (random)", lambda p: p.replace(accel_bias_sigma_m_s2=0.5)),
     Fault("gyro bias σ = 0.05 rad/s (random)", lambda p: p.replace(gyro_bias_sigma_rad_s=0.05)),
     Fault("IMU dropout 50 ms (at t = 5 s)", lambda p: p.replace(imu_dropout_start_s=5.0, imu_dropout_duration_s=0.050)),
-    Fault("mocap latency +10 ms (13 ms)", lambda p: p.replace(mocap_latency_s=p.mocap_latency_s + 0.010)),
+    Fault("mocap latency +10 ms (28.5 ms, calibrated)", lambda p: p.replace(mocap_latency_s=p.mocap_latency_s + 0.010)),
     Fault("encoder noise ×5", lambda p: p.replace(encoder_edge_jitter_s=5 * p.encoder_edge_jitter_s)),
     Fault(
         "start 2 m + 60° yaw off the reference (metrics after 5 s)",
