@@ -239,3 +239,19 @@ def test_cli_sweep_writes_the_per_run_table(tmp_path: object) -> None:
     args = sw.build_args(["--runs", "6", "--laps", "0.25"])
     first = sw.scenarios(args)[0]
     assert iq.simulate(**first).metrics.rms_pos_err_m == pytest.approx(float(rows[0]["rms_pos_err_m"]), rel=1e-12)
+
+
+def test_sweep_random_vehicle_uses_the_simulators_per_seed_vehicle() -> None:
+    """`indiquad sweep --random-vehicle`: each run's true vehicle is Plant.random_vehicle(seed)
+    of that run's seed (τ_m, k_μz, J_rz and CoM vary too), the wind still drawn per run."""
+    from indiquad import sweep as sw
+
+    runs = sw.scenarios(sw.build_args(["--runs", "4", "--random-vehicle"]))
+    taus = {r["plant"].motor_time_constant_factor for r in runs}
+    assert len(taus) == 4 and all(0.7 <= t <= 1.3 for t in taus)
+    for r in runs:
+        expect = iq.Plant.default().random_vehicle(r["seed"])
+        assert r["plant"].mass_factor == expect.mass_factor
+        np.testing.assert_array_equal(r["plant"].k_mu_z_factors, expect.k_mu_z_factors)
+    plain = sw.scenarios(sw.build_args(["--runs", "4"]))
+    assert {r["plant"].motor_time_constant_factor for r in plain} == {iq.Plant.default().motor_time_constant_factor}

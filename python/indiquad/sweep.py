@@ -114,13 +114,22 @@ def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:
     for i in range(args.runs):
         ang = rng.uniform(0, 2 * math.pi)
         wind = rng.uniform(0, args.wind)
-        plant = base.replace(
-            mass_factor=base.mass_factor * rng.uniform(1 - args.mass, 1 + args.mass),
-            inertia_factors=np.asarray(base.inertia_factors) * rng.uniform(1 - args.inertia, 1 + args.inertia, 3),
-            k_tau_factors=np.asarray(base.k_tau_factors) * rng.uniform(1 - args.k_tau, 1 + args.k_tau, 4),
-            wind_mean_m_s=[wind * math.cos(ang), wind * math.sin(ang), 0.0],
-        )
-        out.append(dict(trajectory=traj, plant=plant, seed=args.seed * 100_003 + i, duration_s=args.laps * 6 * math.pi / args.k))
+        seed = args.seed * 100_003 + i
+        mass = rng.uniform(1 - args.mass, 1 + args.mass)
+        inertia = rng.uniform(1 - args.inertia, 1 + args.inertia, 3)
+        k_tau = rng.uniform(1 - args.k_tau, 1 + args.k_tau, 4)
+        wind_m_s = [wind * math.cos(ang), wind * math.sin(ang), 0.0]
+        if getattr(args, "random_vehicle", False):
+            # The simulator's own per-seed true vehicle (mass, inertia, k_τ, k_μz, J_rz, τ_m, CoM).
+            plant = base.random_vehicle(seed).replace(wind_mean_m_s=wind_m_s)
+        else:
+            plant = base.replace(
+                mass_factor=base.mass_factor * mass,
+                inertia_factors=np.asarray(base.inertia_factors) * inertia,
+                k_tau_factors=np.asarray(base.k_tau_factors) * k_tau,
+                wind_mean_m_s=wind_m_s,
+            )
+        out.append(dict(trajectory=traj, plant=plant, seed=seed, duration_s=args.laps * 6 * math.pi / args.k))
     return out
 
 
@@ -210,6 +219,12 @@ def _add_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("--inertia", type=float, default=0.2, help="± relative inertia error per axis (default 0.2)")
     s.add_argument("--k-tau", type=float, default=0.05, help="± relative k_τ error per motor (default 0.05)")
     s.add_argument("--wind", type=float, default=3.0, help="largest mean wind speed [m/s] (default 3)")
+    s.add_argument(
+        "--random-vehicle",
+        action="store_true",
+        help="draw each run's true vehicle with Plant.random_vehicle(seed) (mass ±10 %%, inertia ±15 %%, "
+        "k_τ ±5 %%, k_μz ±15 %%, J_rz ±30 %%, τ_m ±30 %%, CoM ±5 mm) instead of --mass/--inertia/--k-tau",
+    )
     s.add_argument("--seed", type=int, default=0, help="seed of the campaign")
     s.add_argument("--workers", type=int, default=None, help="threads (default: one per CPU)")
     s.add_argument("--csv", default="sweep.csv", help="per-run table (default sweep.csv)")
