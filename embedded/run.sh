@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# embedded/run.sh: indi-core on Cortex-M under QEMU (issue 12). Installs what it needs, then
+# embedded/run.sh: indi-core on Cortex-M under QEMU. Installs what it needs, then
 #
 #   1. host: scenario unit tests, the expected (host) digest, the seeded hostile-input loop
 #      (FUZZ_STEPS steps each for Controller<f32> and Controller<f64>);

@@ -23,7 +23,7 @@ K_DEFAULT = 1.125
 OFF = iq.ControllerOptions(mocap_latency_s=0.0, mocap_velocity_lag_s=0.0, imu_delay_s=0.0, encoder_delay_s=0.0)
 CSV_COLUMNS = ["parameter", "value", "compensation", "column", "seed", "rms_cm", "max_cm", "diverged"]
 
-# What each parameter means (issue 10 and the command's help), written out independently.
+# What each parameter means (the command's help), written out independently.
 _BASE = iq.Plant.default()
 PLANT_OF: dict[str, Callable[[float], iq.Plant]] = {
     "mocap_latency_ms": lambda v: _BASE.replace(mocap_latency_s=v / 1000.0),

@@ -1,5 +1,5 @@
 """``indiquad sensitivity``: the tracking error against one hardware-timing or vehicle parameter
-at a time, with the controller's latency compensation on and off (issue 10).
+at a time, with the controller's latency compensation on and off.
 
 Every sweep starts from the realistic plant (:meth:`~indiquad.Plant.default`) and changes one
 thing, over ``--points`` evenly spaced values:

@@ -29,7 +29,7 @@ from .simulation import Metrics, Plant
 from .trajectories import Lissajous
 
 
-#: The seeds the default gains were tuned on (issue 10). The reporting seeds of ``indiquad
+#: The seeds the default gains were tuned on. The reporting seeds of ``indiquad
 #: table2`` (default 0–9) and ``indiquad sensitivity`` (default 0–2) are disjoint from them.
 TUNING_SEEDS = range(100, 105)
 TUNING_SEEDS_TEXT = f"{TUNING_SEEDS[0]}–{TUNING_SEEDS[-1]}"

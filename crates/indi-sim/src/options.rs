@@ -8,7 +8,7 @@
 //! controller's polynomial, a constant battery, no aerodynamics, and perfect sensors (still at
 //! their own rates, sample-and-hold).
 //!
-//! ## Hardware timing (issue 10)
+//! ## Hardware timing
 //! The realistic plant has the timing of real hardware; [`PlantOptions::ideal`] has none of it
 //! (every delay 0, no vibration, symmetric constant-τ motors, idealised mocap velocity):
 //!

@@ -123,7 +123,7 @@ pub struct PerturbationSpread {
 
 impl Default for PerturbationSpread {
     /// ±10 % mass, ±15 % inertia per axis, ±5 % k_τ and ±15 % k_μz per rotor, ±30 % J_rz,
-    /// ±30 % τ_m (issue 10), ±5 mm CoM per axis: wider than [`Perturbation::typical`], the
+    /// ±30 % τ_m, ±5 mm CoM per axis: wider than [`Perturbation::typical`], the
     /// spread of an unidentified vehicle of the same build (payload and battery changes, props
     /// from different batches, motors of different age, strap placement).
     fn default() -> Self {

@@ -1,4 +1,4 @@
-//! The hardware timing of issue 10: delay lines, mocap latency / jitter / tracker velocity,
+//! The hardware timing of the realistic plant: delay lines, mocap latency / jitter / tracker velocity,
 //! IMU delay and vibration, motor asymmetry, actuation delay, nominal timing, random vehicles.
 use std::f64::consts::PI;
 

@@ -1,4 +1,4 @@
-//! Diagnostics (ignored; run with `--ignored --nocapture`): each timing effect of issue 10 alone
+//! Diagnostics (ignored; run with `--ignored --nocapture`): each hardware-timing effect alone
 //! on top of the realistic plant as it was before, and all together, on hover and eq. (36).
 use indi_sim::{Hover, Lissajous, PlantOptions, Scenario};
 use nalgebra::Vector3;
@@ -190,7 +190,7 @@ fn table2_columns_with_the_timing() {
             o.imu.vibration_gyro_rad_s = 0.0
         }),
         ("accel vibration 0.5", |o| o.imu.vibration_accel_m_s2 = 0.5),
-        ("before issue 10", |o| *o = before()),
+        ("before the timing model", |o| *o = before()),
     ];
     for (name, edit) in variants {
         let mut row = String::new();

@@ -1,4 +1,4 @@
-//! With every timing effect of issue 10 neutral, the plant and sensors are bit-identical to the
+//! With every hardware-timing effect neutral, the plant and sensors are bit-identical to the
 //! code before those effects existed (golden hashes recorded on that code), and `ideal()` is a
 //! plant with every new effect neutral.
 use indi_core::Quadrotor;
@@ -51,7 +51,7 @@ fn open_loop_hash(o: &PlantOptions, perturb: &Perturbation, seed: u64) -> u64 {
     h.0
 }
 
-/// The realistic plant as it was before issue 10: 3 ms latency, white-noise velocity, no
+/// The realistic plant as it was before the hardware-timing model: 3 ms latency, white-noise velocity, no
 /// other timing effect.
 fn realistic_before_issue_10() -> PlantOptions {
     let mut o = PlantOptions::default();

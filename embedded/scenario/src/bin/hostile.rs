@@ -1,4 +1,4 @@
-//! Seeded hostile-input loop (issue 12 "fuzzing" on the stable toolchain): feeds random
+//! Seeded hostile-input loop (fuzzing on the stable toolchain): feeds random
 //! finite, non-finite and huge measurements, references and step periods into
 //! `Controller<f32>` and `Controller<f64>` and checks that every output is finite and every
 //! PWM duty inside [pwm_min, pwm_max].
