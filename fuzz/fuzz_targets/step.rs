@@ -93,6 +93,8 @@ fn check<T: Real>(q: &Quadrotor<T>, o: &ControlOutput<T>) {
         &o.angular_accel_cmd_rad_s2,
         &o.f_ext_est_n,
         &o.mu_ext_est_nm,
+        &o.position_est_m,
+        &o.velocity_est_m_s,
     ] {
         assert!(fin(v.as_slice()), "{o:?}");
     }

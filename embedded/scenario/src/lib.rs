@@ -359,6 +359,8 @@ impl Digest {
             &o.angular_accel_cmd_rad_s2,
             &o.f_ext_est_n,
             &o.mu_ext_est_nm,
+            &o.position_est_m,
+            &o.velocity_est_m_s,
         ] {
             self.all(v.as_slice());
         }
@@ -373,7 +375,8 @@ impl Digest {
                 | u64::from(s.newton_converged) << 40
                 | u64::from(s.failsafe) << 41
                 | u64::from(s.flatness_degenerate) << 42
-                | u64::from(s.dt_rejected) << 43,
+                | u64::from(s.dt_rejected) << 43
+                | u64::from(s.latency_uncompensated) << 44,
         );
         self.word(u64::from(s.invalid_count));
     }

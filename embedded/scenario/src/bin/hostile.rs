@@ -147,6 +147,8 @@ fn sane<T: Real>(o: &ControlOutput<T>, pwm_lo: T, pwm_hi: T) -> bool {
         &o.angular_accel_cmd_rad_s2,
         &o.f_ext_est_n,
         &o.mu_ext_est_nm,
+        &o.position_est_m,
+        &o.velocity_est_m_s,
     ];
     o.pwm
         .iter()
