@@ -161,7 +161,6 @@ def design_poles(
     filter_cutoff_rad_s: float,
     imu_delay_s: float,
     actuator_delay_s: float,
-    position_delay_s: float,
     gravity_m_s2: float = ...,
 ) -> dict[str, Any]: ...
 def check_quadrotor(quad: Any) -> None: ...

@@ -174,7 +174,6 @@ class Gains:
         filter_cutoff_rad_s: float = 188.5,
         imu_delay_s: float = 0.006,
         actuator_delay_s: float = 0.001,
-        position_delay_s: float = 0.001,
     ) -> dict[str, float]:
         """The pole frequencies chosen by loop analysis for ``quad`` (``indi_core::design``: the
         largest frequencies whose sensitivity peaks stay below 2.0 at the model's motor time
@@ -182,7 +181,7 @@ class Gains:
         loop). Pass the result to :meth:`from_poles`."""
         q = quad if quad is not None else Quadrotor.default()
         vals = {"rate_hz": rate_hz, "filter_cutoff_rad_s": filter_cutoff_rad_s, "imu_delay_s": imu_delay_s,
-                "actuator_delay_s": actuator_delay_s, "position_delay_s": position_delay_s}
+                "actuator_delay_s": actuator_delay_s}
         return dict(_core.design_poles(q, **{k: as_float(k, v, finite=True) for k, v in vals.items()}))
 
     def __eq__(self, other: object) -> bool:

@@ -12,8 +12,9 @@
 //! * Tilt closed loop `T_att = A K_ξ / (s² + A (K_ξ + K_ξ̇ s F) e^{−s d_i})`; with the linear
 //!   INDI of eq. (20) (`g φ_c = g φ e^{−s d_i} + a_c − F e^{−s d_i} g φ`) the lateral acceleration
 //!   follows `G_a = a / a_c = T_att / (1 − T_att e^{−s d_i} (1 − F))`.
-//! * Position, eq. (17): `L_pos = G_a (K_x + K_v s) e^{−s d_p} / s²`, with `d_p` what is left of
-//!   the motion-capture delay after the latency compensation.
+//! * Position, eq. (17), would close `G_a (K_x + K_v s) / s²`; the peak of that loop's
+//!   sensitivity was dominated by the ω_t/ω_p ratio and did not predict the simulated position
+//!   loop, so the rule below sets position by a ratio instead.
 //!
 //! ## The rule
 //! The robustness measure is the peak of the sensitivity `M_s = max_ω |1 / (1 + L(jω))|`
@@ -25,9 +26,7 @@
 //! failure keeps the whole family stable: 1 + L cannot pass through zero while M_s stays
 //! bounded. Position gets `ω_p = ω_t / POSITION_RATIO`, capped by the authority (`K_x · 0.2 m`
 //! at most half the vehicle's spare specific thrust and at most the 8 m/s² feedback limit of
-//! eq. (17)), yaw `YAW_RATIO · ω_t` (its authority k_μz
-//! is far below l k_τ). `L_pos` is computed for inspection; its peak is dominated by the
-//! ω_t/ω_p ratio and did not predict the simulated position loop, so it does not enter the rule.
+//! eq. (17)), yaw `YAW_RATIO · ω_t` (its authority k_μz is far below l k_τ).
 use crate::gains::PoleDesign;
 use crate::{Quadrotor, Real};
 
@@ -47,8 +46,6 @@ pub struct LoopTiming {
     pub imu_delay_s: f64,
     /// Actuation delay (computation and ESC update) \[s\].
     pub actuator_delay_s: f64,
-    /// Motion-capture delay left after the latency compensation \[s\].
-    pub position_delay_s: f64,
     /// The attitude-rate feedback goes through the Butterworth (the paper's eq. (28)); `false`
     /// for [`crate::Features::unfiltered_rate_feedback`] (the default).
     pub filtered_rate_feedback: bool,
@@ -60,8 +57,8 @@ pub struct LoopTiming {
 
 impl LoopTiming {
     /// The realistic plant's timing at `rate_hz`: IMU 100 Hz with a 2 ms internal delay
-    /// (d_i ≈ 6 ms: the 2 ms plus the mean age of the held 100 Hz sample at 500 Hz), 1 ms actuation delay, 30 Hz filter, the motion-capture latency
-    /// compensated to within 1 ms, rate feedback on the unfiltered gyro; M_s ≤ 2.45 at the
+    /// (d_i ≈ 6 ms: the 2 ms plus the mean age of the held 100 Hz sample at 500 Hz), 1 ms actuation delay, 30 Hz filter, rate feedback on the
+    /// unfiltered gyro; M_s ≤ 2.45 at the
     /// model's τ_m and ≤ 3.7 at τ_m × 1.6. These two bounds are the attitude loop's values at
     /// the default vehicle's tuned design (tilt 14 rad/s, chosen on the tuning seeds 100–104), so
     /// that the rule reproduces it and moves other vehicles by their motor lag and delays. They
@@ -74,7 +71,6 @@ impl LoopTiming {
             filter_cutoff_rad_s: 188.5,
             imu_delay_s: 0.006,
             actuator_delay_s: 0.001,
-            position_delay_s: 0.001,
             filtered_rate_feedback: false,
             ms_nominal: 2.45,
             ms_robust: 3.7,
@@ -133,15 +129,9 @@ fn libm_hypot(a: f64, b: f64) -> f64 {
 
 const ONE: Cx = Cx { re: 1.0, im: 0.0 };
 
-/// The loop transfer functions at frequency `w` for motor time constant `tau`.
-struct Loops {
-    l_att: Cx,
-    l_indi: Cx,
-    l_pos: Cx,
-}
-
-#[allow(clippy::too_many_arguments)]
-fn loops(w: f64, tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> Loops {
+/// The attitude loop and the INDI loop of eq. (20) at frequency `w` for motor time constant
+/// `tau` and tilt frequency `wt`.
+fn loops(w: f64, tau: f64, t: &LoopTiming, wt: f64) -> (Cx, Cx) {
     let s = Cx::new(0.0, w);
     let wc = t.filter_cutoff_rad_s;
     let f = Cx::new(wc * wc, 0.0).div(
@@ -161,23 +151,13 @@ fn loops(w: f64, tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> Loops {
     let t_att = a.scale(k_xi).div(s2.add(a.mul(pd).mul(di)));
     // INDI loop of eq. (20): G_a = T_att / (1 + l_indi).
     let l_indi = t_att.mul(di).mul(ONE.add(f.scale(-1.0))).scale(-1.0);
-    let g_a = t_att.div(ONE.add(l_indi));
-    let (k_x, k_v) = (wp * wp, 2.0 * zp * wp);
-    let l_pos = g_a
-        .mul(Cx::new(k_x, 0.0).add(s.scale(k_v)))
-        .mul(Cx::delay(w, t.position_delay_s + 0.5 / t.rate_hz))
-        .div(s2);
-    Loops {
-        l_att,
-        l_indi,
-        l_pos,
-    }
+    (l_att, l_indi)
 }
 
-/// Peak sensitivity of the three loops over 0.1–2000 rad/s (log grid, 600 points); NaN-free
+/// Peak sensitivity of the two loops over 0.1–2000 rad/s (log grid, 600 points); NaN-free
 /// inputs give finite results, an unstable-looking point gives ∞.
-fn peaks(tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> (f64, f64, f64) {
-    let (mut m_att, mut m_indi, mut m_pos) = (0.0f64, 0.0f64, 0.0f64);
+fn peaks(tau: f64, t: &LoopTiming, wt: f64) -> (f64, f64) {
+    let (mut m_att, mut m_indi) = (0.0f64, 0.0f64);
     let n = 600;
     let (lo, hi) = (
         <f64 as nalgebra::ComplexField>::ln(0.1),
@@ -185,7 +165,7 @@ fn peaks(tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> (f64, f64, f64)
     );
     for i in 0..n {
         let w = <f64 as nalgebra::ComplexField>::exp(lo + (hi - lo) * i as f64 / (n - 1) as f64);
-        let l = loops(w, tau, t, wt, wp, zp);
+        let (l_att, l_indi) = loops(w, tau, t, wt);
         let sens = |x: Cx| {
             let d = ONE.add(x).abs();
             if d > 1e-12 {
@@ -194,13 +174,10 @@ fn peaks(tau: f64, t: &LoopTiming, wt: f64, wp: f64, zp: f64) -> (f64, f64, f64)
                 f64::INFINITY
             }
         };
-        m_att = m_att.max(sens(l.l_att));
-        m_indi = m_indi.max(sens(l.l_indi));
-        if wp > 0.0 {
-            m_pos = m_pos.max(sens(l.l_pos));
-        }
+        m_att = m_att.max(sens(l_att));
+        m_indi = m_indi.max(sens(l_indi));
     }
-    (m_att, m_indi, m_pos)
+    (m_att, m_indi)
 }
 
 /// Designs the pole frequencies for `quad` with timing `t` (module documentation). The
@@ -211,11 +188,10 @@ pub fn design_poles<T: Real>(quad: &Quadrotor<T>, g_m_s2: T, t: &LoopTiming) -> 
     let p = quad.params();
     let f = |x: T| -> f64 { crate::error::check::to_f64(x) };
     let tau = f(p.motor_time_constant_s);
-    let zp = base.position_zeta;
     let step = 0.25;
     let tilt_ok = |wt: f64| {
-        let (a, i, _) = peaks(tau, t, wt, 0.0, zp);
-        let (a_hi, i_hi, _) = peaks(1.6 * tau, t, wt, 0.0, zp);
+        let (a, i) = peaks(tau, t, wt);
+        let (a_hi, i_hi) = peaks(1.6 * tau, t, wt);
         a.max(i) <= t.ms_nominal && a_hi.max(i_hi) <= t.ms_robust
     };
     let mut wt = 2.0;
@@ -296,12 +272,11 @@ mod tests {
             filter_cutoff_rad_s: 1e9,
             imu_delay_s: 0.0,
             actuator_delay_s: 0.0,
-            position_delay_s: 0.0,
             filtered_rate_feedback: true,
             ms_nominal: 1.6,
             ms_robust: 2.2,
         };
-        let (m, _, _) = peaks(1e-12, &t, 10.0, 0.0, 1.0);
+        let (m, _) = peaks(1e-12, &t, 10.0);
         let x: f64 = 2000.0;
         assert!((m - x * x / (x * x + 100.0)).abs() < 1e-6, "{m}");
     }

@@ -169,8 +169,7 @@ pub fn gains_from_poles<'py>(
 /// The loop-analysis design (`indi_core::design::design_poles`) for `quad`: the pole frequencies
 /// as a dict of `PoleDesign` fields.
 #[pyfunction]
-#[pyo3(signature = (quad, rate_hz, filter_cutoff_rad_s, imu_delay_s, actuator_delay_s, position_delay_s, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (quad, rate_hz, filter_cutoff_rad_s, imu_delay_s, actuator_delay_s, gravity_m_s2 = STANDARD_GRAVITY_M_S2))]
 pub fn design_poles<'py>(
     py: Python<'py>,
     quad: &Bound<'py, PyAny>,
@@ -178,7 +177,6 @@ pub fn design_poles<'py>(
     filter_cutoff_rad_s: f64,
     imu_delay_s: f64,
     actuator_delay_s: f64,
-    position_delay_s: f64,
     gravity_m_s2: f64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let q = quad_from_py(py, quad)?;
@@ -187,7 +185,6 @@ pub fn design_poles<'py>(
         filter_cutoff_rad_s,
         imu_delay_s,
         actuator_delay_s,
-        position_delay_s,
         ..indi_core::design::LoopTiming::typical(rate_hz)
     };
     let p = indi_core::design::design_poles(&q, gravity_m_s2, &t);
