@@ -142,7 +142,7 @@ def test_controller_flatness_fd(k, yaw_rate):
     """The Rust controller's xi_ref_dot / xi_ref_ddot outputs against finite differences."""
     indiquad = pytest.importorskip("indiquad")
     quad = indiquad.Quadrotor.default()
-    ctrl = indiquad.Controller(quad, indiquad.Gains.default(), 500.0)
+    ctrl = indiquad.Controller(quad, indiquad.Gains.default(), 500.0, attitude="euler")
     w_h = math.sqrt(quad.mass_kg * G / (4.0 * quad.k_tau))
     meas = indiquad.Measurement(
         position=np.zeros(3), velocity=np.zeros(3), rotation=np.eye(3), gyro=np.zeros(3),
@@ -169,7 +169,7 @@ def test_controller_feedforward_switches_are_independent(switch):
     k, yaw_rate = 0.9, math.pi / 2
     quad = indiquad.Quadrotor.default()
     features = dataclasses.replace(indiquad.Features(), **{switch: False})
-    ctrl = indiquad.Controller(quad, indiquad.Gains.default(), 500.0, features=features)
+    ctrl = indiquad.Controller(quad, indiquad.Gains.default(), 500.0, features=features, attitude="euler")
     w_h = math.sqrt(quad.mass_kg * G / (4.0 * quad.k_tau))
     meas = indiquad.Measurement(
         position=np.zeros(3), velocity=np.zeros(3), rotation=np.eye(3), gyro=np.zeros(3),
@@ -191,3 +191,59 @@ def test_controller_feedforward_switches_are_independent(switch):
             rich = (4.0 * fd_first(f, t, H1) - fd_first(f, t, 2 * H1)) / 3.0
             np.testing.assert_allclose(xi_dot, rich, rtol=0, atol=1e-8,
                                        err_msg=f"xi_ref_dot at t={t:.4f} with {switch} off")
+
+
+def hopf_attitude(t, k, yaw_rate):
+    """R_ref(t) of the quaternion law on the north chart, built independently of the doc's
+    matrix formula: the quaternion of the minimal rotation i_z -> b, [1 + b3, -b2, b1, 0]
+    normalised, times the yaw quaternion [cos(psi/2), 0, 0, sin(psi/2)]."""
+    a = eq36(t, k)[2]
+    t_vec = a - np.array([0.0, 0.0, G])
+    b = -t_vec / np.linalg.norm(t_vec)
+    q = np.array([1.0 + b[2], -b[1], b[0], 0.0])
+    q /= np.linalg.norm(q)
+    psi = yaw_rate * t
+    w1, x1, y1, z1 = q
+    w2, z2 = math.cos(psi / 2), math.sin(psi / 2)
+    w, x, y, z = w1 * w2 - z1 * z2, x1 * w2 + y1 * z2, y1 * w2 - x1 * z2, w1 * z2 + z1 * w2
+    return np.array([
+        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+    ])
+
+
+def _vee(m):
+    a = 0.5 * (m - m.T)
+    return np.array([a[2, 1], a[0, 2], a[1, 0]])
+
+
+@pytest.mark.parametrize("k,yaw_rate", CASES)
+def test_controller_quaternion_feedforward_fd(k, yaw_rate):
+    """The quaternion law's Omega_ref, Omega_ref_dot (TCST (14), (15) on the Hopf chart) against
+    finite differences of the reference attitude: Omega = vee(R^T R'), Omega' = vee(R'^T R' +
+    R^T R''), Richardson-extrapolated central differences."""
+    indiquad = pytest.importorskip("indiquad")
+    quad = indiquad.Quadrotor.default()
+    ctrl = indiquad.Controller(quad, indiquad.Gains.default(), 500.0, attitude="quaternion",
+                               features=indiquad.Features(flatness_with_f_ext=False))
+    w_h = math.sqrt(quad.mass_kg * G / (4.0 * quad.k_tau))
+    meas = indiquad.Measurement(
+        position=np.zeros(3), velocity=np.zeros(3), rotation=np.eye(3), gyro=np.zeros(3),
+        accel=np.array([0.0, 0.0, -G]), motor_speeds=np.full(4, w_h))
+    R = lambda t: hopf_attitude(t, k, yaw_rate)  # noqa: E731
+    for t in sample_times(k, 21):
+        d = eq36(t, k)
+        ref = indiquad.FlatOutput(position=d[0], velocity=d[1], acceleration=d[2], jerk=d[3],
+                                  snap=d[4], yaw=yaw_rate * t, yaw_rate=yaw_rate, yaw_acc=0.0)
+        out = ctrl.step(meas, ref)
+
+        def rates(h):
+            r0, r1 = R(t), fd_first(R, t, h)
+            return _vee(r0.T @ r1), _vee(r1.T @ r1 + r0.T @ fd_second(R, t, h))
+
+        (o1, od1), (o2, od2) = rates(H2), rates(2 * H2)
+        om, om_dot = (4 * o1 - o2) / 3, (4 * od1 - od2) / 3
+        np.testing.assert_allclose(out.omega_ref, om, rtol=0, atol=1e-7, err_msg=f"Omega_ref t={t:.3f}")
+        np.testing.assert_allclose(out.omega_ref_dot, om_dot, rtol=0, atol=1e-5, err_msg=f"Omega_ref_dot t={t:.3f}")
+        np.testing.assert_array_equal(out.xi_ref_dot, np.zeros(3))

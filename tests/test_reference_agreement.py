@@ -35,8 +35,11 @@ FLOAT_OUTPUTS = [
     "accel_cmd",
     "thrust_vector_cmd",
     "attitude_cmd",
+    "attitude_error",
     "xi_ref_dot",
     "xi_ref_ddot",
+    "omega_ref",
+    "omega_ref_dot",
     "angular_accel_cmd",
     "f_ext_est",
     "mu_ext_est",
@@ -222,6 +225,7 @@ def make_pair(quad, gains, features=None, **kw):
                                tau_min_m_s2=kw.get("tau_min_m_s2", 1.0),
                                inversion_dt_s=kw.get("inversion_dt_s", None),
                                max_feedback_accel_m_s2=kw.get("max_feedback_accel_m_s2", 8.0),
+                               attitude=kw.get("attitude", "quaternion"),
                                **{k: kw.get(k, 0.0) for k in TIMING})
     refc = ReferenceController(quad, gains, features=features, **kw)
     return ctrl, refc
@@ -234,13 +238,14 @@ def test_every_feature_switch_is_covered():
     assert sorted(FEATURES) == sorted(f.name for f in dataclasses.fields(indiquad.Features))
 
 
+@pytest.mark.parametrize("attitude", ["quaternion", "euler"])
 @pytest.mark.parametrize("disabled", [None] + FEATURES)
-def test_agreement_random_sequence(disabled):
+def test_agreement_random_sequence(disabled, attitude):
     quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
     features = indiquad.Features()
     if disabled is not None:
         features = dataclasses.replace(features, **{disabled: False})
-    ctrl, refc = make_pair(quad, gains, features)
+    ctrl, refc = make_pair(quad, gains, features, attitude=attitude)
     rng = np.random.default_rng(20180 + FEATURES.index(disabled) + 1 if disabled else 20180)
     seq = make_sequence(rng, quad, 300, 1.0 / 500.0, nan_steps=(40, 41, 97, 150, 151, 152, 260),
                         invalid_runs=((180, 32),))
@@ -499,7 +504,8 @@ def test_sideways_reference_thrust_is_finite_and_conditioned(with_f_ext):
     quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
     # With flatness_with_f_ext the reference thrust also contains f_ext/m, so the sideways
     # construction below hits the singular phi_ref exactly only with that switch off.
-    ctrl, refc = make_pair(quad, gains, indiquad.Features(flatness_with_f_ext=with_f_ext))
+    ctrl, refc = make_pair(quad, gains, indiquad.Features(flatness_with_f_ext=with_f_ext),
+                            attitude="euler")
     rng = np.random.default_rng(77)
     g = 9.80665
     seq = make_sequence(rng, quad, 40, 1.0 / 500.0, p_near=1.0)
@@ -527,3 +533,58 @@ def test_sideways_reference_thrust_is_finite_and_conditioned(with_f_ext):
             rtol = max(RTOL, 1e-15 * cond**2) if name in downstream else RTOL
             np.testing.assert_allclose(np.asarray(getattr(out, name), float), exp[name],
                                        rtol=rtol, atol=ATOL, err_msg=f"{name} (cond(C)={cond:.3g})")
+
+
+def loop_flat_output(t, radius=1.5, rate=3.0, lean=0.35):
+    """A vertical loop (circle in a plane leaning `lean` rad out of the x-z plane) at constant
+    angular rate, with analytic derivatives: the reference thrust axis goes through inverted,
+    so the quaternion law's heading changes chart twice a lap with a nonzero twist."""
+    u = np.array([1.0, 0.0, 0.0])
+    w = np.array([0.0, math.sin(lean), math.cos(lean)])  # "up" in the loop plane is -w
+    def d(n):
+        c, s = math.cos(rate * t + n * math.pi / 2), math.sin(rate * t + n * math.pi / 2)
+        k = rate**n
+        p = radius * (k * s * u + (k * c - (1.0 if n == 0 else 0.0)) * w)
+        return p
+    return {"position": d(0), "velocity": d(1), "acceleration": d(2), "jerk": d(3), "snap": d(4),
+            "yaw": 0.2, "yaw_rate": 0.0, "yaw_acc": 0.0}
+
+
+def test_agreement_through_inverted_flight():
+    """Both laws' implementations on a loop reference (quaternion law only: the Euler law is
+    singular there), with the attitude near the reference attitude, through both chart switches."""
+    from reference import quaternion_reference as qref
+
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains, indiquad.Features(flatness_with_f_ext=False))
+    rng = np.random.default_rng(2021)
+    g, dt = 9.80665, 1.0 / 500.0
+    heading = qref.ReferenceHeading()
+    seq, souths, rates, tilt_rates = [], [], [], []
+    for i in range(1100):  # 2.2 s: one lap at 3 rad/s, plus a bit
+        ref = loop_flat_output(i * dt)
+        t = ref["acceleration"] - g * qref.E3
+        psi_c, psi_d, psi_dd = heading.step(qref.body_z(t, qref.E3), ref["yaw"], 0.0, 0.0, dt)
+        souths.append(heading.south)
+        R_ref, om, _, _ = qref.feedforward(t, ref["jerk"], ref["snap"], heading.south, psi_c, psi_d, psi_dd, 1.0)
+        rates.append(float(np.linalg.norm(om)))
+        n = t / np.linalg.norm(t)
+        tilt_rates.append(float(np.linalg.norm(ref["jerk"] - n * (n @ ref["jerk"]))) / float(np.linalg.norm(t)))
+        a = rng.normal(0.0, 0.02, 3)
+        K = np.array([[0.0, -a[2], a[1]], [a[2], 0.0, -a[0]], [-a[1], a[0], 0.0]])
+        th = float(np.linalg.norm(a))
+        R = R_ref @ (np.eye(3) + math.sin(th) / th * K + (1 - math.cos(th)) / th**2 * K @ K)
+        w_trim = hover_speed(quad, g) * math.sqrt(float(np.linalg.norm(t)) / g)
+        meas = {"position": ref["position"] + rng.normal(0.0, 0.01, 3),
+                "velocity": ref["velocity"] + rng.normal(0.0, 0.02, 3), "rotation": R,
+                "gyro": om + rng.normal(0.0, 0.02, 3), "accel": R.T @ t + rng.normal(0.0, 0.2, 3),
+                "motor_speeds": np.clip(np.full(4, w_trim) + rng.normal(0.0, 5.0, 4),
+                                        quad.omega_min_rad_s, quad.omega_max_rad_s)}
+        seq.append((meas, ref))
+    switches = sum(a != b for a, b in zip(souths, souths[1:]))
+    assert switches == 2, switches
+    problems, _ = compare_runs(ctrl, refc, seq, label="[loop]")
+    assert_no_problems(problems)
+    # No singular point on the way: on the active chart 1 + b'_3 >= 0.5, so the twist rate is at
+    # most 2 |b_dot| and |Omega_ref| <= sqrt(5) |b_dot| (yaw rate 0 here), whatever the attitude.
+    assert all(r <= math.sqrt(5.0) * bd + 1e-9 for r, bd in zip(rates, tilt_rates)), max(rates)

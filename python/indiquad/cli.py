@@ -25,7 +25,7 @@ import numpy as np
 from . import paper
 from ._model import Features, FlatOutput, Measurement, Quadrotor
 from ._table import render
-from .controller import Controller
+from .controller import ATTITUDE_LAWS, Controller, ControllerOptions
 from .errors import FlightDivergedError, IndiquadError
 from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
 from .simulation import Flight, Plant, simulate
@@ -123,7 +123,9 @@ def cmd_table2(a: argparse.Namespace) -> int:
     note_seeds = seed_note(seeds)
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
     _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {laps} each ...")
-    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s)
+    opts = ControllerOptions(attitude=a.attitude)
+    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s,
+                 controller_options=opts)
             for c in paper.TABLE_II for s in seeds]
     results = fly_all(scen, workers=a.workers, what="Table II flights")
     per_col = [results[i * n : (i + 1) * n] for i in range(len(paper.TABLE_II))]
@@ -166,7 +168,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
         note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
         notes.append(note)
     what = "one seed" if n == 1 else f"mean ± sd over {n} seeds"
-    title = f"Table II: paper vs indiquad ({a.plant} plant, {laps} each, {what}; {note_seeds})"
+    title = f"Table II: paper vs indiquad ({a.plant} plant, {a.attitude} attitude law, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()
     for note in notes:
@@ -288,7 +290,10 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed-start", type=nonnegative_int, default=None, help="first seed (default 0)")
     t.add_argument("--seed", type=nonnegative_int, default=None, help="fly this one seed only (same as --seed-start S --seeds 1)")
     t.add_argument("--laps", type=positive_float, default=1.0, help="laps of 6π/k s per flight (default 1)")
-    t.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
+    t.add_argument("--plant", choices=["realistic", "ideal"], default="realistic",
+                   help="realistic: the default plant with hardware timing; ideal: every effect off")
+    t.add_argument("--attitude", choices=list(ATTITUDE_LAWS), default="quaternion",
+                   help="attitude law: quaternion (default, TCST journal form) or euler (the CDC paper's ZYX law)")
     t.add_argument("--workers", type=positive_int, default=None, help="threads (default: one per CPU)")
     t.add_argument("--out", default=None, help="also write table2.csv (per flight), table2_summary.csv and the first seed's plots and logs")
     t.add_argument("--no-plots", action="store_true", help="with --out: only the CSV files")

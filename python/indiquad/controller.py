@@ -8,10 +8,13 @@ from typing import Any
 from . import _core
 from ._arrays import as_float, as_int, error, require_type
 from ._model import STANDARD_GRAVITY_M_S2, Features, FlatOutput, Gains, Measurement, Quadrotor
-from .errors import ArgumentTypeError
+from .errors import ArgumentTypeError, OutOfRangeError
 
 ControlOutput = _core.ControlOutput
 
+
+#: Values of :attr:`ControllerOptions.attitude`.
+ATTITUDE_LAWS = ("quaternion", "euler")
 
 TIMING_OPTIONS = ("mocap_latency_s", "mocap_velocity_lag_s", "imu_delay_s", "encoder_delay_s")
 
@@ -43,6 +46,10 @@ class ControllerOptions:
             compare the same instant. ``None`` (default) means 0 for a bare :class:`Controller`;
             :func:`indiquad.simulate` replaces each ``None`` by the plant's nominal value
             (:func:`indiquad.nominal_timing`), so a given number models a calibration error.
+        attitude: the attitude law, ``"quaternion"`` (default: the TCST journal form on a
+            two-chart Hopf heading, singularity-free, flies inverted) or ``"euler"`` (the CDC
+            paper's ZYX law, exactly as printed; singular at 90° pitch, so the simulator limits
+            tilt to 80° under it). See ``docs/controller-step.md``.
     """
 
     filter_cutoff_rad_s: float = 188.5
@@ -58,8 +65,11 @@ class ControllerOptions:
     mocap_velocity_lag_s: float | None = None
     imu_delay_s: float | None = None
     encoder_delay_s: float | None = None
+    attitude: str = "quaternion"
 
     def __post_init__(self) -> None:
+        if self.attitude not in ATTITUDE_LAWS:
+            raise error(OutOfRangeError, "attitude", f"must be one of {', '.join(map(repr, ATTITUDE_LAWS))}, got {self.attitude!r}", self.attitude)
         if self.features is None:
             object.__setattr__(self, "features", Features())
         require_type("features", self.features, Features)

@@ -185,7 +185,10 @@ class Flight:
     """A simulated flight: time-aligned numpy arrays, one row per controller step.
 
     Attributes (SI units, inertial z-down / body FRD): ``time_s``; reference
-    ``ref_position_m``, ``ref_velocity_m_s``, ``ref_acceleration_m_s2``, ``ref_yaw_rad``; true
+    ``ref_position_m``, ``ref_velocity_m_s``, ``ref_acceleration_m_s2``, ``ref_yaw_rad``; the
+    reference and true headings as the attitude law defines yaw, ``ref_heading_rad`` and
+    ``heading_rad`` (Euler law: ψ_ref and the ZYX ψ; quaternion law: ψ_ref plus the heading
+    offset and the Hopf heading on the reference's chart, defined at any pitch); true
     state ``position_m``, ``velocity_m_s``, ``quaternion_wxyz``, ``euler_rad``,
     ``body_rate_rad_s``, ``acceleration_m_s2``, ``motor_speed_rad_s``, ``battery_voltage_v``,
     ``wind_m_s``; sensor readings as the controller got them ``meas_*``; commands ``cmd_*``;
@@ -202,6 +205,8 @@ class Flight:
     ref_velocity_m_s: np.ndarray
     ref_acceleration_m_s2: np.ndarray
     ref_yaw_rad: np.ndarray
+    ref_heading_rad: np.ndarray
+    heading_rad: np.ndarray
     position_m: np.ndarray
     velocity_m_s: np.ndarray
     quaternion_wxyz: np.ndarray
@@ -248,8 +253,9 @@ class Flight:
 
     @property
     def yaw_error_rad(self) -> np.ndarray:
-        """(N,) ψ − ψ_ref wrapped to (−π, π] [rad]."""
-        e: np.ndarray = self.euler_rad[:, 2] - self.ref_yaw_rad
+        """(N,) heading − reference heading wrapped to (−π, π] [rad] (``heading_rad`` −
+        ``ref_heading_rad``: the yaw error of the Table II metrics)."""
+        e: np.ndarray = self.heading_rad - self.ref_heading_rad
         return -((-e + np.pi) % (2 * np.pi) - np.pi)
 
     def arrays(self) -> dict[str, np.ndarray]:

@@ -21,6 +21,8 @@ import math
 
 import numpy as np
 
+from . import quaternion_reference as qref
+
 __all__ = [
     "ReferenceController",
     "ReferenceButterworth2",
@@ -394,7 +396,11 @@ def flatness_feedforward(acc, jerk, snap, yaw, yaw_rate, yaw_acc, gravity=9.8066
         cinv_e = np.array([-by @ e, (bx @ e) / cp, 0.0]) / tau
     xi_ddot = xi_ddot - np.array([1.0, 1.0, 0.0]) * cinv_e
 
+    # Omega_ref_dot = S^-1 (xi_ddot - S_dot Omega) (the derivative of eq. (3)'s inverse).
+    omega_dot = s_inverse(phi, theta) @ (xi_ddot - sdot @ omega)
+
     return {
+        "omega_ref_dot": omega_dot,
         "xi_ref": np.array([phi, theta, psi]),
         "xi_ref_dot": xi_dot,
         "xi_ref_ddot": xi_ddot,
@@ -567,7 +573,11 @@ class ReferenceController:
         mocap_velocity_lag_s=0.0,
         imu_delay_s=0.0,
         encoder_delay_s=0.0,
+        attitude="quaternion",
     ):
+        if attitude not in ("quaternion", "euler"):
+            raise ValueError(f"attitude: {attitude!r}")
+        self.attitude = attitude
         self.mocap_latency_s = float(mocap_latency_s or 0.0)
         self.mocap_velocity_lag_s = float(mocap_velocity_lag_s or 0.0)
         self.align_periods = (float(imu_delay_s or 0.0) - float(encoder_delay_s or 0.0)) * float(rate_hz)
@@ -629,6 +639,7 @@ class ReferenceController:
         self.motor_delay = ReferenceDelay(self.align_periods)
         self.imu_delay = ReferenceDelay(-self.align_periods)
         self.last_feedforward = None
+        self.heading = qref.ReferenceHeading()
         self.integrator = np.zeros(4)
         self.invalid_count = 0
         # last valid values (defaults before any valid value)
@@ -713,6 +724,74 @@ class ReferenceController:
                              prioritize=self.saturation_priority)
 
     # ----------------------------------------------------------------------------------------
+    def _euler_law(self, ref, t_dir, bz, xi, a_ref, f_ext, om_fb):
+        """Steps 7-11 (the CDC paper's ZYX law)."""
+        g, m = self.g, self.m
+        # 7. Eqs. (22), (23) with n = -t_c/||t_c|| (or b_z if ||t_c|| < 1e-6)
+        psi_ref = float(ref["yaw"])
+        phi_c, theta_c = attitude_from_thrust_vector(t_dir, psi_ref, bz)
+        xi_c = np.array([phi_c, theta_c, psi_ref])
+
+        # 8. Flatness feed-forward on the reference state, eqs. (10), (13)-(15)
+        #    (with the external-force estimate of step 4 if flatness_with_f_ext)
+        ff = flatness_feedforward(
+            a_ref, ref["jerk"], ref["snap"], psi_ref, ref["yaw_rate"], ref["yaw_acc"], g, self.tau_min,
+            f_ext_over_m=(f_ext / m) if self.flatness_with_f_ext else None,
+        )
+        self.last_feedforward = ff
+        xi_ref_dot = ff["xi_ref_dot"] if self.jerk_ff else np.array([0.0, 0.0, ref["yaw_rate"]])
+        xi_ref_ddot = ff["xi_ref_ddot"] if self.snap_ff else np.array([0.0, 0.0, ref["yaw_acc"]])
+
+        # 9. Eq. (28); the rate feedback on the unfiltered gyro (feature unfiltered_rate_feedback)
+        S = s_matrix(xi[0], xi[1])
+        xi_dot_f = S @ om_fb
+        e_xi = np.array([wrap_angle(d) for d in (xi_c - xi)])
+        u = self.k_xi * e_xi + self.k_xi_dot * (xi_ref_dot - xi_dot_f)
+
+        # 10. Eq. (29)
+        xi_ddot_c = u + xi_ref_ddot
+
+        # 11. Eq. (30), L_f^2 h = S_dot Omega
+        sdot = s_dot(xi[0], xi[1], xi_dot_f[0], xi_dot_f[1])
+        om_dot_c = s_inverse(xi[0], xi[1]) @ (xi_ddot_c - sdot @ om_fb)
+
+        return {
+            "attitude_cmd": xi_c,
+            "attitude_error": e_xi,
+            "xi_ref_dot": xi_ref_dot,
+            "xi_ref_ddot": xi_ref_ddot,
+            "omega_ref": ff["omega_ref"],
+            "omega_ref_dot": ff["omega_ref_dot"],
+            "angular_accel_cmd": om_dot_c,
+        }
+
+    def _quaternion_law(self, ref, R, t_dir, bz, t_ff, om_fb):
+        """Steps Q7-Q11 (quaternion_reference.py)."""
+        b_ref = qref.body_z(ref["acceleration"] - self.g * E3, E3)
+        psi_c, psi_c_dot, psi_c_ddot = self.heading.step(b_ref, float(ref["yaw"]), float(ref["yaw_rate"]),
+                                                         float(ref["yaw_acc"]), self.dt)
+        south = self.heading.south
+        R_ref, om_ref, om_ref_dot, degenerate = qref.feedforward(t_ff, ref["jerk"], ref["snap"], south, psi_c,
+                                                                 psi_c_dot, psi_c_ddot, self.tau_min)
+        b_c = qref.body_z(t_dir, bz)
+        R_c = qref._value(qref.chart_attitude(south, list(b_c), psi_c))
+        p = qref.P_SOUTH if south else np.eye(3)
+        twist_ok = 1.0 + (p @ b_c)[2] >= qref.MIN_ONE_PLUS_B3
+        e = qref.error_angles(R, b_c, R_c, twist_ok)
+        om_ff = om_ref if self.jerk_ff else np.array([0.0, 0.0, psi_c_dot])
+        om_dot_ff = om_ref_dot if self.snap_ff else np.array([0.0, 0.0, psi_c_ddot])
+        om_dot_c = self.k_xi * e + self.k_xi_dot * (om_ff - om_fb) + om_dot_ff
+        return {
+            "attitude_cmd": qref.euler_zyx(R_c),
+            "attitude_error": e,
+            "xi_ref_dot": np.zeros(3),
+            "xi_ref_ddot": np.zeros(3),
+            "omega_ref": om_ref,
+            "omega_ref_dot": om_ref_dot,
+            "angular_accel_cmd": om_dot_c,
+        }
+
+    # ----------------------------------------------------------------------------------------
     def step(self, measurement, reference) -> dict:
         g = self.g
         m, J = self.m, self.J
@@ -767,36 +846,16 @@ class ReferenceController:
         # 6. Eq. (21)
         T_c = -m * float(np.linalg.norm(t_c))
 
-        # 7. Eqs. (22), (23) with n = -t_c/||t_c|| (or b_z if ||t_c|| < 1e-6)
-        psi_ref = float(ref["yaw"])
         # Direction anchored at the measured specific thrust (feature measured_thrust_direction).
         t_dir = a_fb[2] * bz + a_c - a_f if (self.linear_indi and self.measured_thrust_direction) else t_c
-        phi_c, theta_c = attitude_from_thrust_vector(t_dir, psi_ref, bz)
-        xi_c = np.array([phi_c, theta_c, psi_ref])
-
-        # 8. Flatness feed-forward on the reference state, eqs. (10), (13)-(15)
-        #    (with the external-force estimate of step 4 if flatness_with_f_ext)
-        ff = flatness_feedforward(
-            a_ref, ref["jerk"], ref["snap"], psi_ref, ref["yaw_rate"], ref["yaw_acc"], g, self.tau_min,
-            f_ext_over_m=(f_ext / m) if self.flatness_with_f_ext else None,
-        )
-        self.last_feedforward = ff
-        xi_ref_dot = ff["xi_ref_dot"] if self.jerk_ff else np.array([0.0, 0.0, ref["yaw_rate"]])
-        xi_ref_ddot = ff["xi_ref_ddot"] if self.snap_ff else np.array([0.0, 0.0, ref["yaw_acc"]])
-
-        # 9. Eq. (28); the rate feedback on the unfiltered gyro (feature unfiltered_rate_feedback)
+        psi_ref = float(ref["yaw"])
         om_fb = vals["gyro"] if self.unfiltered_rate_feedback else om_f
-        S = s_matrix(xi[0], xi[1])
-        xi_dot_f = S @ om_fb
-        e_xi = np.array([wrap_angle(d) for d in (xi_c - xi)])
-        u = self.k_xi * e_xi + self.k_xi_dot * (xi_ref_dot - xi_dot_f)
-
-        # 10. Eq. (29)
-        xi_ddot_c = u + xi_ref_ddot
-
-        # 11. Eq. (30), L_f^2 h = S_dot Omega
-        sdot = s_dot(xi[0], xi[1], xi_dot_f[0], xi_dot_f[1])
-        om_dot_c = s_inverse(xi[0], xi[1]) @ (xi_ddot_c - sdot @ om_fb)
+        t_ff = a_ref - g * E3 - ((f_ext / m) if self.flatness_with_f_ext else 0.0)
+        if self.attitude == "euler":
+            att = self._euler_law(ref, t_dir, bz, xi, a_ref, f_ext, om_fb)
+        else:
+            att = self._quaternion_law(ref, R, t_dir, bz, t_ff, om_fb)
+        om_dot_c = att["angular_accel_cmd"]
 
         # 12. Eq. (31) (mu_f from eq. (5) with filtered motor speeds)
         mu_f = (self.G1 @ (w_f * w_f) + self.G2 @ w_f_dot)[0:3]
@@ -814,10 +873,7 @@ class ReferenceController:
             "moment_cmd": mu_c,
             "accel_cmd": a_c,
             "thrust_vector_cmd": t_c,
-            "attitude_cmd": xi_c,
-            "xi_ref_dot": xi_ref_dot,
-            "xi_ref_ddot": xi_ref_ddot,
-            "angular_accel_cmd": om_dot_c,
+            **att,
             "f_ext_est": f_ext,
             "mu_ext_est": mu_ext,
             "position_est": x,

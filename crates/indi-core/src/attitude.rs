@@ -11,6 +11,8 @@ use crate::Real;
 /// Output of the NDI attitude controller.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AttitudeCommand<T> {
+    /// ξ_c − ξ, wrapped ([`attitude_error`]) \[rad\].
+    pub error: Vector3<T>,
     /// ξ̇_f = S(ξ) Ω_f, the filtered attitude rate of eq. (28) [rad/s].
     pub xi_dot_f: Vector3<T>,
     /// Eq. (28) virtual control u [rad/s²].
@@ -43,12 +45,13 @@ pub fn angular_accel_command<T: Real>(
     // S, Ṡ and S⁻¹ of the same ξ: one sin/cos evaluation each for φ and θ.
     let trig = RollPitchTrig::new(xi);
     let xi_dot_f = s_matrix_rp(&trig) * omega_f;
-    let u = k_xi.component_mul(&attitude_error(xi_c, xi))
-        + k_xi_dot.component_mul(&(xi_ref_dot - xi_dot_f));
+    let error = attitude_error(xi_c, xi);
+    let u = k_xi.component_mul(&error) + k_xi_dot.component_mul(&(xi_ref_dot - xi_dot_f));
     let xi_ddot_c = u + xi_ref_ddot;
     let l_f2_h = s_dot_rp(&trig, &xi_dot_f) * omega_f;
     let omega_dot_c = s_inv_rp(&trig) * (xi_ddot_c - l_f2_h);
     AttitudeCommand {
+        error,
         xi_dot_f,
         u,
         xi_ddot_c,

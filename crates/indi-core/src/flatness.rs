@@ -76,8 +76,10 @@ pub struct FlatnessReference<T> {
     pub xi_ref_dot: Vector3<T>,
     /// Eq. (13): ξ̈_ref [rad/s²].
     pub xi_ref_ddot: Vector3<T>,
-    /// Ω_ref = S⁻¹ ξ̇_ref [rad/s], body frame.
+    /// Ω_ref = S⁻¹ ξ̇_ref [rad/s], body frame, of the reference state (whatever the switches).
     pub omega_ref: Vector3<T>,
+    /// Ω̇_ref = S⁻¹(ξ̈_ref − Ṡ Ω_ref) [rad/s²], body frame, of the reference state.
+    pub omega_ref_dot: Vector3<T>,
     /// `true` if τ_ref was raised to `tau_min` (near free fall) or |cos φ_ref| hit its guard
     /// (C of eq. (14) singular).
     pub degenerate: bool,
@@ -120,14 +122,15 @@ pub fn e_vector<T: Real>(
     tau: T,
     tau_dot: T,
 ) -> Vector3<T> {
-    e_vector_rp(rot, &RollPitchTrig::new(xi), xi_dot, omega, tau, tau_dot)
+    let trig = RollPitchTrig::new(xi);
+    let s_inv_s_dot_omega = s_inv_rp(&trig) * (s_dot_rp(&trig, xi_dot) * omega);
+    e_vector_rp(rot, &s_inv_s_dot_omega, omega, tau, tau_dot)
 }
 
-/// [`e_vector`] from the roll/pitch trigonometry of ξ.
+/// [`e_vector`] with `S⁻¹ṠΩ` given.
 fn e_vector_rp<T: Real>(
     rot: &Matrix3<T>,
-    trig: &RollPitchTrig<T>,
-    xi_dot: &Vector3<T>,
+    s_inv_s_dot_omega: &Vector3<T>,
     omega: &Vector3<T>,
     tau: T,
     tau_dot: T,
@@ -135,7 +138,7 @@ fn e_vector_rp<T: Real>(
     let iz_x_t = skew(&Vector3::z()).transpose();
     let two = c::<T>(2.0);
     let first = (Matrix3::identity() * (two * tau_dot) + skew(omega) * tau) * (iz_x_t * omega);
-    let second = iz_x_t * (s_inv_rp(trig) * (s_dot_rp(trig, xi_dot) * omega)) * tau;
+    let second = iz_x_t * s_inv_s_dot_omega * tau;
     rot * (first - second)
 }
 
@@ -192,8 +195,11 @@ pub fn reference_at<T: Real>(
     // (`c_inverse_rows_equal_eq10_factor` checks it), so C⁻¹e is evaluated as
     // (1/τ)[−b_yᵀe, b_xᵀe/cos φ, 0] with the guarded cos φ: identical to the printed form
     // wherever C is invertible, and without the cond(C)² rounding of a 3×3 inverse near φ = ±90°.
-    let e = e_vector_rp(&rot, &trig, &xi_dot, &omega, tau, tau_dot);
+    let s_inv = s_inv_rp(&trig);
+    let s_inv_s_dot_omega = s_inv * (s_dot_rp(&trig, &xi_dot) * omega);
+    let e = e_vector_rp(&rot, &s_inv_s_dot_omega, &omega, tau, tau_dot);
     let xi_ddot = tilt_rates_from(&rot, tau, cos_phi, &(r.snap_m_s4 - e)) + w * psi_ddot;
+    let omega_ref_dot = s_inv * xi_ddot - s_inv_s_dot_omega;
     degenerate |= trig.cf.abs() < c::<T>(crate::kinematics::MIN_COS);
 
     let xi_dot_ff = if jerk_ff {
@@ -213,6 +219,7 @@ pub fn reference_at<T: Real>(
         xi_ref_dot: xi_dot_ff,
         xi_ref_ddot: xi_ddot_ff,
         omega_ref: omega,
+        omega_ref_dot,
         degenerate,
     }
 }

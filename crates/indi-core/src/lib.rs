@@ -43,6 +43,7 @@ pub mod error;
 pub mod filter;
 pub mod flatness;
 pub mod gains;
+pub mod hopf;
 pub mod kinematics;
 pub mod latency;
 pub mod linear_accel;
@@ -50,11 +51,14 @@ pub mod math32;
 pub mod motor;
 pub mod pipeline;
 pub mod position;
+pub mod quaternion;
 pub mod vehicle;
 
 pub use error::ConfigError;
 pub use gains::{Features, Gains};
-pub use pipeline::{ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement, Status};
+pub use pipeline::{
+    AttitudeLaw, ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement, Status,
+};
 pub use vehicle::{Quadrotor, QuadrotorParams};
 
 /// Floating-point scalar the controller is generic over (`f32` or `f64`).

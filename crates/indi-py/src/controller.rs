@@ -41,7 +41,8 @@ pub fn flat_output_from_py(py: Python<'_>, r: &Bound<'_, PyAny>) -> PyResult<Fla
 /// Builds a core controller configuration: `rate_hz` plus an options mapping with any of
 /// `filter_cutoff_rad_s`, `features`, `gravity_m_s2`, `max_invalid_steps`, `newton_max_iter`,
 /// `newton_tol`, `tau_min_m_s2`, `inversion_dt_s`, `mocap_latency_s`, `mocap_velocity_lag_s`,
-/// `imu_delay_s`, `encoder_delay_s` (missing or `None`: the default).
+/// `imu_delay_s`, `encoder_delay_s`, `attitude` ("quaternion" or "euler") (missing or `None`: the
+/// default).
 pub fn config_from_py(
     py: Python<'_>,
     rate_hz: f64,
@@ -110,6 +111,20 @@ pub fn config_from_py(
     }
     if let Some(v) = get("features")? {
         c.features = features_from_py(&v)?;
+    }
+    if let Some(v) = get("attitude")? {
+        c.attitude = match v.extract::<String>().as_deref() {
+            Ok("quaternion") => indi_core::AttitudeLaw::Quaternion,
+            Ok("euler") => indi_core::AttitudeLaw::Euler,
+            _ => {
+                return Err(crate::errors::raise(
+                    py,
+                    "OutOfRangeError",
+                    format!("attitude: expected 'quaternion' or 'euler', got {v}"),
+                    &[],
+                ))
+            }
+        };
     }
     Ok(c)
 }
@@ -211,8 +226,11 @@ const FIELDS: &[&str] = &[
     "accel_cmd",
     "thrust_vector_cmd",
     "attitude_cmd",
+    "attitude_error",
     "xi_ref_dot",
     "xi_ref_ddot",
+    "omega_ref",
+    "omega_ref_dot",
     "angular_accel_cmd",
     "f_ext_est",
     "mu_ext_est",
@@ -278,6 +296,21 @@ impl ControlOutput {
     #[getter]
     fn xi_ref_ddot<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         v3(py, &self.inner.xi_ref_ddot_rad_s2)
+    }
+    /// Attitude error of the PD law (28) [rad] (Euler: ξ_c − ξ; quaternion: tilt/twist angles).
+    #[getter]
+    fn attitude_error<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.attitude_error_rad)
+    }
+    /// Ω_ref [rad/s], reference body frame.
+    #[getter]
+    fn omega_ref<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.omega_ref_rad_s)
+    }
+    /// Ω̇_ref [rad/s²], reference body frame.
+    #[getter]
+    fn omega_ref_dot<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v3(py, &self.inner.omega_ref_dot_rad_s2)
     }
     /// Ω̇_c [rad/s²], eq. (30).
     #[getter]

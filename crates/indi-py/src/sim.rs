@@ -60,6 +60,8 @@ pub fn flight_to_dict(py: Python<'_>, f: Flight) -> PyResult<Bound<'_, PyDict>> 
     d.set_item("ref_velocity_m_s", rows(py, f.ref_velocity_m_s)?)?;
     d.set_item("ref_acceleration_m_s2", rows(py, f.ref_acceleration_m_s2)?)?;
     d.set_item("ref_yaw_rad", col(py, f.ref_yaw_rad))?;
+    d.set_item("ref_heading_rad", col(py, f.ref_heading_rad))?;
+    d.set_item("heading_rad", col(py, f.heading_rad))?;
     d.set_item("position_m", rows(py, f.position_m)?)?;
     d.set_item("velocity_m_s", rows(py, f.velocity_m_s)?)?;
     d.set_item("quaternion_wxyz", rows(py, f.quaternion_wxyz)?)?;

@@ -32,6 +32,12 @@ pub struct Flight {
     pub ref_acceleration_m_s2: Vec<[f64; 3]>,
     /// ψ_ref \[rad\] (as given by the trajectory, not wrapped).
     pub ref_yaw_rad: Vec<f64>,
+    /// The reference heading as the attitude law defines yaw \[rad\]: ψ_ref (Euler law);
+    /// ψ_c = ψ_ref + o on the Hopf chart of the reference (quaternion law, `indi_core::hopf`).
+    pub ref_heading_rad: Vec<f64>,
+    /// The true attitude's heading in the same definition \[rad\]: its ZYX ψ (Euler law); its
+    /// Hopf heading on the reference's chart (quaternion law), defined at any pitch.
+    pub heading_rad: Vec<f64>,
 
     /// True position \[m\].
     pub position_m: Vec<[f64; 3]>,
@@ -110,6 +116,8 @@ impl Flight {
             ref_velocity_m_s: Vec::with_capacity(n),
             ref_acceleration_m_s2: Vec::with_capacity(n),
             ref_yaw_rad: Vec::with_capacity(n),
+            ref_heading_rad: Vec::with_capacity(n),
+            heading_rad: Vec::with_capacity(n),
             position_m: Vec::with_capacity(n),
             velocity_m_s: Vec::with_capacity(n),
             quaternion_wxyz: Vec::with_capacity(n),

@@ -4,7 +4,12 @@
 //! flight started on the reference state at t = 0, see [`crate::simulate`]), equally weighted.
 //! All quantities use the **true** plant state, not the sensor readings:
 //! * position error ‖x_ref − x‖;
-//! * yaw error ψ_ref − ψ (ψ the ZYX yaw of the true attitude) wrapped to (−180°, 180°];
+//! * yaw error: reference heading − true heading wrapped to (−180°, 180°], each as the attitude
+//!   law defines yaw ([`crate::Flight::ref_heading_rad`], [`crate::Flight::heading_rad`]): ZYX ψ
+//!   under the Euler law (as the CDC paper); the Hopf heading on the reference's chart under the
+//!   quaternion law, which stays defined while pitching through 90° (it is undefined only within
+//!   2.6° of the chart's pole, which the chart hysteresis keeps ≥ 60° from the reference; such a
+//!   row counts as 0);
 //! * speed ‖v‖;
 //! * specific thrust ‖a − g i_z‖ with a the true acceleration (the paper's "acceleration", 19 m/s² = 2 g).
 //!
@@ -131,8 +136,8 @@ impl Metrics {
     pub fn compute(
         ref_position_m: &[[f64; 3]],
         position_m: &[[f64; 3]],
-        ref_yaw_rad: &[f64],
-        euler_rad: &[[f64; 3]],
+        ref_heading_rad: &[f64],
+        heading_rad: &[f64],
         velocity_m_s: &[[f64; 3]],
         acceleration_m_s2: &[[f64; 3]],
         gravity_m_s2: f64,
@@ -140,8 +145,8 @@ impl Metrics {
         let n = [
             ref_position_m.len(),
             position_m.len(),
-            ref_yaw_rad.len(),
-            euler_rad.len(),
+            ref_heading_rad.len(),
+            heading_rad.len(),
             velocity_m_s.len(),
             acceleration_m_s2.len(),
         ]
@@ -153,8 +158,8 @@ impl Metrics {
             acc.push(
                 &ref_position_m[k],
                 &position_m[k],
-                ref_yaw_rad[k],
-                euler_rad[k][2],
+                ref_heading_rad[k],
+                heading_rad[k],
                 &velocity_m_s[k],
                 &acceleration_m_s2[k],
             );
@@ -167,8 +172,8 @@ impl Metrics {
         Metrics::compute(
             &f.ref_position_m,
             &f.position_m,
-            &f.ref_yaw_rad,
-            &f.euler_rad,
+            &f.ref_heading_rad,
+            &f.heading_rad,
             &f.velocity_m_s,
             &f.acceleration_m_s2,
             gravity_m_s2,
@@ -185,7 +190,7 @@ mod tests {
         let r = [[0.0; 3]; 2];
         let x = [[3.0, 4.0, 0.0], [0.0, 0.0, 0.0]];
         let yr = [179.0_f64.to_radians(), 0.0];
-        let e = [[0.0, 0.0, -179.0_f64.to_radians()], [0.0; 3]];
+        let e = [-179.0_f64.to_radians(), 0.0];
         let v = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]];
         let a = [[0.0, 0.0, 9.81], [0.0, 0.0, 9.81]];
         let m = Metrics::compute(&r, &x, &yr, &e, &v, &a, 9.81);

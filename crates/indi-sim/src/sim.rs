@@ -21,7 +21,8 @@
 //! instants; the measurement of step k is that of the plant instant t_k (its `mocap_age_s` is
 //! the time since the mocap sample in use arrived). One log row per controller step ([`Flight`]).
 use indi_core::{
-    ControlOutput, Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor,
+    AttitudeLaw, ControlOutput, Controller, ControllerConfig, FlatOutput, Gains, Measurement,
+    Quadrotor,
 };
 use nalgebra::Vector3;
 
@@ -319,6 +320,8 @@ impl Stop {
 struct Row<'a> {
     t_s: f64,
     flat: &'a FlatOutput<f64>,
+    /// (reference heading, true heading) as the attitude law defines yaw ([`Flight::heading_rad`]).
+    heading_rad: (f64, f64),
     plant: &'a Plant,
     meas: &'a Measurement<f64>,
     out: &'a ControlOutput<f64>,
@@ -335,8 +338,8 @@ impl Recorder for MetricsAccumulator {
         self.push(
             &v3(&row.flat.position_m),
             &v3(&x.position_m),
-            row.flat.yaw_rad,
-            yaw_zyx(&x.rotation()),
+            row.heading_rad.0,
+            row.heading_rad.1,
             &v3(&x.velocity_m_s),
             &v3(&row.plant.acceleration_m_s2()),
         );
@@ -359,6 +362,21 @@ struct Run {
 }
 
 impl Run {
+    /// (reference heading, true heading) of this step as the controller's attitude law defines
+    /// yaw: ZYX under the Euler law; the Hopf heading on the reference's chart, with the
+    /// controller's heading offset, under the quaternion law.
+    fn headings(&self, flat: &FlatOutput<f64>, rot: &nalgebra::Matrix3<f64>) -> (f64, f64) {
+        match self.controller.config().attitude {
+            AttitudeLaw::Euler => (flat.yaw_rad, yaw_zyx(rot)),
+            AttitudeLaw::Quaternion => {
+                let h = self.controller.heading();
+                let (psi, ok) = indi_core::hopf::heading_of(h.chart(), rot);
+                let psi_c = flat.yaw_rad + h.offset_rad();
+                (psi_c, if ok { psi } else { psi_c })
+            }
+        }
+    }
+
     /// The checks and the start of [`simulate`].
     #[allow(clippy::too_many_arguments)]
     fn prepare<Tr: Trajectory + ?Sized>(
@@ -429,6 +447,7 @@ impl Run {
             rec.record(&Row {
                 t_s: t,
                 flat: &flat,
+                heading_rad: self.headings(&flat, &x.rotation()),
                 plant: &self.plant,
                 meas: &meas,
                 out: &out,
@@ -474,6 +493,8 @@ impl Recorder for Flight {
         log.ref_velocity_m_s.push(v3(&flat.velocity_m_s));
         log.ref_acceleration_m_s2.push(v3(&flat.acceleration_m_s2));
         log.ref_yaw_rad.push(flat.yaw_rad);
+        log.ref_heading_rad.push(row.heading_rad.0);
+        log.heading_rad.push(row.heading_rad.1);
         log.position_m.push(v3(&x.position_m));
         log.velocity_m_s.push(v3(&x.velocity_m_s));
         log.quaternion_wxyz.push([q.w, q.i, q.j, q.k]);

@@ -1,16 +1,32 @@
 //! The whole of Table I as one controller step (see `docs/controller-step.md` for the exact
 //! contract, which the independent numpy reference in `tests/reference` also implements).
-use nalgebra::{Matrix3, SVector, Vector3, Vector4};
+//! [`Controller::step_dt`] calls one method per row; they are in `rows.rs`.
+use nalgebra::{Matrix3, Vector3, Vector4};
 
-use crate::allocation::{self, NewtonSettings};
 use crate::error::check;
 use crate::filter::{Butterworth2Coeffs, FilterBank};
 pub use crate::flatness::FlatOutput;
-use crate::kinematics::euler_from_rotation;
+use crate::hopf::HeadingChart;
 use crate::latency::{DelayLine, ImuHistory};
 use crate::motor::MotorSpeedControl;
-use crate::{angular_accel, attitude, c, flatness, linear_accel, position};
-use crate::{ConfigError, Features, Gains, Quadrotor, Real};
+use crate::{c, ConfigError, Features, Gains, Quadrotor, Real};
+
+mod rows;
+
+/// The attitude row of Table I: which law turns the thrust-vector command and the reference
+/// into the angular-acceleration command Ω̇_c.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum AttitudeLaw {
+    /// The CDC paper's NDI law on ZYX Euler angles, eqs. (10), (13)–(15), (22)–(30)
+    /// ([`crate::attitude`], [`crate::flatness`]). Singular at θ = ±90°; the simulator's
+    /// pre-flight check limits tilt to 80° under it.
+    Euler,
+    /// The TCST quaternion form, eqs. (14), (15), (22)–(28) of the journal paper, on the
+    /// two-chart Hopf heading ([`crate::hopf`]) with a tilt-prioritised error
+    /// ([`crate::quaternion`]): no singular point on any reference with nonzero thrust.
+    #[default]
+    Quaternion,
+}
 
 /// Sensor data for one step.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +70,8 @@ pub struct ControllerConfig<T> {
     pub newton_tol: T,
     /// Feature switches (all on by default).
     pub features: Features,
+    /// The attitude law (default: [`AttitudeLaw::Quaternion`]).
+    pub attitude: AttitudeLaw,
     /// The finite-difference interval Δt of eq. (34) \[s\]: the time over which the motors are
     /// assumed to go from ω_f to ω_c. `None`: the vehicle's motor time constant τ_m. The
     /// literal reading of the paper, the control period, is `Some(1/rate_hz)`; it is unstable
@@ -97,6 +115,7 @@ impl<T: Real> ControllerConfig<T> {
             newton_max_iter: 8,
             newton_tol: tol,
             features: Features::default(),
+            attitude: AttitudeLaw::default(),
             inversion_dt_s: None,
             mocap_latency_s: T::zero(),
             mocap_velocity_lag_s: T::zero(),
@@ -220,12 +239,23 @@ pub struct ControlOutput<T> {
     pub accel_cmd_m_s2: Vector3<T>,
     /// (τ b_z)_c [m/s²] (eq. 20).
     pub thrust_vector_cmd_m_s2: Vector3<T>,
-    /// ξ_c = [φ_c, θ_c, ψ_ref] \[rad\] (eqs. 22, 23).
+    /// Commanded attitude as ZYX angles \[rad\]: ξ_c = [φ_c, θ_c, ψ_ref] of eqs. (22), (23) under
+    /// the Euler law; the ZYX angles of R_c under the quaternion law (at θ = ±90° the split
+    /// between φ and ψ is arbitrary; the law itself does not use them).
     pub attitude_cmd_rad: Vector3<T>,
-    /// ξ̇_ref [rad/s] (eq. 10).
+    /// Attitude error the PD law of eq. (28) acts on \[rad\]: ξ_c − ξ wrapped (Euler law); the
+    /// tilt-prioritised error angles in the body frame (quaternion law, [`crate::quaternion`]).
+    pub attitude_error_rad: Vector3<T>,
+    /// ξ̇_ref fed forward [rad/s] (eq. 10). Zero under the quaternion law.
     pub xi_ref_dot_rad_s: Vector3<T>,
-    /// ξ̈_ref [rad/s²] (eq. 13).
+    /// ξ̈_ref fed forward [rad/s²] (eq. 13). Zero under the quaternion law.
     pub xi_ref_ddot_rad_s2: Vector3<T>,
+    /// Ω_ref [rad/s], reference body frame, of the reference state (whatever the feed-forward
+    /// switches): S⁻¹ξ̇_ref (Euler law), TCST eq. (14) on the Hopf chart (quaternion law).
+    pub omega_ref_rad_s: Vector3<T>,
+    /// Ω̇_ref [rad/s²] of the reference state: S⁻¹(ξ̈_ref − ṠΩ_ref) (Euler), TCST eq. (15)
+    /// (quaternion).
+    pub omega_ref_dot_rad_s2: Vector3<T>,
     /// Ω̇_c [rad/s²] (eq. 30).
     pub angular_accel_cmd_rad_s2: Vector3<T>,
     /// f_ext estimate \[N\] (eq. 18).
@@ -264,6 +294,7 @@ pub struct Controller<T: Real> {
     history: ImuHistory<T>,
     imu_align: DelayLine<T, 6>,
     motor_align: DelayLine<T, 4>,
+    heading: HeadingChart<T>,
 }
 
 fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
@@ -321,6 +352,7 @@ impl<T: Real> Controller<T> {
             motor_align: DelayLine::new(
                 (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
             ),
+            heading: HeadingChart::default(),
         })
     }
 
@@ -343,6 +375,11 @@ impl<T: Real> Controller<T> {
     /// The configuration.
     pub fn config(&self) -> &ControllerConfig<T> {
         &self.config
+    }
+    /// Heading state of the quaternion law (chart and offset, [`crate::hopf`]); it follows the
+    /// reference only, so a simulator can evaluate the reference heading ψ_c = ψ_ref + o.
+    pub fn heading(&self) -> &HeadingChart<T> {
+        &self.heading
     }
     /// Integrator state of eq. (35).
     pub fn motor_integrals(&self) -> &Vector4<T> {
@@ -410,6 +447,8 @@ impl<T: Real> Controller<T> {
     /// keep their design period (their coefficients are fixed, as on a flight computer).
     /// A dt that is not finite, ≤ 0, or more than 10× the nominal period is rejected: the
     /// nominal period is used and `Status::dt_rejected` is set.
+    ///
+    /// The step reads as Table I, one method per row ([`rows`](self) in `pipeline/rows.rs`).
     pub fn step_dt(
         &mut self,
         measurement: &Measurement<T>,
@@ -425,186 +464,37 @@ impl<T: Real> Controller<T> {
             self.invalid_count.saturating_add(1)
         };
         let failsafe = self.invalid_count >= self.config.max_invalid_steps;
-        let mut m = self.held.meas;
         let r = self.held.reference;
-        // Latency compensation (TCST Sec. V-A): the mocap sample moved to the present. An age
-        // that is not finite or negative makes h negative: no propagation, flagged.
-        let age = measurement.mocap_age_s;
-        let h = if age.is_finite() && age >= T::zero() {
-            self.config.mocap_latency_s + age
-        } else {
-            -T::one()
-        };
-        let est = self.history.step(
-            dt_step,
-            &m.gyro_rad_s,
-            &m.accel_m_s2,
-            self.config.gravity_m_s2,
-            &m.position_m,
-            &m.velocity_m_s,
-            &m.rotation,
-            h,
-            self.config.mocap_velocity_lag_s,
-        );
-        m.position_m = est.position_m;
-        m.velocity_m_s = est.velocity_m_s;
-        m.rotation = est.rotation;
-        let q = &self.quad;
-        let g = self.config.gravity_m_s2;
-        let feat = self.config.features;
 
-        // LPF: accelerometer, gyro and motor speeds through identical filters.
-        let imu_in = SVector::<T, 6>::from_fn(|i, _| {
-            if i < 3 {
-                m.accel_m_s2[i]
-            } else {
-                m.gyro_rad_s[i - 3]
-            }
-        });
-        // Time alignment of the INDI signals: the earlier one is delayed by the difference.
-        let imu_in = self.imu_align.step(&imu_in);
-        let motor_in = self.motor_align.step(&m.motor_speeds_rad_s);
-        let (imu_y, imu_yd) = self.imu_filter.step(&imu_in);
-        let (omega_f, omega_dot_f) = self.motor_filter.step(&motor_in);
-        let a_f_body = imu_y.fixed_rows::<3>(0).into_owned();
-        let gyro_f = imu_y.fixed_rows::<3>(3).into_owned();
-        let gyro_dot_f = imu_yd.fixed_rows::<3>(3).into_owned();
-
-        let rot = m.rotation;
-        let xi = euler_from_rotation(&rot);
-        let b_z = linear_accel::body_z(&rot);
-
-        // Eqs. (16), (17).
-        let a_f = position::accel_inertial(&rot, &a_f_body, g);
-        let gn = &self.gains;
-        let a_c = position::accel_command(
-            &gn.k_x,
-            &gn.k_v,
-            &gn.k_a,
-            &r.position_m,
-            &r.velocity_m_s,
-            &r.acceleration_m_s2,
-            &m.position_m,
-            &m.velocity_m_s,
-            &a_f,
-            self.config.max_feedback_accel_m_s2,
-        );
-
-        // Eqs. (5), (18)–(23).
-        let (mu_f, thrust_f) = q.wrench(&omega_f, &omega_dot_f);
-        let tau_f = thrust_f / q.mass_kg();
-        let f_ext = linear_accel::external_force(q.mass_kg(), &a_f, tau_f, &b_z, g);
-        let t_c = if feat.linear_indi {
-            linear_accel::thrust_vector_incremental(tau_f, &b_z, &a_c, &a_f)
-        } else {
-            linear_accel::thrust_vector_model(&a_c, g)
-        };
-        let thrust_c = linear_accel::thrust_command(q.mass_kg(), &t_c);
-        let t_dir = if feat.linear_indi && feat.measured_thrust_direction {
-            linear_accel::thrust_vector_incremental(a_f_body[2], &b_z, &a_c, &a_f)
-        } else {
-            t_c
-        };
-        let (phi_c, theta_c) = linear_accel::tilt_from_thrust_vector(&t_dir, r.yaw_rad, &b_z);
-        let xi_c = Vector3::new(phi_c, theta_c, r.yaw_rad);
-
-        // Eqs. (10), (13)–(15).
-        // The paper treats f_ext as constant in eq. (10) (Sec. II-B), so the reference thrust
-        // vector is a_ref − g i_z − f_ext/m with the estimate of eq. (18).
-        let mut t_ff = r.acceleration_m_s2;
-        if feat.flatness_with_f_ext {
-            t_ff -= f_ext / q.mass_kg();
-        }
-        t_ff[2] -= g;
-        let ff = flatness::reference_at(
-            &t_ff,
-            &r,
-            self.config.tau_min_m_s2,
-            feat.jerk_feedforward,
-            feat.snap_feedforward,
-        );
-
-        // Eqs. (28)–(30).
-        let att = attitude::angular_accel_command(
-            &gn.k_xi,
-            &gn.k_xi_dot,
-            &xi_c,
-            &ff.xi_ref_dot,
-            &ff.xi_ref_ddot,
-            &xi,
-            if feat.unfiltered_rate_feedback {
-                &m.gyro_rad_s
-            } else {
-                &gyro_f
-            },
-        );
-
-        // Eqs. (31)–(33).
-        let j = q.inertia();
-        let mu_ext = angular_accel::external_moment(j, &gyro_f, &gyro_dot_f, &mu_f);
-        let mu_c = if feat.angular_indi {
-            angular_accel::moment_incremental(j, &mu_f, &att.omega_dot_c, &gyro_dot_f)
-        } else {
-            angular_accel::moment_model(j, &gyro_f, &att.omega_dot_c)
-        };
-
-        // Eq. (34), or the failsafe speeds.
-        let settings = NewtonSettings {
-            max_iter: self.config.newton_max_iter,
-            tol: self.config.newton_tol,
-            full_newton: feat.newton_inversion,
-            prioritize: feat.saturation_priority,
-        };
-        let hover = allocation::Inversion {
-            omega_c: Vector4::repeat(self.hover_speed_rad_s),
-            iterations: 0,
-            residual: T::zero(),
-            converged: false,
-            saturated: 0,
-            priority: 0,
-            moment_nm: Vector3::zeros(),
-            thrust_n: -q.mass_kg() * g,
-        };
-        let inv = if failsafe {
-            hover
-        } else {
-            let inv =
-                allocation::invert(q, &mu_c, thrust_c, &omega_f, self.inversion_dt_s, &settings);
-            if crate::all_finite(&inv.omega_c) {
-                inv
-            } else {
-                hover
-            }
-        };
-
-        // Eq. (35).
-        let integrate = !failsafe;
-        let pwm = self.motor_ctrl.step(
-            q,
-            gn.k_i_omega,
-            &inv.omega_c,
-            &m.motor_speeds_rad_s,
-            dt_step,
-            integrate,
-        );
+        let (m, latency_uncompensated) = self.latency_row(measurement.mocap_age_s, dt_step);
+        let lpf = self.lpf_row(&m);
+        let pos = self.position_row(&m, &r, &lpf);
+        let lin = self.linear_accel_row(&m, &lpf, &pos);
+        let att = self.attitude_row(&m, &r, &lpf, &lin, dt_step);
+        let ang = self.angular_accel_row(&lpf, &lin, &att);
+        let inv = self.allocation_row(&ang, &lin, &lpf, failsafe);
+        let pwm = self.motor_row(&inv, &m, dt_step, !failsafe);
 
         ControlOutput {
             pwm: pwm.pwm,
             motor_speed_cmd_rad_s: inv.omega_c,
-            thrust_cmd_n: if thrust_c.is_finite() {
-                thrust_c
+            thrust_cmd_n: if lin.thrust_c.is_finite() {
+                lin.thrust_c
             } else {
                 T::zero()
             },
-            moment_cmd_nm: sanitize3(mu_c),
-            accel_cmd_m_s2: sanitize3(a_c),
-            thrust_vector_cmd_m_s2: sanitize3(t_c),
-            attitude_cmd_rad: sanitize3(xi_c),
-            xi_ref_dot_rad_s: sanitize3(ff.xi_ref_dot),
-            xi_ref_ddot_rad_s2: sanitize3(ff.xi_ref_ddot),
+            moment_cmd_nm: sanitize3(ang.mu_c),
+            accel_cmd_m_s2: sanitize3(pos.a_c),
+            thrust_vector_cmd_m_s2: sanitize3(lin.t_c),
+            attitude_cmd_rad: sanitize3(att.attitude_cmd_rad),
+            attitude_error_rad: sanitize3(att.attitude_error_rad),
+            xi_ref_dot_rad_s: sanitize3(att.xi_ref_dot),
+            xi_ref_ddot_rad_s2: sanitize3(att.xi_ref_ddot),
+            omega_ref_rad_s: sanitize3(att.omega_ref),
+            omega_ref_dot_rad_s2: sanitize3(att.omega_ref_dot),
             angular_accel_cmd_rad_s2: sanitize3(att.omega_dot_c),
-            f_ext_est_n: sanitize3(f_ext),
-            mu_ext_est_nm: sanitize3(mu_ext),
+            f_ext_est_n: sanitize3(lin.f_ext),
+            mu_ext_est_nm: sanitize3(ang.mu_ext),
             position_est_m: sanitize3(m.position_m),
             velocity_est_m_s: sanitize3(m.velocity_m_s),
             status: Status {
@@ -620,10 +510,10 @@ impl<T: Real> Controller<T> {
                 invalid_inputs: invalid,
                 invalid_count: self.invalid_count,
                 failsafe,
-                flatness_degenerate: ff.degenerate,
+                flatness_degenerate: att.degenerate,
                 allocation_priority: inv.priority,
                 dt_rejected: !dt_ok,
-                latency_uncompensated: est.uncompensated,
+                latency_uncompensated,
             },
         }
     }
