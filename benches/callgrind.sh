@@ -26,21 +26,31 @@ trap 'rm -rf "$OUT"' EXIT
 
 # Total instructions executed ("Collected" line of callgrind's summary).
 count() {
-    valgrind --tool=callgrind --callgrind-out-file="$OUT/cg.%p" "$BIN" "$1" "$2" \
+    valgrind --tool=callgrind --callgrind-out-file="$OUT/cg.%p" "$BIN" "$1" "$2" "$3" \
         2>"$OUT/log" >/dev/null
     awk '/Collected :/ {print $NF}' "$OUT/log"
 }
 
-printf '%-9s %12s %12s %16s %10s %s\n' precision "Ir(N=$N1)" "Ir(N=$N2)" "instr./step" budget verdict
+# Both attitude laws; the budget applies to each, and the quaternion law (the default) must
+# cost no more than the Euler law of the CDC paper at the same precision.
+printf '%-9s %-11s %12s %12s %16s %10s %s\n' precision law "Ir(N=$N1)" "Ir(N=$N2)" "instr./step" budget verdict
 status=0
 for p in f32 f64; do
-    a=$(count "$p" "$N1")
-    b=$(count "$p" "$N2")
-    per=$(( (b - a) / (N2 - N1) ))
-    budget=$BUDGET_F32
-    [ "$p" = f64 ] && budget=$BUDGET_F64
-    verdict=ok
-    if [ "$per" -gt "$budget" ]; then verdict="OVER BUDGET"; status=1; fi
-    printf '%-9s %12d %12d %16d %10d %s\n' "$p" "$a" "$b" "$per" "$budget" "$verdict"
+    for law in euler quaternion; do
+        a=$(count "$p" "$N1" "$law")
+        b=$(count "$p" "$N2" "$law")
+        per=$(( (b - a) / (N2 - N1) ))
+        budget=$BUDGET_F32
+        [ "$p" = f64 ] && budget=$BUDGET_F64
+        verdict=ok
+        if [ "$per" -gt "$budget" ]; then verdict="OVER BUDGET"; status=1; fi
+        if [ "$law" = quaternion ]; then
+            if [ "$per" -gt "$euler" ]; then verdict="$verdict; MORE than euler ($euler)"; status=1
+            else verdict="$verdict; $(( 100 * per / euler ))% of euler"; fi
+        else
+            euler=$per
+        fi
+        printf '%-9s %-11s %12d %12d %16d %10d %s\n' "$p" "$law" "$a" "$b" "$per" "$budget" "$verdict"
+    done
 done
 exit $status
