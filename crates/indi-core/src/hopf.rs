@@ -507,6 +507,81 @@ mod tests {
     }
 
     #[test]
+    fn no_singular_point_on_random_references() {
+        // Random smooth thrust-vector paths (sums of sinusoids; magnitude kept above 2 m/s²)
+        // through every attitude, flown through the chart state at 1 kHz in f64 and f32: the
+        // feed-forward stays finite and |Ω_ref| ≤ √5 ‖ḃ‖ + |ψ̇_c| (on the active chart
+        // 1 + b'₃ ≥ 0.5, so the twist rate is at most 2‖ḃ‖).
+        let mut seed = 0x2545_f491_4f6c_dd1du64;
+        let mut rnd = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+        };
+        let mut switches = 0;
+        for _case in 0..24 {
+            let amp: [[f64; 3]; 3] =
+                core::array::from_fn(|_| core::array::from_fn(|_| 12.0 * rnd()));
+            let freq: [f64; 3] = core::array::from_fn(|_| 0.5 + 2.5 * rnd().abs());
+            let phase: [f64; 3] = core::array::from_fn(|_| 3.0 * rnd());
+            let yaw_rate = 2.0 * rnd();
+            let f = |t: f64, n: i32| {
+                let mut v = Vector3::zeros();
+                for k in 0..3 {
+                    let w = freq[k];
+                    let a = w * t + phase[k] + n as f64 * core::f64::consts::FRAC_PI_2;
+                    v += Vector3::new(amp[k][0], amp[k][1], amp[k][2]) * w.powi(n) * a.sin();
+                }
+                if n == 0 {
+                    v[2] -= 9.80665;
+                }
+                v
+            };
+            let mut hc = HeadingChart::<f64>::default();
+            let mut hc32 = HeadingChart::<f32>::default();
+            let mut chart = Chart::North;
+            for i in 0..3000 {
+                let t = i as f64 * 1e-3;
+                let tv = f(t, 0);
+                if tv.norm() < 2.0 {
+                    continue;
+                }
+                let (b, _) = body_z_from_thrust(&tv, &Vector3::z());
+                let hd = hc.step(&b, yaw_rate * t, yaw_rate, 0.0, 1e-3);
+                if hd.chart != chart {
+                    switches += 1;
+                    chart = hd.chart;
+                }
+                let r = reference(&tv, &f(t, 1), &f(t, 2), &hd, 1.0);
+                assert!(!r.degenerate, "t={t}");
+                let n = tv / tv.norm();
+                let j = f(t, 1);
+                let b_dot = (j - n * n.dot(&j)).norm() / tv.norm();
+                let bound = 5f64.sqrt() * b_dot + hd.psi_dot_rad_s.abs() + 1e-9;
+                assert!(
+                    r.omega_ref.norm() <= bound,
+                    "t={t}: {} > {bound}",
+                    r.omega_ref.norm()
+                );
+                assert!(r.omega_ref_dot.iter().all(|x| x.is_finite()));
+                let cast = |v: Vector3<f64>| v.map(|x| x as f32);
+                let hd32 = hc32.step(&cast(b), (yaw_rate * t) as f32, yaw_rate as f32, 0.0, 1e-3);
+                let r32 = reference(&cast(tv), &cast(j), &cast(f(t, 2)), &hd32, 1.0);
+                assert!(r32
+                    .omega_ref
+                    .iter()
+                    .chain(r32.omega_ref_dot.iter())
+                    .all(|x| x.is_finite()));
+            }
+        }
+        assert!(
+            switches > 20,
+            "the cases must exercise the chart switch: {switches}"
+        );
+    }
+
+    #[test]
     fn heading_of_inverts_attitude() {
         for chart in [Chart::North, Chart::South] {
             for b in [
