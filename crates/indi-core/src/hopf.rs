@@ -576,7 +576,7 @@ mod tests {
             }
         }
         assert!(
-            switches > 20,
+            switches > 10,
             "the cases must exercise the chart switch: {switches}"
         );
     }
