@@ -94,6 +94,21 @@ pub fn sim_error(py: Python<'_>, e: indi_sim::SimError) -> PyErr {
             msg,
             &[("param", obj(py, name)), ("value", obj(py, value))],
         ),
+        E::OutOfRange {
+            name,
+            value,
+            min,
+            max,
+        } => raise(
+            py,
+            "OutOfRangeError",
+            msg,
+            &[
+                ("param", obj(py, name)),
+                ("value", obj(py, value)),
+                ("allowed", obj(py, (min, max))),
+            ],
+        ),
         E::RateMismatch {
             name,
             fast_hz,

@@ -15,6 +15,17 @@ pub enum SimError {
         /// The offending value.
         value: f64,
     },
+    /// An argument is outside its allowed interval `(min, max]` (or is not finite).
+    OutOfRange {
+        /// Name of the argument (e.g. `"rate_rad_s"`).
+        name: &'static str,
+        /// The offending value.
+        value: f64,
+        /// Exclusive lower bound.
+        min: f64,
+        /// Inclusive upper bound (∞: none).
+        max: f64,
+    },
     /// The plant rate is not an integer multiple of the controller rate (or a sensor is
     /// faster than the plant).
     RateMismatch {
@@ -81,6 +92,10 @@ impl fmt::Display for SimError {
             SimError::InvalidArgument { name, value } => {
                 write!(f, "invalid argument {name} = {value}")
             }
+            SimError::OutOfRange { name, value, min, max } => write!(
+                f,
+                "invalid argument {name} = {value}: must be finite and in ({min}, {max}]"
+            ),
             SimError::RateMismatch { name, fast_hz, slow_hz } => write!(
                 f,
                 "{name}: {fast_hz} Hz must be an integer multiple of (and not below) {slow_hz} Hz"

@@ -21,11 +21,26 @@
 //!    the motors can give at that thrust (steady state: ω°² = G1⁻¹[μx, μy, 0, T] within
 //!    [ω_min², ω_max²]). A fast reference transient can pass checks 3–6 and still ask for more
 //!    angular acceleration than the rotors have.
+//!
+//! **Without the tilt limit** ([`FeasibilityLimits::limit_tilt`] `= false`, for an attitude law
+//! without the Euler singularity, e.g. for the maneuvers of [`crate::maneuvers`]), check 5 is
+//! skipped (the peak tilt is still reported) and checks 6–7 use no Euler angles, since the ZYX
+//! flatness of [`crate::reference`] is singular at 90° of pitch. From the thrust axis b_z and
+//! its derivatives ([`crate::reference::thrust_axis`], analytic from jerk and snap):
+//! 6. ‖Ω‖ is estimated as `√(‖ḃ_z‖² + ψ̇²)`: ‖ḃ_z‖ is exactly the roll/pitch rate at any
+//!    attitude; the body yaw rate r is taken as ψ̇ (it differs by a chart-dependent term);
+//! 7. the roll/pitch angular acceleration as `Ω̇⊥ = b_z × b̈_z + ψ̇ ḃ_z` (exact with r = ψ̇),
+//!    and the roll/pitch moment it needs bounded by `max(J_x, J_y) ‖Ω̇⊥‖ + |ψ̇| ‖ḃ_z‖
+//!    max(|J_z − J_x|, |J_z − J_y|)` for an inertia in principal body axes (the roll/pitch part
+//!    of `Ω × JΩ` is `r (q (J_z − J_y), p (J_x − J_z))`), else by `max(J_x, J_y) ‖Ω̇⊥‖ +
+//!    ½(λ_max − λ_min) ‖Ω‖²` (`Ω × JΩ = Ω × (J − cI)Ω`, c the mean of the extreme
+//!    eigenvalues). The body axes are not known without a chart, so that moment is applied in
+//!    the worst of 16 directions of the body x–y plane.
 use indi_core::{FlatOutput, Quadrotor};
 
 use crate::error::{positive, SimError};
 use crate::math::wrap_pi;
-use crate::reference::reference_state;
+use crate::reference::{reference_state, thrust_axis};
 use crate::trajectory::Trajectory;
 
 /// Limits of the feasibility check.
@@ -37,8 +52,12 @@ pub struct FeasibilityLimits {
     pub thrust_fraction: f64,
     /// Smallest allowed specific thrust \[m/s²\].
     pub min_specific_thrust_m_s2: f64,
-    /// Largest allowed tilt \[deg\].
+    /// Largest allowed tilt \[deg\] (check 5, applied only with `limit_tilt`).
     pub max_tilt_deg: f64,
+    /// Apply the tilt limit and the ZYX Euler flatness (default `true`, for the Euler law);
+    /// `false` for a singularity-free attitude law: no tilt limit, chart-free body rate and
+    /// moment (module docs).
+    pub limit_tilt: bool,
     /// Largest allowed ‖Ω_ref‖ \[rad/s\].
     pub max_body_rate_rad_s: f64,
     /// Largest fraction of the available roll/pitch moment the reference may need (check 7).
@@ -52,6 +71,7 @@ impl Default for FeasibilityLimits {
             thrust_fraction: 0.85,
             min_specific_thrust_m_s2: 2.0,
             max_tilt_deg: 80.0,
+            limit_tilt: true,
             max_body_rate_rad_s: 25.0,
             moment_fraction: 0.9,
         }
@@ -252,15 +272,30 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
             rep.peak_tilt_deg = tilt;
             t_tilt = t;
         }
-        let w = r.body_rate_rad_s.norm();
+        let chart_free = (!limits.limit_tilt).then(|| chart_free_rates(quad, f, g_m_s2));
+        let w = match chart_free {
+            Some((w, _)) => w,
+            None => r.body_rate_rad_s.norm(),
+        };
         if w > rep.peak_body_rate_rad_s {
             rep.peak_body_rate_rad_s = w;
             t_rate = t;
         }
         rep.peak_speed_m_s = rep.peak_speed_m_s.max(f.velocity_m_s.norm());
-        if k > 0 && k + 1 < refs.len() {
-            let w_dot = (refs[k + 1].body_rate_rad_s - refs[k - 1].body_rate_rad_s) / (2.0 * h);
-            let usage = moment_usage(quad, &w_dot, &r.body_rate_rad_s, r.specific_thrust_m_s2);
+        let usage = match chart_free {
+            Some((_, mu)) => Some(worst_direction_usage(quad, mu, r.specific_thrust_m_s2)),
+            None if k > 0 && k + 1 < refs.len() => {
+                let w_dot = (refs[k + 1].body_rate_rad_s - refs[k - 1].body_rate_rad_s) / (2.0 * h);
+                Some(moment_usage(
+                    quad,
+                    &w_dot,
+                    &r.body_rate_rad_s,
+                    r.specific_thrust_m_s2,
+                ))
+            }
+            None => None,
+        };
+        if let Some(usage) = usage {
             if usage > rep.peak_moment_usage {
                 rep.peak_moment_usage = usage;
                 t_moment = t;
@@ -289,7 +324,7 @@ pub fn check_feasibility<Tr: Trajectory + ?Sized>(
             rep.peak_tilt_deg,
             limits.max_tilt_deg,
             t_tilt,
-            rep.peak_tilt_deg > limits.max_tilt_deg,
+            limits.limit_tilt && rep.peak_tilt_deg > limits.max_tilt_deg,
         ),
         (
             "body rate ||Omega_ref|| (rad/s)",
@@ -326,7 +361,12 @@ fn moment_usage(
     tau: f64,
 ) -> f64 {
     let j = quad.inertia();
-    let mu = j * w_dot + w.cross(&(j * w));
+    moment_usage_of(quad, &(j * w_dot + w.cross(&(j * w))), tau)
+}
+
+/// The fraction of the available roll/pitch moment that the body moment `mu` needs at the
+/// specific thrust `tau` (∞ if out of reach).
+fn moment_usage_of(quad: &Quadrotor<f64>, mu: &nalgebra::Vector3<f64>, tau: f64) -> f64 {
     let (w_min, w_max) = quad.omega_bounds();
     let gi = quad.g1_inv();
     let base = gi * nalgebra::Vector4::new(0.0, 0.0, 0.0, -quad.mass_kg() * tau);
@@ -335,4 +375,38 @@ fn moment_usage(
         Some((_, s_max)) if s_max > 0.0 => 1.0 / s_max,
         _ => f64::INFINITY,
     }
+}
+
+/// Checks 6–7 without a chart (module docs): `(‖Ω‖ estimate, bound on ‖μ_xy‖)`.
+fn chart_free_rates(quad: &Quadrotor<f64>, f: &FlatOutput<f64>, g_m_s2: f64) -> (f64, f64) {
+    let ax = thrust_axis(f, g_m_s2);
+    let psi_dot = f.yaw_rate_rad_s;
+    let w = (ax.b_z_rate.norm_squared() + psi_dot * psi_dot).sqrt();
+    let w_dot = ax.b_z.cross(&ax.b_z_acc) + ax.b_z_rate * psi_dot;
+    let j = quad.inertia();
+    let (jx, jy, jz) = (j[(0, 0)], j[(1, 1)], j[(2, 2)]);
+    let off_diagonal = (j - nalgebra::Matrix3::from_diagonal(&j.diagonal())).norm();
+    let gyro = if off_diagonal == 0.0 {
+        // Principal body axes: (Ω × JΩ)_xy = r (q (J_z − J_y), p (J_x − J_z)), r = ψ̇.
+        psi_dot.abs() * ax.b_z_rate.norm() * (jz - jy).abs().max((jz - jx).abs())
+    } else {
+        let eig = j.symmetric_eigenvalues();
+        0.5 * (eig.max() - eig.min()) * w * w
+    };
+    (w, jx.max(jy) * w_dot.norm() + gyro)
+}
+
+/// Largest [`moment_usage_of`] of a body moment of size `mu_nm` over 16 directions of the
+/// body x–y plane.
+fn worst_direction_usage(quad: &Quadrotor<f64>, mu_nm: f64, tau: f64) -> f64 {
+    (0..16)
+        .map(|i| {
+            let (s, c) = (i as f64 * core::f64::consts::PI / 8.0).sin_cos();
+            moment_usage_of(
+                quad,
+                &nalgebra::Vector3::new(mu_nm * c, mu_nm * s, 0.0),
+                tau,
+            )
+        })
+        .fold(0.0, f64::max)
 }

@@ -24,7 +24,8 @@
 //!   ([`params`]; [`Perturbation::random`] draws one per seed).
 //!
 //! [`PlantOptions::default`] is that realistic plant; [`PlantOptions::ideal`] switches every
-//! effect off. Trajectories implement [`Trajectory`]; [`Lissajous`] is the paper's eq. (36).
+//! effect off. Trajectories implement [`Trajectory`]; [`Lissajous`] is the paper's eq. (36);
+//! [`Maneuver`] the aerobatic maneuvers through inverted flight (loop, barrel roll, split-S, flip).
 //! [`simulate`] (or [`Scenario::simulate`]) checks feasibility, starts on the reference state,
 //! flies, and returns a [`Flight`] log with the Table II [`Metrics`]; [`simulate_metrics`]
 //! flies the same flight keeping only the metrics (no log, nothing allocated per step).
@@ -42,7 +43,9 @@ pub mod error;
 pub mod esc;
 pub mod feasibility;
 pub mod flight;
+pub mod jet;
 pub mod lissajous;
+pub mod maneuvers;
 pub mod math;
 pub mod metrics;
 pub mod options;
@@ -66,12 +69,13 @@ pub use esc::EscOptions;
 pub use feasibility::{check_feasibility, FeasibilityLimits, FeasibilityReport};
 pub use flight::Flight;
 pub use lissajous::Lissajous;
+pub use maneuvers::{FlipAxis, Maneuver, ManeuverKind, ManeuverParams};
 pub use metrics::{Metrics, MetricsAccumulator};
 pub use options::PlantOptions;
 pub use params::{Perturbation, PerturbationSpread, PlantParams};
 pub use plant::Plant;
 pub use polynomial::Polynomial;
-pub use reference::{reference_state, ReferenceState};
+pub use reference::{reference_state, thrust_axis, ReferenceState, ThrustAxis};
 pub use sensors::{EncoderOptions, ImuOptions, MocapOptions, SensorSuite};
 pub use sim::{initial_state, simulate, simulate_metrics, Scenario};
 pub use timing::{nominal_timing, nominal_timing_at, SensorTiming};

@@ -70,3 +70,49 @@ pub fn reference_state(f: &FlatOutput<f64>, g_m_s2: f64) -> ReferenceState {
         tilt_rad: bz.z.clamp(-1.0, 1.0).acos(),
     }
 }
+
+/// The thrust axis and its first two time derivatives, without any attitude chart.
+///
+/// With `f = a − g i_z` (ḟ = jerk, f̈ = snap), `n = f/‖f‖` and `b_z = −n`:
+/// * `ṅ = (I − nnᵀ) ḟ / ‖f‖`;
+/// * `n̈ = ((I − nnᵀ) f̈ − 2 ṅ (nᵀḟ) − n (ṅᵀḟ)) / ‖f‖`
+///
+/// (differentiate `ṅ = (ḟ − n ρ̇)/ρ` with ρ = ‖f‖, ρ̇ = nᵀḟ, ρ̈ = ṅᵀḟ + nᵀf̈). Since
+/// `ḃ_z = ω × b_z`, ‖ḃ_z‖ is the roll/pitch part of the body rate at any attitude, and the
+/// roll/pitch part of ω̇ is `b_z × b̈_z + r ḃ_z` (r the body yaw rate).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrustAxis {
+    /// b_z (unit).
+    pub b_z: Vector3<f64>,
+    /// ḃ_z \[1/s\].
+    pub b_z_rate: Vector3<f64>,
+    /// b̈_z \[1/s²\].
+    pub b_z_acc: Vector3<f64>,
+    /// ‖a − g i_z‖ \[m/s²\].
+    pub specific_thrust_m_s2: f64,
+}
+
+/// [`ThrustAxis`] of `f` under gravity `g_m_s2`; near free fall (‖f‖ < 1e-9) b_z is taken
+/// level and its derivatives zero.
+pub fn thrust_axis(f: &FlatOutput<f64>, g_m_s2: f64) -> ThrustAxis {
+    let t = f.acceleration_m_s2 - Vector3::new(0.0, 0.0, g_m_s2);
+    let rho = t.norm();
+    if rho < 1e-9 {
+        return ThrustAxis {
+            b_z: Vector3::z(),
+            b_z_rate: Vector3::zeros(),
+            b_z_acc: Vector3::zeros(),
+            specific_thrust_m_s2: rho,
+        };
+    }
+    let n = t / rho;
+    let (j, s) = (f.jerk_m_s3, f.snap_m_s4);
+    let n_dot = (j - n * n.dot(&j)) / rho;
+    let n_ddot = (s - n * n.dot(&s) - 2.0 * n_dot * n.dot(&j) - n * n_dot.dot(&j)) / rho;
+    ThrustAxis {
+        b_z: -n,
+        b_z_rate: -n_dot,
+        b_z_acc: -n_ddot,
+        specific_thrust_m_s2: rho,
+    }
+}
