@@ -1,5 +1,6 @@
 """Type stubs of the native module ``indiquad._core`` (checked by tests/test_stubs.py)."""
 
+from collections.abc import Sequence
 from typing import Any, final
 
 import numpy as np
@@ -12,6 +13,7 @@ __all__ = [
     "Butterworth2",
     "Lissajous",
     "Polynomial",
+    "Maneuver",
     "default_plant",
     "ideal_plant",
     "nominal_timing",
@@ -125,6 +127,32 @@ class Lissajous:
     def lap_time_s(self) -> float | None: ...
     def flat_output(self, t: float) -> Any: ...
     def __getnewargs__(self) -> tuple[float, float, float, float]: ...
+    def __eq__(self, other: object, /) -> bool: ...
+
+@final
+class Maneuver:
+    def __new__(
+        cls,
+        kind: str,
+        radius_m: float | None = None,
+        rate_rad_s: float | None = None,
+        laps: int | None = None,
+        entry_s: float | None = None,
+        exit_s: float | None = None,
+        heading_rad: float | None = None,
+        start_m: Sequence[float] | None = None,
+        forward_speed_m_s: float | None = None,
+        lateral_offset_m: float | None = None,
+        drop_m: float | None = None,
+        top_speedup: float | None = None,
+    ) -> Maneuver: ...
+    @property
+    def kind(self) -> str: ...
+    @property
+    def params(self) -> dict[str, Any]: ...
+    @property
+    def lap_time_s(self) -> float: ...
+    def flat_output(self, t: float) -> Any: ...
     def __eq__(self, other: object, /) -> bool: ...
 
 def default_plant() -> dict[str, Any]: ...

@@ -65,6 +65,13 @@ class Plant:
     (0.5 ms); ``actuator_delay_s`` (1 ms); ``motor_spin_down_ratio`` (τ_down/τ_up, 1.3) and
     ``motor_tau_speed_exponent`` (0.5). :meth:`ideal` has none of them. :meth:`random_vehicle`
     draws a per-seed true vehicle.
+
+    Pre-flight check: ``feasibility_limit_tilt`` (default ``True``) refuses references above
+    80° of tilt and computes body rates through ZYX Euler flatness, which is singular at 90°
+    of pitch — right for the Euler attitude law. ``False`` (for a singularity-free attitude law
+    and the inverted maneuvers of :mod:`indiquad.trajectories`) drops the tilt limit and
+    bounds body rate and moment from the thrust axis and its derivatives (Rust
+    ``indi_sim::feasibility`` docs); thrust limits are unchanged.
     """
 
     gravity_m_s2: float
@@ -124,6 +131,7 @@ class Plant:
     motor_time_constant_factor: float
     omega_max_factor: float
     com_offset_m: np.ndarray
+    feasibility_limit_tilt: bool = True
     disturbances: tuple[Disturbance, ...] = ()
 
     def __post_init__(self) -> None:
@@ -167,8 +175,16 @@ class Plant:
 class Metrics:
     """The rows of Table II over the whole flight, sampled at the controller rate.
 
-    Position error ‖x − x_ref‖ [m]; yaw error |ψ − ψ_ref| wrapped to (−180°, 180°] [deg];
-    speed ‖v‖ [m/s]; thrust acceleration ‖a − g i_z‖ of the true acceleration [m/s²].
+    Position error ‖x − x_ref‖ [m]; yaw error |ψ − ψ_ref| wrapped to (−180°, 180°] [deg]
+    (ZYX Euler yaws: meaningless while pitching through 90°); speed ‖v‖ [m/s]; thrust
+    acceleration ‖a − g i_z‖ of the true acceleration [m/s²].
+
+    Heading error [deg], defined at any attitude (swing–twist): the reference attitude is
+    ``R_N(b_ref) R_z(ψ_ref)`` on the north Hopf chart (``R_S`` = rotation by π about y of the
+    north chart of the mirrored axis, beyond 90° of tilt), ``b_ref`` the reference thrust
+    axis; the minimal rotation taking its body z onto the true one is removed, and the
+    heading error is the remaining angle about body z. Rows whose tilt error exceeds 90° are
+    left out of it and counted in ``heading_undefined_steps``. Level, it equals the yaw error.
     """
 
     rms_pos_err_m: float
@@ -179,6 +195,9 @@ class Metrics:
     max_speed_m_s: float
     rms_thrust_acc_m_s2: float
     max_thrust_acc_m_s2: float
+    rms_heading_err_deg: float = 0.0
+    max_heading_err_deg: float = 0.0
+    heading_undefined_steps: int = 0
 
 
 class Flight:

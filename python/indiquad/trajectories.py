@@ -2,9 +2,11 @@
 
 Any object with a method ``flat_output(t: float) -> FlatOutput`` (and optionally a
 ``lap_time_s`` attribute) can be flown by :func:`indiquad.simulate`. :class:`Lissajous` (the
-paper's eq. (36)) and :class:`Polynomial` are evaluated natively, and their flights then run
-without the GIL. :func:`min_snap` and :func:`from_samples` build :class:`Polynomial`
-trajectories.
+paper's eq. (36)), :class:`Polynomial` and :class:`Maneuver` are evaluated natively, and
+their flights then run without the GIL. :func:`min_snap` and :func:`from_samples` build
+:class:`Polynomial` trajectories; :func:`vertical_loop`, :func:`barrel_roll`, :func:`split_s`
+and :func:`flip` build the aerobatic :class:`Maneuver` s that fly through inverted flight
+(they need a singularity-free attitude law and ``Plant.feasibility_limit_tilt=False``).
 """
 
 from __future__ import annotations
@@ -16,11 +18,24 @@ import numpy as np
 
 from . import _minsnap
 from ._arrays import as_array, as_float, error
-from ._core import Lissajous, Polynomial
+from ._core import Lissajous, Maneuver, Polynomial
 from ._model import STANDARD_GRAVITY_M_S2, Quadrotor
 from .errors import InfeasibleTrajectoryError, ParameterError, ShapeError
 
-__all__ = ["Lissajous", "Polynomial", "min_snap", "from_samples", "load_samples", "peak_specific_thrust"]
+__all__ = [
+    "Lissajous",
+    "Polynomial",
+    "Maneuver",
+    "min_snap",
+    "from_samples",
+    "load_samples",
+    "peak_specific_thrust",
+    "vertical_loop",
+    "barrel_roll",
+    "split_s",
+    "flip",
+    "MANEUVERS",
+]
 
 
 def _solve(w: np.ndarray, t: np.ndarray, psi: np.ndarray) -> Polynomial:
@@ -171,3 +186,145 @@ def load_samples(path: str | pathlib.Path, **kwargs: Any) -> Polynomial:
     raise error(ParameterError, "path", f"unsupported file type {p.suffix!r} (use .npz or .csv)")
 
 
+
+
+_COMMON_ARGS = """
+        laps: laps (an integer ≥ 1; default 1).
+        entry_s, exit_s: durations of the C⁴ ramps of the phase rate from hover to Ω and back
+            [s], each in (0, π/Ω] (they end before the vehicle tilts past 90°).
+        heading_rad: the yaw held throughout and the direction of travel at entry [rad]
+            (default 0).
+        start_m: start position, inertial z down [m] (default the origin).
+        top_speedup: ε in [0, 1): the curve is traversed at φ = θ − ε sin θ, faster at the top
+            (more thrust when inverted) and slower at the bottom (default 0.3).
+
+    Every argument left ``None`` takes its default. Raises
+    :class:`~indiquad.errors.OutOfRangeError` naming the argument, with ``value`` and
+    ``allowed`` = (min, max]; ``rate_rad_s`` must exceed √(g/r)/(1 + ε) (thrust at the top)."""
+
+
+def _maneuver(kind: str, laps: Any, start_m: Any, **kw: Any) -> Maneuver:
+    if laps is not None:
+        laps = as_int("laps", laps, 1, 100)
+    if start_m is not None:
+        start_m = as_array("start_m", start_m, (3,), finite=True).tolist()
+    for k, v in kw.items():
+        if v is not None:
+            kw[k] = as_float(k, v)
+    return Maneuver(kind, laps=laps, start_m=start_m, **kw)
+
+
+def vertical_loop(
+    radius_m: float | None = None,
+    rate_rad_s: float | None = None,
+    *,
+    laps: int | None = None,
+    entry_s: float | None = None,
+    exit_s: float | None = None,
+    heading_rad: float | None = None,
+    start_m: Any = None,
+    top_speedup: float | None = None,
+) -> Maneuver:
+    """A vertical loop: a circle in the vertical plane of the heading, entered at its bottom
+    from hover; the tilt passes through 180° at the top.
+
+    Args:
+        radius_m: radius r [m] (default 1.5: 3 m tall).
+        rate_rad_s: phase rate Ω [rad/s] (default 3; with ε = 0.3 the peak speed is 5.85 m/s).
+    """
+    return _maneuver("loop", laps, start_m, radius_m=radius_m, rate_rad_s=rate_rad_s, entry_s=entry_s, exit_s=exit_s,
+                     heading_rad=heading_rad, top_speedup=top_speedup)
+
+
+def barrel_roll(
+    radius_m: float | None = None,
+    rate_rad_s: float | None = None,
+    forward_speed_m_s: float | None = None,
+    *,
+    laps: int | None = None,
+    entry_s: float | None = None,
+    exit_s: float | None = None,
+    heading_rad: float | None = None,
+    start_m: Any = None,
+    top_speedup: float | None = None,
+) -> Maneuver:
+    """A barrel roll: a helix around the direction of travel; the thrust turns once around the
+    heading per lap (a 360° roll, inverted at the top).
+
+    Args:
+        radius_m: radius of the helix r [m] (default 1.5).
+        rate_rad_s: phase rate Ω [rad/s] (default 3).
+        forward_speed_m_s: speed along the heading v_f [m/s], ≥ 0 (default 2; 4.2 m per lap).
+    """
+    return _maneuver("roll", laps, start_m, radius_m=radius_m, rate_rad_s=rate_rad_s, forward_speed_m_s=forward_speed_m_s,
+                     entry_s=entry_s, exit_s=exit_s, heading_rad=heading_rad, top_speedup=top_speedup)
+
+
+def split_s(
+    radius_m: float | None = None,
+    rate_rad_s: float | None = None,
+    forward_speed_m_s: float | None = None,
+    *,
+    lateral_offset_m: float | None = None,
+    drop_m: float | None = None,
+    entry_s: float | None = None,
+    exit_s: float | None = None,
+    heading_rad: float | None = None,
+    start_m: Any = None,
+    top_speedup: float | None = None,
+) -> Maneuver:
+    """A split-S: a half roll to inverted while climbing 2r, then a half loop down; it ends
+    ``drop_m`` lower than it started, flying back against the heading, ``lateral_offset_m`` to
+    the right.
+
+    Args:
+        radius_m: radius r of the vertical motion [m] (default 1.3).
+        rate_rad_s: phase rate Ω [rad/s] (default 3.4).
+        forward_speed_m_s: entry (and reversed exit) speed along the heading [m/s], > 0
+            (default 1.5).
+        lateral_offset_m: drift to the right during the roll [m], ≥ 0 (default 5: the lateral
+            thrust keeps the thrust up while it rolls through the horizontal).
+        drop_m: altitude lost [m], ≥ 0 (default 0.3).
+    """
+    return _maneuver("split-s", None, start_m, radius_m=radius_m, rate_rad_s=rate_rad_s, forward_speed_m_s=forward_speed_m_s,
+                     lateral_offset_m=lateral_offset_m, drop_m=drop_m, entry_s=entry_s, exit_s=exit_s,
+                     heading_rad=heading_rad, top_speedup=top_speedup)
+
+
+def flip(
+    axis: str = "pitch",
+    radius_m: float | None = None,
+    rate_rad_s: float | None = None,
+    *,
+    laps: int | None = None,
+    entry_s: float | None = None,
+    exit_s: float | None = None,
+    heading_rad: float | None = None,
+    start_m: Any = None,
+    top_speedup: float | None = None,
+) -> Maneuver:
+    """A tight 360° flip: a small loop (``axis="pitch"``, about body y) or a small circle across
+    the heading (``axis="roll"``, about body x), back to its start.
+
+    Args:
+        axis: ``"pitch"`` or ``"roll"``.
+        radius_m: radius r [m] (default 0.5).
+        rate_rad_s: phase rate Ω [rad/s] (default 5).
+    """
+    if axis not in ("pitch", "roll"):
+        raise error(ParameterError, "axis", f"must be 'pitch' or 'roll', got {axis!r}", axis)
+    return _maneuver(f"flip-{axis}", laps, start_m, radius_m=radius_m, rate_rad_s=rate_rad_s, entry_s=entry_s, exit_s=exit_s,
+                     heading_rad=heading_rad, top_speedup=top_speedup)
+
+
+for _f in (vertical_loop, barrel_roll, split_s, flip):
+    _f.__doc__ = (_f.__doc__ or "") + _COMMON_ARGS
+
+#: The maneuvers by their ``indiquad fly --trajectory`` name, each built with its defaults.
+MANEUVERS: dict[str, Any] = {
+    "loop": vertical_loop,
+    "roll": barrel_roll,
+    "split-s": split_s,
+    "flip": flip,
+    "flip-roll": lambda: flip("roll"),
+}

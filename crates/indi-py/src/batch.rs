@@ -25,6 +25,7 @@ use pyo3::types::{PyDict, PyList};
 
 use crate::controller::config_from_py;
 use crate::errors::sim_error;
+use crate::maneuver::Maneuver;
 use crate::model::{gains_from_py, quad_from_py};
 use crate::plant::plant_from_py;
 use crate::sim::{flight_to_dict, metrics_to_dict};
@@ -33,7 +34,7 @@ use crate::trajectory::{Lissajous, Polynomial};
 /// One flight, fully converted from Python.
 struct Job {
     scenario: Scenario,
-    /// A copy of the native trajectory (`Lissajous` or `Polynomial`).
+    /// A copy of the native trajectory (`Lissajous`, `Polynomial` or `Maneuver`).
     trajectory: Box<dyn Trajectory + Send + Sync>,
     duration_s: Option<f64>,
     seed: u64,
@@ -73,19 +74,22 @@ impl Job {
                      seed, rate_hz, options) as for _core.simulate ({e})"
                 ))
             })?;
-        let native: Box<dyn Trajectory + Send + Sync> =
-            if let Ok(l) = trajectory.cast::<Lissajous>() {
-                Box::new(l.get().inner)
-            } else if let Ok(p) = trajectory.cast::<Polynomial>() {
-                Box::new(p.get().inner.clone())
-            } else {
-                return Err(PyTypeError::new_err(format!(
+        let native: Box<dyn Trajectory + Send + Sync> = if let Ok(l) =
+            trajectory.cast::<Lissajous>()
+        {
+            Box::new(l.get().inner)
+        } else if let Ok(p) = trajectory.cast::<Polynomial>() {
+            Box::new(p.get().inner.clone())
+        } else if let Ok(m) = trajectory.cast::<Maneuver>() {
+            Box::new(m.get().inner)
+        } else {
+            return Err(PyTypeError::new_err(format!(
                     "jobs[{index}]: simulate_many flies native trajectories only (indiquad.\
-                     trajectories.Lissajous, Polynomial), got {}; fly Python trajectories with \
+                     trajectories.Lissajous, Polynomial, Maneuver), got {}; fly Python trajectories with \
                      simulate",
                     trajectory.get_type().name()?
                 )));
-            };
+        };
         let q = quad_from_py(py, &quad)?;
         let g = gains_from_py(py, &gains)?;
         let spec = plant_from_py(py, &plant)?;

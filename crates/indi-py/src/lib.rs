@@ -7,6 +7,7 @@ mod batch;
 mod controller;
 mod convert;
 mod errors;
+mod maneuver;
 mod model;
 mod plant;
 mod sim;
@@ -19,6 +20,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<model::Butterworth2>()?;
     m.add_class::<trajectory::Lissajous>()?;
     m.add_class::<trajectory::Polynomial>()?;
+    m.add_class::<maneuver::Maneuver>()?;
     m.add_function(wrap_pyfunction!(plant::default_plant, m)?)?;
     m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
     plant::register(m)?;

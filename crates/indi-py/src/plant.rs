@@ -90,6 +90,7 @@ macro_rules! plant_fields {
         $m!($s, $($extra)* motor_time_constant_factor, f64, perturbation.motor_time_constant_factor);
         $m!($s, $($extra)* omega_max_factor, f64, perturbation.omega_max_factor);
         $m!($s, $($extra)* com_offset_m, 3, perturbation.com_offset_m);
+        $m!($s, $($extra)* feasibility_limit_tilt, bool, options.feasibility.limit_tilt);
     };
 }
 

@@ -9,6 +9,7 @@ use pyo3::types::PyDict;
 
 use crate::controller::config_from_py;
 use crate::errors::sim_error;
+use crate::maneuver::Maneuver;
 use crate::model::{gains_from_py, quad_from_py};
 use crate::plant::plant_from_py;
 use crate::trajectory::{Lissajous, Polynomial, PyTrajectory};
@@ -44,6 +45,9 @@ pub fn metrics_to_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py,
     d.set_item("max_speed_m_s", m.max_speed_m_s)?;
     d.set_item("rms_thrust_acc_m_s2", m.rms_thrust_acc_m_s2)?;
     d.set_item("max_thrust_acc_m_s2", m.max_thrust_acc_m_s2)?;
+    d.set_item("rms_heading_err_deg", m.rms_heading_err_deg)?;
+    d.set_item("max_heading_err_deg", m.max_heading_err_deg)?;
+    d.set_item("heading_undefined_steps", m.heading_undefined_steps)?;
     Ok(d)
 }
 
@@ -149,6 +153,9 @@ pub fn simulate<'py>(
     } else if let Ok(p) = trajectory.cast::<Polynomial>() {
         let inner = &p.get().inner;
         py.detach(|| scenario.simulate(inner, duration_s, seed))
+    } else if let Ok(m) = trajectory.cast::<Maneuver>() {
+        let inner = m.get().inner;
+        py.detach(|| scenario.simulate(&inner, duration_s, seed))
     } else {
         let lap = match trajectory.getattr("lap_time_s") {
             Ok(v) if !v.is_none() => v.extract::<f64>().ok(),

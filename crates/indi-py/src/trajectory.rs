@@ -86,7 +86,7 @@ impl Lissajous {
 }
 
 /// Converts a native flat output to an `indiquad.FlatOutput`.
-fn to_py_flat<'py>(py: Python<'py>, f: &FlatOutput<f64>) -> PyResult<Bound<'py, PyAny>> {
+pub fn to_py_flat<'py>(py: Python<'py>, f: &FlatOutput<f64>) -> PyResult<Bound<'py, PyAny>> {
     let cls = py.import("indiquad")?.getattr("FlatOutput")?;
     cls.call1((
         to_py1(py, f.position_m.as_slice()),

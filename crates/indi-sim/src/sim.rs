@@ -340,6 +340,12 @@ impl Recorder for MetricsAccumulator {
             &v3(&x.velocity_m_s),
             &v3(&row.plant.acceleration_m_s2()),
         );
+        let q = &x.attitude;
+        self.push_heading(
+            &v3(&row.flat.acceleration_m_s2),
+            row.flat.yaw_rad,
+            &[q.w, q.i, q.j, q.k],
+        );
     }
 }
 

@@ -151,8 +151,11 @@ fn a_diverging_flight_is_reported_with_its_log() {
 }
 
 /// Bit patterns of every field of the metrics.
-fn metric_bits(m: &indi_sim::Metrics) -> [u64; 8] {
+fn metric_bits(m: &indi_sim::Metrics) -> [u64; 11] {
     [
+        m.rms_heading_err_deg,
+        m.max_heading_err_deg,
+        m.heading_undefined_steps as f64,
         m.rms_pos_err_m,
         m.max_pos_err_m,
         m.rms_yaw_err_deg,
