@@ -202,7 +202,7 @@ mod tests {
         assert!((e.unwrap() + 0.7).abs() < 1e-12);
         // Pitched through 90° and beyond: a twist δ about body z added to the reference is
         // recovered exactly, whatever the swing on top of it.
-        for pitch in [1.4, 1.5707963, 2.0, 3.0] {
+        for pitch in [1.4, core::f64::consts::FRAC_PI_2, 2.0, 3.0] {
             let r_ref = rotation_zyx(0.1, pitch, 0.5);
             let twist = rotation_zyx(0.0, 0.0, 0.25);
             // A swing: about an axis perpendicular to the reference body z.
