@@ -1,6 +1,7 @@
 """The ``indiquad`` command line: fly the paper's trajectory, reproduce Table II, ablate.
 
     indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
+    indiquad fly --trajectory {loop,roll,split-s,flip,flip-roll} [--radius R] [--rate W]
     indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR]
     indiquad ablation [--seeds 3]
     indiquad faults [--seeds 3] [--quick]
@@ -30,7 +31,8 @@ from .errors import FlightDivergedError, IndiquadError
 from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
 from .simulation import Flight, Plant, simulate
 from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
-from .trajectories import Lissajous
+from .controller import ControllerOptions
+from .trajectories import MANEUVERS, Lissajous, Maneuver
 
 
 def _progress(msg: str) -> None:
@@ -65,7 +67,74 @@ def _yaw_label(yr: float) -> str:
     return f"{yr:g}"
 
 
+#: Hover after a maneuver's end, flown too so that the recovery is measured [s].
+SETTLE_S = 1.0
+
+
+def _has_attitude_option() -> bool:
+    return "attitude" in {f.name for f in dataclasses.fields(ControllerOptions)}
+
+
+def _controller_options(attitude: str) -> ControllerOptions:
+    """``ControllerOptions(attitude=...)`` where the controller has the option. Without it (a
+    build with only the Euler law) ``"euler"`` is the default options and ``"quaternion"`` is
+    refused."""
+    if _has_attitude_option():
+        return ControllerOptions().with_changes(attitude=attitude)
+    if attitude != "euler":
+        raise SystemExit("indiquad fly: error: argument --attitude: this build's controller has no attitude option "
+                         "(only the Euler law); use --attitude euler")
+    return ControllerOptions()
+
+
+def _build_maneuver(a: argparse.Namespace) -> Maneuver:
+    if a.laps != int(a.laps) or a.laps < 1:
+        raise SystemExit(f"indiquad fly: error: argument --laps: a maneuver flies whole laps, got {a.laps:g}")
+    kw: dict[str, object] = {"radius_m": a.radius, "rate_rad_s": a.rate}
+    if a.trajectory != "split-s":
+        kw["laps"] = int(a.laps)
+    if a.trajectory in ("roll", "split-s") and a.forward_speed is not None:
+        kw["forward_speed_m_s"] = a.forward_speed
+    if a.trajectory == "flip-roll":
+        return MANEUVERS["flip"]("roll", **kw)  # type: ignore[no-any-return]
+    return MANEUVERS[a.trajectory](**kw)  # type: ignore[no-any-return]
+
+
+def cmd_fly_maneuver(a: argparse.Namespace) -> int:
+    """``indiquad fly --trajectory NAME``: a maneuver through inverted flight."""
+    attitude = a.attitude or "quaternion"
+    traj = _build_maneuver(a)
+    opts = _controller_options(attitude)
+    # The pre-flight check follows the attitude law: no tilt limit without the Euler singularity.
+    plant = _plant(a.plant).replace(feasibility_limit_tilt=attitude == "euler")
+    duration = traj.lap_time_s + SETTLE_S
+    _progress(f"flying {traj!r} ({attitude} attitude law), {a.plant} plant, seed {a.seed}, {duration:.2f} s ...")
+    t0 = time.perf_counter()
+    f = simulate(traj, plant=plant, seed=a.seed, duration_s=duration, controller_options=opts)
+    wall = time.perf_counter() - t0
+    m = dataclasses.asdict(f.metrics)
+    rows: list[list[object]] = [[label, m[key] * scale] for label, key, _, scale in _ROWS]
+    rows += [["RMS heading error (swing–twist) [deg]", m["rms_heading_err_deg"]],
+             ["max heading error (swing–twist) [deg]", m["max_heading_err_deg"]],
+             ["heading undefined (tilt error > 90°) [steps]", m["heading_undefined_steps"]]]
+    title = f"{a.trajectory}, {attitude} attitude law"
+    print(render(["metric", "indiquad"], rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
+    print(f"\nsimulated {f.duration_s:.1f} s in {wall:.2f} s wall ({f.duration_s / wall:.0f}× real time)")
+    if not a.no_plots:
+        out = pathlib.Path(a.out)
+        from .plots import write_all
+
+        paths = write_all(f, out, title)
+        f.save_npz(str(out / "flight.npz"))
+        print(f"wrote {', '.join(p.name for p in paths)} and flight.npz to {out}/")
+    return 0
+
+
 def cmd_fly(a: argparse.Namespace) -> int:
+    if a.trajectory != "lissajous":
+        return cmd_fly_maneuver(a)
+    if a.attitude is not None:
+        _controller_options(a.attitude)  # refuses an attitude law this build does not have
     plant = _plant(a.plant)
     _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), seed {a.seed}, {a.plant} plant ...")
     t0 = time.perf_counter()
@@ -268,14 +337,27 @@ def cmd_hover(a: argparse.Namespace) -> int:
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="indiquad", description="INDI + differential-flatness quadrotor control (Tal & Karaman)")
     sub = p.add_subparsers(dest="command", required=True)
-    f = sub.add_parser("fly", help="fly eq. (36) and print its Table II column")
-    f.add_argument("--k", type=float, default=1.125, help="speed parameter k [rad/s] (default 1.125)")
-    f.add_argument("--yaw-rate", type=float, default=0.0, help="reference yaw rate [rad/s]")
-    f.add_argument("--laps", type=float, default=1.0, help="laps of 6π/k s (default 1)")
-    f.add_argument("--seed", type=int, default=0)
-    f.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
+    f = sub.add_parser("fly", help="fly eq. (36) (or a maneuver through inverted flight) and print its metrics",
+                       description="Flies eq. (36) and prints its Table II column beside the paper's; with --trajectory, "
+                       "flies an aerobatic maneuver from hover to hover (plus 1 s of hover) with the quaternion attitude "
+                       "law and the tilt-free pre-flight check.")
+    f.add_argument("--trajectory", choices=["lissajous", *MANEUVERS], default="lissajous",
+                   help="lissajous: eq. (36); loop: vertical loop; roll: barrel roll; split-s: half roll and half loop "
+                   "down; flip / flip-roll: tight pitch / roll flip (default lissajous)")
+    f.add_argument("--k", type=float, default=1.125, help="lissajous: speed parameter k [rad/s] (default 1.125)")
+    f.add_argument("--yaw-rate", type=float, default=0.0, help="lissajous: reference yaw rate [rad/s] (default 0)")
+    f.add_argument("--laps", type=float, default=1.0, help="lissajous: laps of 6π/k s; maneuvers: whole laps (default 1)")
+    f.add_argument("--radius", type=positive_float, default=None, help="maneuvers: radius [m] (default: the maneuver's)")
+    f.add_argument("--rate", type=positive_float, default=None,
+                   help="maneuvers: phase rate Ω [rad/s]; r Ω²(1 + 0.3)² must exceed g (default: the maneuver's)")
+    f.add_argument("--forward-speed", type=float, default=None, help="roll, split-s: speed along the heading [m/s]")
+    f.add_argument("--attitude", choices=["euler", "quaternion"], default=None,
+                   help="attitude law (ControllerOptions.attitude; default: quaternion for maneuvers, the controller's "
+                   "default for lissajous); euler also keeps the 80° tilt limit of the pre-flight check")
+    f.add_argument("--seed", type=int, default=0, help="random seed of the plant (default 0)")
+    f.add_argument("--plant", choices=["realistic", "ideal"], default="realistic", help="plant (default realistic)")
     f.add_argument("--out", default="indiquad-out", help="directory for plots and the log (default indiquad-out)")
-    f.add_argument("--no-plots", action="store_true")
+    f.add_argument("--no-plots", action="store_true", help="print the metrics only")
     f.set_defaults(func=cmd_fly)
     t = sub.add_parser(
         "table2",

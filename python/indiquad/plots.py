@@ -26,25 +26,56 @@ def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
     return path
 
 
-def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Path]:
-    """Writes path3d.png (Fig. 3), position_error.png (Fig. 4), speed.png (Fig. 5) and
-    yaw_error.png (Fig. 6) to ``out``; returns their paths."""
-    out.mkdir(parents=True, exist_ok=True)
-    t = flight.time_s
-    paths = []
+#: Colours of the body axes b_x, b_y, b_z in :func:`path3d_figure`.
+BODY_AXIS_COLOURS = ("red", "green", "blue")
 
-    # Fig. 3: path, plotted z-up (the inertial frame is z-down).
+
+def _rotations(quaternion_wxyz: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) body → inertial rotation matrices of (N, 4) quaternions [w, x, y, z]."""
+    q = quaternion_wxyz / np.linalg.norm(quaternion_wxyz, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=1)
+
+
+def path3d_figure(flight: Flight, title: str, body_axes: int = 12, axis_length_m: float | None = None) -> Figure:
+    """Fig. 3: reference and flown path, plotted z-up (the inertial frame is z-down), with the
+    flown body axes b_x, b_y, b_z (red, green, blue arrows, FRD: b_z points *down* through
+    the vehicle, so an upright vehicle shows it pointing down and an inverted one up) at
+    ``body_axes`` poses evenly spaced in time along the flown path (0: none). The arrows are
+    ``axis_length_m`` long (default 6 % of the path's largest extent). Returns the figure."""
     fig = plt.figure(figsize=(6.4, 5.2))
     ax = fig.add_subplot(projection="3d")
     r, x = flight.ref_position_m, flight.position_m
     ax.plot(r[:, 0], r[:, 1], -r[:, 2], "g-", lw=1.0, label="reference")
     ax.plot(x[:, 0], x[:, 1], -x[:, 2], "b-", lw=0.8, label="flown")
+    if body_axes > 0 and len(x) > 0:
+        idx = np.linspace(0, len(x) - 1, body_axes).round().astype(int)
+        rot = _rotations(np.asarray(flight.quaternion_wxyz)[idx])
+        extent = float(np.max(np.ptp(x, axis=0))) if len(x) > 1 else 0.0
+        length = axis_length_m if axis_length_m is not None else max(0.06 * extent, 0.05)
+        p = x[idx]
+        for i, (colour, name) in enumerate(zip(BODY_AXIS_COLOURS, ("b_x", "b_y", "b_z"))):
+            v = rot[:, :, i]
+            ax.quiver(p[:, 0], p[:, 1], -p[:, 2], v[:, 0], v[:, 1], -v[:, 2], length=length, color=colour, lw=1.0,
+                      arrow_length_ratio=0.25, label=name)
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("height −z [m]")
     ax.set_title(f"Path, {title}")
-    ax.legend()
-    paths.append(_save(fig, out / "path3d.png"))
+    ax.legend(fontsize=7)
+    return fig
+
+
+def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Path]:
+    """Writes path3d.png (Fig. 3, with body axes: :func:`path3d_figure`), position_error.png
+    (Fig. 4), speed.png (Fig. 5) and yaw_error.png (Fig. 6) to ``out``; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    t = flight.time_s
+    paths = [_save(path3d_figure(flight, title), out / "path3d.png")]
 
     # Fig. 4: error components and norm.
     e = flight.position_error_m * 100.0

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 from . import _minsnap
-from ._arrays import as_array, as_float, error
+from ._arrays import as_array, as_float, as_int, error
 from ._core import Lissajous, Maneuver, Polynomial
 from ._model import STANDARD_GRAVITY_M_S2, Quadrotor
 from .errors import InfeasibleTrajectoryError, ParameterError, ShapeError
@@ -191,7 +191,8 @@ def load_samples(path: str | pathlib.Path, **kwargs: Any) -> Polynomial:
 _COMMON_ARGS = """
         laps: laps (an integer ≥ 1; default 1).
         entry_s, exit_s: durations of the C⁴ ramps of the phase rate from hover to Ω and back
-            [s], each in (0, π/Ω] (they end before the vehicle tilts past 90°).
+            [s], each in (0, π/Ω] (they end before the vehicle tilts past 90°); default the
+            maneuver's (0.9 s; flip 0.6 s), shortened to π/Ω for a faster rate.
         heading_rad: the yaw held throughout and the direction of travel at entry [rad]
             (default 0).
         start_m: start position, inertial z down [m] (default the origin).

@@ -25,7 +25,7 @@ fn kind_name(k: ManeuverKind) -> &'static str {
 }
 
 /// A maneuver through inverted flight, hover to hover (see the Rust `indi_sim::maneuvers`
-/// docs). Every parameter left `None` takes the kind's default.
+/// docs). Every parameter left `None` takes the kind's default (the ramps at most π/Ω).
 #[pyclass(module = "indiquad._core", frozen)]
 #[derive(Clone)]
 pub struct Maneuver {
@@ -87,8 +87,10 @@ impl Maneuver {
         };
         set(&mut p.radius_m, radius_m);
         set(&mut p.rate_rad_s, rate_rad_s);
-        set(&mut p.entry_s, entry_s);
-        set(&mut p.exit_s, exit_s);
+        // Unspecified ramps shorten to the quarter turn π/Ω a faster rate allows.
+        let quarter = core::f64::consts::PI / p.rate_rad_s;
+        p.entry_s = entry_s.unwrap_or(p.entry_s.min(quarter));
+        p.exit_s = exit_s.unwrap_or(p.exit_s.min(quarter));
         set(&mut p.heading_rad, heading_rad);
         set(&mut p.forward_speed_m_s, forward_speed_m_s);
         set(&mut p.lateral_offset_m, lateral_offset_m);

@@ -192,6 +192,12 @@ mod tests {
             assert!((r.transpose() * r - Matrix3::identity()).norm() < 1e-12);
             assert!((r.determinant() - 1.0).abs() < 1e-12);
         }
+        // The charts' transition (metrics docs): R_N(b) R_z(ψ) = R_S(b) R_z(ψ − 2 atan2(b₂, b₁)).
+        let (psi, b) = (0.4, Vector3::new(0.3, 0.4, 0.5).normalize());
+        let north = hopf_attitude(&b, psi);
+        let p = Matrix3::from_diagonal(&Vector3::new(-1.0, 1.0, -1.0));
+        let south = p * hopf_north(&(p * b)) * rotation_zyx(0.0, 0.0, psi - 2.0 * b.y.atan2(b.x));
+        assert!((north - south).norm() < 1e-12);
         let level = hopf_attitude(&Vector3::z(), 0.8);
         assert!((level - rotation_zyx(0.0, 0.0, 0.8)).norm() < 1e-12);
     }

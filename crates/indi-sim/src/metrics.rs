@@ -22,9 +22,16 @@
 //! * it is **undefined** when the tilt error ∠(b_ref, b) exceeds 90°: such rows are left out
 //!   of its RMS and max and counted in [`Metrics::heading_undefined_steps`].
 //!
-//! For level reference and vehicle it equals the Euler yaw error; in general the two differ
-//! (ZYX yaw versus the Hopf chart's heading), so the Table II yaw rows keep the Euler
-//! definition and the heading error is reported beside them.
+//! For level reference and vehicle it equals the Euler yaw error. Tilted, ψ_ref read as the
+//! Hopf chart's heading is not the ZYX yaw: under the Euler law, which tracks the ZYX yaw, the
+//! heading error includes that chart difference (Lissajous k = 1.125, realistic plant, 8 s:
+//! RMS 8.9° against a 0.6° Euler yaw error). It measures a law that defines heading on the
+//! same charts. The two charts with the same ψ differ by a turn about b:
+//! `R_N(b) R_z(ψ) = R_S(b) R_z(ψ − 2 atan2(b₂, b₁))` — none for b₂ = 0 (a loop in the x–z
+//! plane), a half turn for b₁ = 0 (a barrel roll along x) — so with a constant ψ_ref the
+//! reference heading jumps where the chart switches (b₃ = 0) unless the law carries ψ across
+//! the switch by that angle; the chart and ψ convention here must be the law's. The Table II yaw rows keep the Euler definition; the heading
+//! error is reported beside them.
 use crate::math::{hopf_attitude, rotation_of_quaternion, swing_twist_yaw_error, wrap_pi};
 use nalgebra::{Quaternion, Vector3};
 

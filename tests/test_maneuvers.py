@@ -1,0 +1,177 @@
+"""The aerobatic maneuvers from Python: constructors and their defaults, typed errors, the
+tilt-free pre-flight check, the heading metric, the ``fly --trajectory`` CLI and the 3-D plot
+with body axes."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import pickle
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+import indiquad
+from indiquad import cli
+from indiquad.controller import ControllerOptions
+from indiquad.errors import ArgumentTypeError, InfeasibleTrajectoryError, OutOfRangeError, ParameterError
+from indiquad.plots import BODY_AXIS_COLOURS, _rotations, path3d_figure
+from indiquad.trajectories import MANEUVERS, Maneuver, barrel_roll, flip, split_s, vertical_loop
+
+G = 9.80665
+
+
+def _sampled(m: Maneuver, n: int = 1500) -> list[indiquad.FlatOutput]:
+    return [m.flat_output(float(t)) for t in np.linspace(0.0, m.lap_time_s, n)]
+
+
+@pytest.mark.parametrize("name", sorted(MANEUVERS))
+def test_each_maneuver_goes_inverted_from_hover_to_hover(name: str) -> None:
+    m = MANEUVERS[name]()
+    assert isinstance(m, Maneuver)
+    fs = _sampled(m)
+    for f in (fs[0], fs[-1]):
+        for d in (f.velocity, f.acceleration, f.jerk, f.snap):
+            assert np.linalg.norm(d) < 1e-9
+    thrust = np.array([f.acceleration - [0.0, 0.0, G] for f in fs])
+    norm = np.linalg.norm(thrust, axis=1)
+    # Tilt of b_z = −thrust/‖thrust‖: through 180° (b_z pointing up, z down).
+    tilt = np.degrees(np.arccos(np.clip(-thrust[:, 2] / norm, -1.0, 1.0)))
+    assert tilt.max() > 179.0
+    assert norm.min() > 2.0
+    if not name.startswith("flip"):
+        assert max(np.linalg.norm(f.velocity) for f in fs) >= 4.5
+    assert all(f.yaw == m.params["heading_rad"] and f.yaw_rate == 0.0 for f in fs)
+
+
+def test_velocity_is_the_derivative_of_position_from_python() -> None:
+    m = split_s(heading_rad=0.5, start_m=[1.0, 2.0, -1.0])
+    h = 1e-5
+    for t in np.linspace(0.1, m.lap_time_s - 0.1, 17):
+        fd = (m.flat_output(t + h).position - m.flat_output(t - h).position) / (2 * h)
+        assert np.allclose(fd, m.flat_output(t).velocity, atol=1e-6)
+
+
+def test_constructors_pass_their_arguments_and_pickle() -> None:
+    m = vertical_loop(1.2, 3.5, laps=2, heading_rad=0.3, start_m=(1, 2, -1))
+    p = m.params
+    assert (m.kind, p["radius_m"], p["rate_rad_s"], p["laps"], p["heading_rad"]) == ("loop", 1.2, 3.5, 2, 0.3)
+    assert np.allclose(m.flat_output(0.0).position, [1, 2, -1])
+    assert pickle.loads(pickle.dumps(m)) == m
+    assert barrel_roll(forward_speed_m_s=0.0).params["forward_speed_m_s"] == 0.0
+    assert flip("roll").kind == "flip-roll" and flip().kind == "flip-pitch"
+    s = split_s(drop_m=0.4)
+    end = s.flat_output(s.lap_time_s).position
+    assert end[2] == pytest.approx(0.4)  # z down: 0.4 m lower
+    assert m != s
+
+
+def test_bad_arguments_name_themselves() -> None:
+    with pytest.raises(OutOfRangeError) as e:
+        vertical_loop(rate_rad_s=1.0)
+    assert e.value.param == "rate_rad_s" and e.value.value == 1.0
+    lo, hi = e.value.allowed  # type: ignore[attr-defined]
+    assert lo == pytest.approx(math.sqrt(G / 1.5) / 1.3) and hi == math.inf
+    with pytest.raises(OutOfRangeError) as e:
+        barrel_roll(radius_m=-1.0)
+    assert e.value.param == "radius_m"
+    with pytest.raises(OutOfRangeError) as e:
+        vertical_loop(entry_s=2.0)
+    assert e.value.param == "entry_s" and e.value.allowed[1] == pytest.approx(math.pi / 3.0)  # type: ignore[attr-defined]
+    with pytest.raises(ParameterError) as e:
+        vertical_loop(laps=0)
+    assert e.value.param == "laps"
+    with pytest.raises(ArgumentTypeError):
+        vertical_loop(laps=1.5)  # type: ignore[arg-type]
+    with pytest.raises(ParameterError) as e:
+        flip("yaw")
+    assert e.value.param == "axis"
+    with pytest.raises(ParameterError) as e:
+        Maneuver("immelmann")
+    assert e.value.param == "kind"
+    with pytest.raises(OutOfRangeError) as e:
+        split_s(drop_m=-0.1)
+    assert e.value.param == "drop_m"
+
+
+def test_preflight_check_refuses_tilt_by_default_and_thrust_without_the_tilt_limit() -> None:
+    m = vertical_loop()
+    with pytest.raises(InfeasibleTrajectoryError) as e:
+        indiquad.simulate(m, plant=indiquad.Plant.ideal())
+    assert e.value.quantity == "tilt (deg)" and 0.0 < e.value.t_s < m.lap_time_s
+    assert e.value.peak > 170.0 and e.value.limit == 80.0
+    fast = vertical_loop(rate_rad_s=3.45, laps=2, top_speedup=0.0)
+    with pytest.raises(InfeasibleTrajectoryError) as e:
+        indiquad.simulate(fast, plant=indiquad.Plant.ideal().replace(feasibility_limit_tilt=False))
+    assert e.value.quantity.startswith("specific thrust")
+    # The bottom between the two laps: φ = 2π at t = 2π/Ω + T_e/2.
+    assert e.value.t_s == pytest.approx(2 * math.pi / 3.45 + 0.45, abs=0.02)
+
+
+def test_native_maneuver_in_simulate_many() -> None:
+    plant = indiquad.Plant.ideal().replace(feasibility_limit_tilt=False)
+    (r,) = indiquad.simulate_many([dict(trajectory=vertical_loop(), plant=plant, duration_s=1.0)], metrics_only=True)
+    # One second in: below 90° of tilt, any attitude law follows it.
+    assert r.rms_pos_err_m < 0.05
+    assert r.heading_undefined_steps == 0
+
+
+def test_heading_metric_is_reported_and_level_flight_agrees_with_the_yaw_error() -> None:
+    hover = indiquad.trajectories.min_snap([[0, 0, 0], [0.3, 0, 0]], [4.0], yaw=[0.0, 0.5])
+    f = indiquad.simulate(hover, plant=indiquad.Plant.ideal().replace(initial_yaw_offset_rad=0.05))
+    m = f.metrics
+    assert m.heading_undefined_steps == 0
+    # Nearly level: the swing–twist heading error is the yaw error.
+    assert m.max_heading_err_deg == pytest.approx(m.max_yaw_err_deg, rel=0.05)
+    assert m.max_heading_err_deg > 1.0
+
+
+def test_cli_fly_trajectory_help_lists_the_maneuvers(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as e:
+        cli.main(["fly", "--trajectory", "loop", "--help"])
+    assert e.value.code == 0
+    out = capsys.readouterr().out
+    for word in ("--trajectory", "loop", "split-s", "flip-roll", "--radius", "--rate", "--attitude"):
+        assert word in out
+
+
+def test_cli_fly_loop_with_the_euler_law_is_refused_by_the_tilt_limit(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = cli.main(["fly", "--trajectory", "loop", "--attitude", "euler", "--plant", "ideal", "--no-plots"])
+    assert rc == 2
+    err = capsys.readouterr().err
+    assert "InfeasibleTrajectoryError" in err and "tilt" in err
+
+
+def test_cli_quaternion_attitude_needs_the_option() -> None:
+    has = "attitude" in {f.name for f in dataclasses.fields(ControllerOptions)}
+    if has:
+        assert cli._controller_options("quaternion").attitude == "quaternion"  # type: ignore[attr-defined]
+    else:
+        with pytest.raises(SystemExit) as e:
+            cli._controller_options("quaternion")
+        assert "attitude" in str(e.value.code)
+    with pytest.raises(SystemExit):
+        cli.main(["fly", "--trajectory", "loop", "--laps", "1.5", "--no-plots"])
+
+
+def test_path3d_figure_draws_the_body_axes() -> None:
+    n = 40
+    t = np.linspace(0.0, 2 * np.pi, n)
+    pos = np.stack([np.sin(t), np.zeros(n), np.cos(t) - 1.0], axis=1)
+    # Rolling about x by t: inverted half-way.
+    q = np.stack([np.cos(t / 2), np.sin(t / 2), np.zeros(n), np.zeros(n)], axis=1)
+    flight = SimpleNamespace(ref_position_m=pos, position_m=pos, quaternion_wxyz=q)
+    fig = path3d_figure(flight, "test", body_axes=7)  # type: ignore[arg-type]
+    fig.canvas.draw()
+    ax = fig.axes[0]
+    arrows = [c for c in ax.collections if c.get_label() in ("b_x", "b_y", "b_z")]
+    assert [c.get_label() for c in arrows] == ["b_x", "b_y", "b_z"]
+    for c, colour in zip(arrows, BODY_AXIS_COLOURS):
+        assert len(c.get_segments()) == 3 * 7  # shaft and two head strokes per arrow
+        assert np.allclose(c.get_color()[0][:3], __import__("matplotlib").colors.to_rgb(colour))
+    none = path3d_figure(flight, "test", body_axes=0)  # type: ignore[arg-type]
+    assert not [c for c in none.axes[0].collections if c.get_label().startswith("b_")]
+    # The rotations: a half roll puts b_z up (−i_z) and b_y to −i_y.
+    r = _rotations(np.array([[0.0, 1.0, 0.0, 0.0]]))[0]
+    assert np.allclose(r[:, 2], [0, 0, -1]) and np.allclose(r[:, 1], [0, -1, 0])
