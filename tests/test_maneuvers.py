@@ -125,6 +125,7 @@ def test_heading_metric_is_reported_and_level_flight_agrees_with_the_yaw_error()
     # Nearly level: the swing–twist heading error is the yaw error.
     assert m.max_heading_err_deg == pytest.approx(m.max_yaw_err_deg, rel=0.05)
     assert m.max_heading_err_deg > 1.0
+    assert np.degrees(np.nanmax(np.abs(f.heading_error_rad))) == pytest.approx(m.max_heading_err_deg, rel=1e-12)
 
 
 def test_cli_fly_trajectory_help_lists_the_maneuvers(capsys: pytest.CaptureFixture[str]) -> None:

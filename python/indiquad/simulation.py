@@ -207,7 +207,8 @@ class Flight:
     ``ref_position_m``, ``ref_velocity_m_s``, ``ref_acceleration_m_s2``, ``ref_yaw_rad``; true
     state ``position_m``, ``velocity_m_s``, ``quaternion_wxyz``, ``euler_rad``,
     ``body_rate_rad_s``, ``acceleration_m_s2``, ``motor_speed_rad_s``, ``battery_voltage_v``,
-    ``wind_m_s``; sensor readings as the controller got them ``meas_*``; commands ``cmd_*``;
+    ``wind_m_s``; ``heading_error_rad`` (swing–twist heading error of :class:`Metrics`, NaN
+    where the tilt error exceeds 90°); sensor readings as the controller got them ``meas_*``; commands ``cmd_*``;
     status ``status_*``; and :attr:`metrics` (Table II).
     """
 
@@ -226,6 +227,7 @@ class Flight:
     quaternion_wxyz: np.ndarray
     euler_rad: np.ndarray
     body_rate_rad_s: np.ndarray
+    heading_error_rad: np.ndarray
     acceleration_m_s2: np.ndarray
     motor_speed_rad_s: np.ndarray
     battery_voltage_v: np.ndarray

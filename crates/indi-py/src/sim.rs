@@ -69,6 +69,7 @@ pub fn flight_to_dict(py: Python<'_>, f: Flight) -> PyResult<Bound<'_, PyDict>> 
     d.set_item("quaternion_wxyz", rows(py, f.quaternion_wxyz)?)?;
     d.set_item("euler_rad", rows(py, f.euler_rad)?)?;
     d.set_item("body_rate_rad_s", rows(py, f.body_rate_rad_s)?)?;
+    d.set_item("heading_error_rad", col(py, f.heading_error_rad))?;
     d.set_item("acceleration_m_s2", rows(py, f.acceleration_m_s2)?)?;
     d.set_item("motor_speed_rad_s", rows(py, f.motor_speed_rad_s)?)?;
     d.set_item("battery_voltage_v", col(py, f.battery_voltage_v))?;

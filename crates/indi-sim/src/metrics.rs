@@ -89,6 +89,24 @@ fn norm(a: &[f64; 3]) -> f64 {
     (a[0] * a[0] + a[1] * a[1] + a[2] * a[2]).sqrt()
 }
 
+/// The heading error (module docs) of the true attitude `quaternion_wxyz` \[w, x, y, z\]
+/// against the reference acceleration \[m/s²\] and yaw \[rad\] under gravity `gravity_m_s2`
+/// \[rad\], in (−π, π]; `None` when the tilt error exceeds 90°.
+pub fn heading_error_rad(
+    ref_acceleration_m_s2: &[f64; 3],
+    ref_yaw_rad: f64,
+    quaternion_wxyz: &[f64; 4],
+    gravity_m_s2: f64,
+) -> Option<f64> {
+    let a = ref_acceleration_m_s2;
+    let t = Vector3::new(a[0], a[1], a[2] - gravity_m_s2);
+    let n = t.norm();
+    let b_ref = if n > 1e-9 { -t / n } else { Vector3::z() };
+    let q = quaternion_wxyz;
+    let r = rotation_of_quaternion(&Quaternion::new(q[0], q[1], q[2], q[3]));
+    swing_twist_yaw_error(&hopf_attitude(&b_ref, ref_yaw_rad), &r)
+}
+
 /// The Table II metrics accumulated row by row, without a log: what
 /// [`crate::simulate_metrics`] keeps instead of a [`crate::Flight`]. Pushing the rows of a log
 /// in order gives bit for bit [`Metrics::of_flight`] of that log (that function is this
@@ -141,13 +159,13 @@ impl MetricsAccumulator {
         ref_yaw_rad: f64,
         quaternion_wxyz: &[f64; 4],
     ) {
-        let a = ref_acceleration_m_s2;
-        let t = Vector3::new(a[0], a[1], a[2] - self.gravity_m_s2);
-        let n = t.norm();
-        let b_ref = if n > 1e-9 { -t / n } else { Vector3::z() };
-        let q = quaternion_wxyz;
-        let r = rotation_of_quaternion(&Quaternion::new(q[0], q[1], q[2], q[3]));
-        match swing_twist_yaw_error(&hopf_attitude(&b_ref, ref_yaw_rad), &r) {
+        let e = heading_error_rad(
+            ref_acceleration_m_s2,
+            ref_yaw_rad,
+            quaternion_wxyz,
+            self.gravity_m_s2,
+        );
+        match e {
             Some(e) => self.heading.push(e.to_degrees()),
             None => self.heading_undefined += 1,
         }

@@ -30,7 +30,7 @@ use crate::error::{positive, SimError};
 use crate::feasibility::check_feasibility;
 use crate::flight::Flight;
 use crate::math::{euler_zyx, quaternion_of_rotation, yaw_zyx};
-use crate::metrics::{Metrics, MetricsAccumulator};
+use crate::metrics::{heading_error_rad, Metrics, MetricsAccumulator};
 use crate::options::PlantOptions;
 use crate::params::{Perturbation, PlantParams};
 use crate::plant::Plant;
@@ -322,6 +322,7 @@ struct Row<'a> {
     plant: &'a Plant,
     meas: &'a Measurement<f64>,
     out: &'a ControlOutput<f64>,
+    gravity_m_s2: f64,
 }
 
 /// Where the rows of a flight go: a whole log ([`Flight`]) or only its metrics.
@@ -362,6 +363,7 @@ struct Run {
     duration_s: f64,
     seed: u64,
     actuator_delay_s: f64,
+    gravity_m_s2: f64,
 }
 
 impl Run {
@@ -409,6 +411,7 @@ impl Run {
             duration_s,
             seed,
             actuator_delay_s: plant.actuator_delay_s,
+            gravity_m_s2: g,
         })
     }
 
@@ -438,6 +441,7 @@ impl Run {
                 plant: &self.plant,
                 meas: &meas,
                 out: &out,
+                gravity_m_s2: self.gravity_m_s2,
             });
             if !x.is_finite() || !pos_err.is_finite() || pos_err > self.abort_m {
                 return Some(Stop {
@@ -485,6 +489,15 @@ impl Recorder for Flight {
         log.quaternion_wxyz.push([q.w, q.i, q.j, q.k]);
         log.euler_rad.push(v3(&euler_zyx(&r)));
         log.body_rate_rad_s.push(v3(&x.body_rate_rad_s));
+        log.heading_error_rad.push(
+            heading_error_rad(
+                &v3(&flat.acceleration_m_s2),
+                flat.yaw_rad,
+                &[q.w, q.i, q.j, q.k],
+                row.gravity_m_s2,
+            )
+            .unwrap_or(f64::NAN),
+        );
         log.acceleration_m_s2.push(v3(&p.acceleration_m_s2()));
         log.motor_speed_rad_s.push(v4(&x.motor_speed_rad_s));
         log.battery_voltage_v.push(p.battery_voltage_v());

@@ -183,6 +183,13 @@ fn metrics_only_flight_gives_the_logged_flights_metrics_bit_for_bit() {
         // ...and those are the metrics of the log's columns.
         let again = indi_sim::Metrics::of_flight(&full, s.plant.gravity_m_s2);
         assert_eq!(metric_bits(&again), metric_bits(&full.metrics));
+        // The logged heading-error column is what the heading metrics summarise.
+        let col_max = full
+            .heading_error_rad
+            .iter()
+            .map(|e| e.to_degrees().abs())
+            .fold(0.0, f64::max);
+        assert_eq!(col_max, full.metrics.max_heading_err_deg);
     }
     // Another seed is another flight.
     let l = Lissajous::paper(0.9, 0.0).unwrap();
