@@ -144,16 +144,18 @@ def test_cli_fly_loop_with_the_euler_law_is_refused_by_the_tilt_limit(capsys: py
     assert "InfeasibleTrajectoryError" in err and "tilt" in err
 
 
-def test_cli_quaternion_attitude_needs_the_option() -> None:
+def test_cli_quaternion_attitude_needs_the_option(capsys: pytest.CaptureFixture[str]) -> None:
     has = "attitude" in {f.name for f in dataclasses.fields(ControllerOptions)}
     if has:
         assert cli._controller_options("quaternion").attitude == "quaternion"  # type: ignore[attr-defined]
     else:
         with pytest.raises(SystemExit) as e:
             cli._controller_options("quaternion")
-        assert "attitude" in str(e.value.code)
-    with pytest.raises(SystemExit):
-        cli.main(["fly", "--trajectory", "loop", "--laps", "1.5", "--no-plots"])
+        assert e.value.code == 2 and "--attitude" in capsys.readouterr().err
+    for bad, arg in ((["--laps", "1.5"], "--laps"), (["--forward-speed", "2"], "--forward-speed")):
+        with pytest.raises(SystemExit) as e:
+            cli.main(["fly", "--trajectory", "loop", *bad, "--no-plots"])
+        assert e.value.code == 2 and f"argument {arg}" in capsys.readouterr().err
 
 
 def test_path3d_figure_draws_the_body_axes() -> None:

@@ -71,6 +71,12 @@ def _yaw_label(yr: float) -> str:
 SETTLE_S = 1.0
 
 
+def _usage_error(argument: str, message: str) -> SystemExit:
+    """An argparse-style usage error of ``indiquad fly`` (exit status 2)."""
+    print(f"indiquad fly: error: argument {argument}: {message}", file=sys.stderr)
+    return SystemExit(2)
+
+
 def _has_attitude_option() -> bool:
     return "attitude" in {f.name for f in dataclasses.fields(ControllerOptions)}
 
@@ -82,18 +88,19 @@ def _controller_options(attitude: str) -> ControllerOptions:
     if _has_attitude_option():
         return ControllerOptions().with_changes(attitude=attitude)
     if attitude != "euler":
-        raise SystemExit("indiquad fly: error: argument --attitude: this build's controller has no attitude option "
-                         "(only the Euler law); use --attitude euler")
+        raise _usage_error("--attitude", "this build's controller has no attitude option (only the Euler law); use --attitude euler")
     return ControllerOptions()
 
 
 def _build_maneuver(a: argparse.Namespace) -> Maneuver:
     if a.laps != int(a.laps) or a.laps < 1:
-        raise SystemExit(f"indiquad fly: error: argument --laps: a maneuver flies whole laps, got {a.laps:g}")
+        raise _usage_error("--laps", f"a maneuver flies whole laps, got {a.laps:g}")
     kw: dict[str, object] = {"radius_m": a.radius, "rate_rad_s": a.rate}
     if a.trajectory != "split-s":
         kw["laps"] = int(a.laps)
-    if a.trajectory in ("roll", "split-s") and a.forward_speed is not None:
+    if a.forward_speed is not None:
+        if a.trajectory not in ("roll", "split-s"):
+            raise _usage_error("--forward-speed", f"applies to roll and split-s, not {a.trajectory}")
         kw["forward_speed_m_s"] = a.forward_speed
     if a.trajectory == "flip-roll":
         return MANEUVERS["flip"]("roll", **kw)  # type: ignore[no-any-return]

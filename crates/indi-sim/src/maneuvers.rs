@@ -27,8 +27,9 @@
 //!   vehicle climbs while its thrust rolls about e through the right side to straight down
 //!   (the half roll, inverted at the top, still flying forward at v_f); during φ ∈ \[π, 2π\]
 //!   the forward speed reverses (X′ goes from a to −a through the smoothstep) while the thrust
-//!   turns back up through −e (the half loop down); it ends `drop_m` lower, flying −e, offset
-//!   `lateral_offset_m` to the right;
+//!   turns back up through −e, tilted to the left where it stops the lateral drift (the half
+//!   loop down, about 45° off the heading plane with the defaults); it ends `drop_m` lower,
+//!   flying −e, offset `lateral_offset_m` to the right;
 //! * flip: the loop (`Pitch`) or the helix without forward speed (`Roll`) at a small radius and
 //!   a high rate.
 //!
