@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import pathlib
 import pickle
+import subprocess
+import sys
 from types import SimpleNamespace
 
 import numpy as np
@@ -178,3 +181,12 @@ def test_path3d_figure_draws_the_body_axes() -> None:
     # The rotations: a half roll puts b_z up (−i_z) and b_y to −i_y.
     r = _rotations(np.array([[0.0, 1.0, 0.0, 0.0]]))[0]
     assert np.allclose(r[:, 2], [0, 0, -1]) and np.allclose(r[:, 1], [0, -1, 0])
+
+
+def test_the_docs_figure_script_draws_every_maneuver(tmp_path: pathlib.Path) -> None:
+    script = pathlib.Path(__file__).resolve().parent.parent / "scripts" / "maneuvers_figure.py"
+    r = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and "maneuver" not in line]
+    assert sorted(row.split("|")[1].strip() for row in rows) == sorted(MANEUVERS)
+    assert (tmp_path / "maneuvers.png").stat().st_size > 10_000

@@ -46,7 +46,8 @@ def path3d_figure(flight: Flight, title: str, body_axes: int = 12, axis_length_m
     flown body axes b_x, b_y, b_z (red, green, blue arrows, FRD: b_z points *down* through
     the vehicle, so an upright vehicle shows it pointing down and an inverted one up) at
     ``body_axes`` poses evenly spaced in time along the flown path (0: none). The arrows are
-    ``axis_length_m`` long (default 6 % of the path's largest extent). Returns the figure."""
+    ``axis_length_m`` long (default 8 % of the path's largest extent). The three axes have
+    the same scale. Returns the figure."""
     fig = plt.figure(figsize=(6.4, 5.2))
     ax = fig.add_subplot(projection="3d")
     r, x = flight.ref_position_m, flight.position_m
@@ -56,12 +57,22 @@ def path3d_figure(flight: Flight, title: str, body_axes: int = 12, axis_length_m
         idx = np.linspace(0, len(x) - 1, body_axes).round().astype(int)
         rot = _rotations(np.asarray(flight.quaternion_wxyz)[idx])
         extent = float(np.max(np.ptp(x, axis=0))) if len(x) > 1 else 0.0
-        length = axis_length_m if axis_length_m is not None else max(0.06 * extent, 0.05)
+        length = axis_length_m if axis_length_m is not None else max(0.08 * extent, 0.05)
         p = x[idx]
         for i, (colour, name) in enumerate(zip(BODY_AXIS_COLOURS, ("b_x", "b_y", "b_z"))):
             v = rot[:, :, i]
             ax.quiver(p[:, 0], p[:, 1], -p[:, 2], v[:, 0], v[:, 1], -v[:, 2], length=length, color=colour, lw=1.0,
                       arrow_length_ratio=0.25, label=name)
+    # Equal scale on the three axes, so that a planar path is not stretched and the arrows
+    # keep their lengths and right angles.
+    if len(x) > 0:
+        pts = np.concatenate([r, x]) * np.array([1.0, 1.0, -1.0])
+        lo, hi = np.min(pts, axis=0), np.max(pts, axis=0)
+        mid, half = 0.5 * (lo + hi), max(0.5 * float(np.max(hi - lo)), 0.1)
+        ax.set_xlim(mid[0] - half, mid[0] + half)
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_zlim(mid[2] - half, mid[2] + half)
+        ax.set_box_aspect((1.0, 1.0, 1.0))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("height −z [m]")
