@@ -143,7 +143,7 @@ impl Maneuver {
     /// The reference attitude at `t` [s] as a unit quaternion [w, x, y, z] (body → inertial):
     /// the thrust axis of the flat outputs under `gravity_m_s2` with the heading on the Hopf
     /// charts, as the heading metric defines it (Rust `indi_sim::metrics` docs).
-    #[pyo3(signature = (t, gravity_m_s2 = indi_sim::maneuvers::STANDARD_GRAVITY_M_S2))]
+    #[pyo3(signature = (t, gravity_m_s2 = 9.80665))]
     fn reference_quaternion(&self, t: f64, gravity_m_s2: f64) -> [f64; 4] {
         use indi_sim::Trajectory;
         let f = self.inner.flat_output(t);
