@@ -190,3 +190,26 @@ def test_the_docs_figure_script_draws_every_maneuver(tmp_path: pathlib.Path) -> 
     rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and "maneuver" not in line]
     assert sorted(row.split("|")[1].strip() for row in rows) == sorted(MANEUVERS)
     assert (tmp_path / "maneuvers.png").stat().st_size > 10_000
+
+
+@pytest.mark.parametrize("attitude, limit_tilt", [("euler", True), ("quaternion", False)])
+def test_cli_preflight_mode_follows_the_attitude_law(monkeypatch: pytest.MonkeyPatch, attitude: str, limit_tilt: bool) -> None:
+    seen: dict[str, object] = {}
+
+    class Captured(Exception):
+        pass
+
+    def fake_simulate(traj: object, **kw: object) -> None:
+        seen.update(kw, trajectory=traj)
+        raise Captured
+
+    # This branch may lack the attitude option: stand in for it, the plumbing is under test.
+    monkeypatch.setattr(cli, "_controller_options", lambda a: ControllerOptions())
+    monkeypatch.setattr(cli, "simulate", fake_simulate)
+    with pytest.raises(Captured):
+        cli.main(["fly", "--trajectory", "split-s", "--attitude", attitude, "--rate", "3.5", "--no-plots"])
+    plant = seen["plant"]
+    assert isinstance(plant, indiquad.Plant) and plant.feasibility_limit_tilt is limit_tilt
+    traj = seen["trajectory"]
+    assert isinstance(traj, Maneuver) and traj.kind == "split-s" and traj.params["rate_rad_s"] == 3.5
+    assert seen["duration_s"] == pytest.approx(traj.lap_time_s + cli.SETTLE_S)
