@@ -74,22 +74,21 @@ impl Job {
                      seed, rate_hz, options) as for _core.simulate ({e})"
                 ))
             })?;
-        let native: Box<dyn Trajectory + Send + Sync> = if let Ok(l) =
-            trajectory.cast::<Lissajous>()
-        {
-            Box::new(l.get().inner)
-        } else if let Ok(p) = trajectory.cast::<Polynomial>() {
-            Box::new(p.get().inner.clone())
-        } else if let Ok(m) = trajectory.cast::<Maneuver>() {
-            Box::new(m.get().inner)
-        } else {
-            return Err(PyTypeError::new_err(format!(
+        let native: Box<dyn Trajectory + Send + Sync> =
+            if let Ok(l) = trajectory.cast::<Lissajous>() {
+                Box::new(l.get().inner)
+            } else if let Ok(p) = trajectory.cast::<Polynomial>() {
+                Box::new(p.get().inner.clone())
+            } else if let Ok(m) = trajectory.cast::<Maneuver>() {
+                Box::new(m.get().inner)
+            } else {
+                return Err(PyTypeError::new_err(format!(
                     "jobs[{index}]: simulate_many flies native trajectories only (indiquad.\
-                     trajectories.Lissajous, Polynomial, Maneuver), got {}; fly Python trajectories with \
-                     simulate",
+                     trajectories.Lissajous, Polynomial, Maneuver), got {}; fly Python \
+                     trajectories with simulate",
                     trajectory.get_type().name()?
                 )));
-        };
+            };
         let q = quad_from_py(py, &quad)?;
         let g = gains_from_py(py, &gains)?;
         let spec = plant_from_py(py, &plant)?;
