@@ -26,25 +26,67 @@ def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
     return path
 
 
-def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Path]:
-    """Writes path3d.png (Fig. 3), position_error.png (Fig. 4), speed.png (Fig. 5) and
-    yaw_error.png (Fig. 6) to ``out``; returns their paths."""
-    out.mkdir(parents=True, exist_ok=True)
-    t = flight.time_s
-    paths = []
+#: Colours of the body axes b_x, b_y, b_z in :func:`path3d_figure`.
+BODY_AXIS_COLOURS = ("red", "green", "blue")
 
-    # Fig. 3: path, plotted z-up (the inertial frame is z-down).
+
+def _rotations(quaternion_wxyz: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) body → inertial rotation matrices of (N, 4) quaternions [w, x, y, z]."""
+    q = quaternion_wxyz / np.linalg.norm(quaternion_wxyz, axis=1, keepdims=True)
+    w, x, y, z = q.T
+    return np.stack([
+        np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], axis=-1),
+        np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], axis=-1),
+        np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], axis=-1),
+    ], axis=1)
+
+
+def path3d_figure(flight: Flight, title: str, body_axes: int = 12, axis_length_m: float | None = None) -> Figure:
+    """Fig. 3: reference and flown path, plotted z-up (the inertial frame is z-down), with the
+    flown body axes b_x, b_y, b_z (red, green, blue arrows, FRD: b_z points *down* through
+    the vehicle, so an upright vehicle shows it pointing down and an inverted one up) at
+    ``body_axes`` poses evenly spaced in time along the flown path (0: none). The arrows are
+    ``axis_length_m`` long (default 8 % of the path's largest extent). The three axes have
+    the same scale. Returns the figure."""
     fig = plt.figure(figsize=(6.4, 5.2))
     ax = fig.add_subplot(projection="3d")
     r, x = flight.ref_position_m, flight.position_m
     ax.plot(r[:, 0], r[:, 1], -r[:, 2], "g-", lw=1.0, label="reference")
     ax.plot(x[:, 0], x[:, 1], -x[:, 2], "b-", lw=0.8, label="flown")
+    if body_axes > 0 and len(x) > 0:
+        idx = np.linspace(0, len(x) - 1, body_axes).round().astype(int)
+        rot = _rotations(np.asarray(flight.quaternion_wxyz)[idx])
+        extent = float(np.max(np.ptp(x, axis=0))) if len(x) > 1 else 0.0
+        length = axis_length_m if axis_length_m is not None else max(0.08 * extent, 0.05)
+        p = x[idx]
+        for i, (colour, name) in enumerate(zip(BODY_AXIS_COLOURS, ("b_x", "b_y", "b_z"))):
+            v = rot[:, :, i]
+            ax.quiver(p[:, 0], p[:, 1], -p[:, 2], v[:, 0], v[:, 1], -v[:, 2], length=length, color=colour, lw=1.0,
+                      arrow_length_ratio=0.25, label=name)
+    # Equal scale on the three axes, so that a planar path is not stretched and the arrows
+    # keep their lengths and right angles.
+    if len(x) > 0:
+        pts = np.concatenate([r, x]) * np.array([1.0, 1.0, -1.0])
+        lo, hi = np.min(pts, axis=0), np.max(pts, axis=0)
+        mid, half = 0.5 * (lo + hi), max(0.5 * float(np.max(hi - lo)), 0.1)
+        ax.set_xlim(mid[0] - half, mid[0] + half)
+        ax.set_ylim(mid[1] - half, mid[1] + half)
+        ax.set_zlim(mid[2] - half, mid[2] + half)
+        ax.set_box_aspect((1.0, 1.0, 1.0))
     ax.set_xlabel("x [m]")
     ax.set_ylabel("y [m]")
     ax.set_zlabel("height −z [m]")
     ax.set_title(f"Path, {title}")
-    ax.legend()
-    paths.append(_save(fig, out / "path3d.png"))
+    ax.legend(fontsize=7)
+    return fig
+
+
+def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Path]:
+    """Writes path3d.png (Fig. 3, with body axes: :func:`path3d_figure`), position_error.png
+    (Fig. 4), speed.png (Fig. 5) and yaw_error.png (Fig. 6) to ``out``; returns their paths."""
+    out.mkdir(parents=True, exist_ok=True)
+    t = flight.time_s
+    paths = [_save(path3d_figure(flight, title), out / "path3d.png")]
 
     # Fig. 4: error components and norm.
     e = flight.position_error_m * 100.0
@@ -69,12 +111,14 @@ def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Pat
     ax.legend()
     paths.append(_save(fig, out / "speed.png"))
 
-    # Fig. 6: yaw error.
+    # Fig. 6: yaw error (ZYX Euler), and the heading error (swing–twist, defined inverted too).
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    ax.plot(t, np.degrees(flight.yaw_error_rad), "m-", lw=0.8)
+    ax.plot(t, np.degrees(flight.yaw_error_rad), "m-", lw=0.8, label="ZYX yaw ψ − ψ_ref")
+    ax.plot(t, np.degrees(flight.heading_error_rad), "k-", lw=0.6, alpha=0.7, label="heading (swing–twist)")
     ax.set_xlabel("t [s]")
-    ax.set_ylabel("ψ − ψ_ref [deg]")
+    ax.set_ylabel("error [deg]")
     ax.set_title(f"Yaw error, {title}")
+    ax.legend(fontsize=7)
     paths.append(_save(fig, out / "yaw_error.png"))
     return paths
 
