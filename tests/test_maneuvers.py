@@ -98,37 +98,26 @@ def test_bad_arguments_name_themselves() -> None:
     assert e.value.param == "drop_m"
 
 
-def test_preflight_check_refuses_tilt_by_default_and_thrust_without_the_tilt_limit() -> None:
+def test_preflight_check_refuses_tilt_under_the_euler_law_and_thrust_without_the_tilt_limit() -> None:
     m = vertical_loop()
+    euler = ControllerOptions(attitude="euler")
     with pytest.raises(InfeasibleTrajectoryError) as e:
-        indiquad.simulate(m, plant=indiquad.Plant.ideal())
+        indiquad.simulate(m, plant=indiquad.Plant.ideal(), controller_options=euler)
     assert e.value.quantity == "tilt (deg)" and 0.0 < e.value.t_s < m.lap_time_s
     assert e.value.peak > 170.0 and e.value.limit == 80.0
     fast = vertical_loop(rate_rad_s=3.45, laps=2, top_speedup=0.0)
     with pytest.raises(InfeasibleTrajectoryError) as e:
-        indiquad.simulate(fast, plant=indiquad.Plant.ideal().replace(feasibility_limit_tilt=False))
+        indiquad.simulate(fast, plant=indiquad.Plant.ideal())
     assert e.value.quantity.startswith("specific thrust")
     # The bottom between the two laps: φ = 2π at t = 2π/Ω + T_e/2.
     assert e.value.t_s == pytest.approx(2 * math.pi / 3.45 + 0.45, abs=0.02)
 
 
 def test_native_maneuver_in_simulate_many() -> None:
-    plant = indiquad.Plant.ideal().replace(feasibility_limit_tilt=False)
+    plant = indiquad.Plant.ideal()
     (r,) = indiquad.simulate_many([dict(trajectory=vertical_loop(), plant=plant, duration_s=1.0)], metrics_only=True)
     # One second in: below 90° of tilt, any attitude law follows it.
     assert r.rms_pos_err_m < 0.05
-    assert r.heading_undefined_steps == 0
-
-
-def test_heading_metric_is_reported_and_level_flight_agrees_with_the_yaw_error() -> None:
-    hover = indiquad.trajectories.min_snap([[0, 0, 0], [0.3, 0, 0]], [4.0], yaw=[0.0, 0.5])
-    f = indiquad.simulate(hover, plant=indiquad.Plant.ideal().replace(initial_yaw_offset_rad=0.05))
-    m = f.metrics
-    assert m.heading_undefined_steps == 0
-    # Nearly level: the swing–twist heading error is the yaw error.
-    assert m.max_heading_err_deg == pytest.approx(m.max_yaw_err_deg, rel=0.05)
-    assert m.max_heading_err_deg > 1.0
-    assert np.degrees(np.nanmax(np.abs(f.heading_error_rad))) == pytest.approx(m.max_heading_err_deg, rel=1e-12)
 
 
 def test_cli_fly_trajectory_help_lists_the_maneuvers(capsys: pytest.CaptureFixture[str]) -> None:
@@ -147,14 +136,7 @@ def test_cli_fly_loop_with_the_euler_law_is_refused_by_the_tilt_limit(capsys: py
     assert "InfeasibleTrajectoryError" in err and "tilt" in err
 
 
-def test_cli_quaternion_attitude_needs_the_option(capsys: pytest.CaptureFixture[str]) -> None:
-    has = "attitude" in {f.name for f in dataclasses.fields(ControllerOptions)}
-    if has:
-        assert cli._controller_options("quaternion").attitude == "quaternion"  # type: ignore[attr-defined]
-    else:
-        with pytest.raises(SystemExit) as e:
-            cli._controller_options("quaternion")
-        assert e.value.code == 2 and "--attitude" in capsys.readouterr().err
+def test_cli_fly_refuses_bad_maneuver_flags(capsys: pytest.CaptureFixture[str]) -> None:
     for bad, arg in ((["--laps", "1.5"], "--laps"), (["--forward-speed", "2"], "--forward-speed")):
         with pytest.raises(SystemExit) as e:
             cli.main(["fly", "--trajectory", "loop", *bad, "--no-plots"])
@@ -192,24 +174,12 @@ def test_the_docs_figure_script_draws_every_maneuver(tmp_path: pathlib.Path) -> 
     assert (tmp_path / "maneuvers.png").stat().st_size > 10_000
 
 
-@pytest.mark.parametrize("attitude, limit_tilt", [("euler", True), ("quaternion", False)])
-def test_cli_preflight_mode_follows_the_attitude_law(monkeypatch: pytest.MonkeyPatch, attitude: str, limit_tilt: bool) -> None:
-    seen: dict[str, object] = {}
-
-    class Captured(Exception):
-        pass
-
-    def fake_simulate(traj: object, **kw: object) -> None:
-        seen.update(kw, trajectory=traj)
-        raise Captured
-
-    # This branch may lack the attitude option: stand in for it, the plumbing is under test.
-    monkeypatch.setattr(cli, "_controller_options", lambda a: ControllerOptions())
-    monkeypatch.setattr(cli, "simulate", fake_simulate)
-    with pytest.raises(Captured):
-        cli.main(["fly", "--trajectory", "split-s", "--attitude", attitude, "--rate", "3.5", "--no-plots"])
-    plant = seen["plant"]
-    assert isinstance(plant, indiquad.Plant) and plant.feasibility_limit_tilt is limit_tilt
-    traj = seen["trajectory"]
-    assert isinstance(traj, Maneuver) and traj.kind == "split-s" and traj.params["rate_rad_s"] == 3.5
-    assert seen["duration_s"] == pytest.approx(traj.lap_time_s + cli.SETTLE_S)
+def test_preflight_mode_follows_the_attitude_law() -> None:
+    """The tilt limit is the Euler law's (its singularity at 90° pitch); the quaternion law has
+    none, so the same loop is refused under one and accepted under the other."""
+    m = vertical_loop()
+    with pytest.raises(InfeasibleTrajectoryError) as e:
+        indiquad.simulate(m, plant=indiquad.Plant.ideal(), controller_options=ControllerOptions(attitude="euler"))
+    assert e.value.quantity == "tilt (deg)"
+    f = indiquad.simulate(m, plant=indiquad.Plant.ideal(), controller_options=ControllerOptions(attitude="quaternion"))
+    assert f.metrics.rms_pos_err_m < 0.03

@@ -43,9 +43,11 @@ def _plant(name: str) -> Plant:
     return Plant.ideal() if name == "ideal" else Plant.default()
 
 
-def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, features: Features | None = None) -> Flight:
+def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, features: Features | None = None,
+         attitude: str = "quaternion") -> Flight:
     traj = Lissajous(k, yaw_rate)
-    return simulate(traj, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features)
+    return simulate(traj, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features,
+                    controller_options=ControllerOptions(attitude=attitude))
 
 
 _ROWS = (
@@ -77,21 +79,6 @@ def _usage_error(argument: str, message: str) -> SystemExit:
     return SystemExit(2)
 
 
-def _has_attitude_option() -> bool:
-    return "attitude" in {f.name for f in dataclasses.fields(ControllerOptions)}
-
-
-def _controller_options(attitude: str) -> ControllerOptions:
-    """``ControllerOptions(attitude=...)`` where the controller has the option. Without it (a
-    build with only the Euler law) ``"euler"`` is the default options and ``"quaternion"`` is
-    refused."""
-    if _has_attitude_option():
-        return ControllerOptions().with_changes(attitude=attitude)
-    if attitude != "euler":
-        raise _usage_error("--attitude", "this build's controller has no attitude option (only the Euler law); use --attitude euler")
-    return ControllerOptions()
-
-
 def _build_maneuver(a: argparse.Namespace) -> Maneuver:
     if a.laps != int(a.laps) or a.laps < 1:
         raise _usage_error("--laps", f"a maneuver flies whole laps, got {a.laps:g}")
@@ -107,25 +94,9 @@ def _build_maneuver(a: argparse.Namespace) -> Maneuver:
     return MANEUVERS[a.trajectory](**kw)  # type: ignore[no-any-return]
 
 
-def cmd_fly_maneuver(a: argparse.Namespace) -> int:
-    """``indiquad fly --trajectory NAME``: a maneuver through inverted flight."""
-    attitude = a.attitude or "quaternion"
-    traj = _build_maneuver(a)
-    opts = _controller_options(attitude)
-    # The pre-flight check follows the attitude law: no tilt limit without the Euler singularity.
-    plant = _plant(a.plant).replace(feasibility_limit_tilt=attitude == "euler")
-    duration = traj.lap_time_s + SETTLE_S
-    _progress(f"flying {traj!r} ({attitude} attitude law), {a.plant} plant, seed {a.seed}, {duration:.2f} s ...")
-    t0 = time.perf_counter()
-    f = simulate(traj, plant=plant, seed=a.seed, duration_s=duration, controller_options=opts)
-    wall = time.perf_counter() - t0
-    m = dataclasses.asdict(f.metrics)
-    rows: list[list[object]] = [[label, m[key] * scale] for label, key, _, scale in _ROWS]
-    rows += [["RMS heading error (swing–twist) [deg]", m["rms_heading_err_deg"]],
-             ["max heading error (swing–twist) [deg]", m["max_heading_err_deg"]],
-             ["heading undefined (tilt error > 90°) [steps]", m["heading_undefined_steps"]]]
-    title = f"{a.trajectory}, {attitude} attitude law"
-    print(render(["metric", "indiquad"], rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
+def _report_flight(a: argparse.Namespace, f: Flight, wall: float, title: str, rows: list[list[object]], headers: list[str]) -> int:
+    """Prints a flight's tracking table and, unless ``--no-plots``, writes its plots and log."""
+    print(render(headers, rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
     print(f"\nsimulated {f.duration_s:.1f} s in {wall:.2f} s wall ({f.duration_s / wall:.0f}× real time)")
     if not a.no_plots:
         out = pathlib.Path(a.out)
@@ -138,31 +109,30 @@ def cmd_fly_maneuver(a: argparse.Namespace) -> int:
 
 
 def cmd_fly(a: argparse.Namespace) -> int:
-    if a.trajectory != "lissajous":
-        return cmd_fly_maneuver(a)
-    if a.attitude is not None:
-        _controller_options(a.attitude)  # refuses an attitude law this build does not have
+    """``indiquad fly``: eq. (36) with its Table II column, or a maneuver through inverted flight.
+    The pre-flight check follows the attitude law (``simulate`` drops the tilt limit under the
+    quaternion law, which has no singularity)."""
+    opts = ControllerOptions(attitude=a.attitude)
     plant = _plant(a.plant)
-    _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), seed {a.seed}, {a.plant} plant ...")
+    if a.trajectory != "lissajous":
+        traj: object = _build_maneuver(a)
+        duration = traj.lap_time_s + SETTLE_S  # type: ignore[attr-defined]
+        _progress(f"flying {traj!r} ({a.attitude} attitude law), {a.plant} plant, seed {a.seed}, {duration:.2f} s ...")
+        col, title = None, f"{a.trajectory}, {a.attitude} attitude law"
+    else:
+        traj, duration = Lissajous(a.k, a.yaw_rate), a.laps * 6.0 * math.pi / a.k
+        _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), seed {a.seed}, {a.plant} plant, "
+                  f"{a.attitude} attitude law ...")
+        col = paper.column_for(a.k, a.yaw_rate)
+        title = f"k = {a.k:g} rad/s, ψ̇_ref = {_yaw_label(a.yaw_rate)} rad/s"
     t0 = time.perf_counter()
-    f = _fly(a.k, a.yaw_rate, a.laps, a.seed, plant)
+    f = simulate(traj, plant=plant, seed=a.seed, duration_s=duration, controller_options=opts)
     wall = time.perf_counter() - t0
-    col = paper.column_for(a.k, a.yaw_rate)
-    title = f"k = {a.k:g} rad/s, ψ̇_ref = {_yaw_label(a.yaw_rate)} rad/s"
     m = dataclasses.asdict(f.metrics)
-    rows = []
-    for label, key, pkey, scale in _ROWS:
-        rows.append([label, getattr(col, pkey) if col else "—", m[key] * scale])
-    print(render(["Table II row", "paper", "indiquad"], rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
-    print(f"\nsimulated {f.duration_s:.1f} s in {wall:.2f} s wall ({f.duration_s / wall:.0f}× real time)")
-    if not a.no_plots:
-        out = pathlib.Path(a.out)
-        from .plots import write_all
-
-        paths = write_all(f, out, title)
-        f.save_npz(str(out / "flight.npz"))
-        print(f"wrote {', '.join(p.name for p in paths)} and flight.npz to {out}/")
-    return 0
+    if col is None:
+        return _report_flight(a, f, wall, title, [[label, m[key] * scale] for label, key, _, scale in _ROWS], ["metric", "indiquad"])
+    rows = [[label, getattr(col, pkey), m[key] * scale] for label, key, pkey, scale in _ROWS]
+    return _report_flight(a, f, wall, title, rows, ["Table II row", "paper", "indiquad"])
 
 
 def _table2_seeds(a: argparse.Namespace) -> list[int] | str:
@@ -271,7 +241,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
             # Plots and the full log of the first seed's flight of each column.
             for c in paper.TABLE_II:
                 try:
-                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant)
+                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant, attitude=a.attitude)
                 except FlightDivergedError:
                     continue
                 d = out / f"k{c.k_rad_s:g}_yaw{c.yaw_rate_rad_s:.3f}"
@@ -360,9 +330,9 @@ def build_parser() -> argparse.ArgumentParser:
     f.add_argument("--rate", type=positive_float, default=None,
                    help="maneuvers: phase rate Ω [rad/s]; r Ω²(1 + 0.3)² must exceed g (default: the maneuver's)")
     f.add_argument("--forward-speed", type=float, default=None, help="roll, split-s: speed along the heading [m/s]")
-    f.add_argument("--attitude", choices=["euler", "quaternion"], default=None,
-                   help="attitude law (ControllerOptions.attitude; default: quaternion for maneuvers, the controller's "
-                   "default for lissajous); euler also keeps the 80° tilt limit of the pre-flight check")
+    f.add_argument("--attitude", choices=list(ATTITUDE_LAWS), default="quaternion",
+                   help="attitude law: quaternion (default, the TCST journal form, flies inverted) or euler (the CDC "
+                   "paper's ZYX law, which keeps the 80° tilt limit of the pre-flight check)")
     f.add_argument("--seed", type=int, default=0, help="random seed of the plant (default 0)")
     f.add_argument("--plant", choices=["realistic", "ideal"], default="realistic", help="plant (default realistic)")
     f.add_argument("--out", default="indiquad-out", help="directory for plots and the log (default indiquad-out)")

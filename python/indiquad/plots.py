@@ -111,10 +111,9 @@ def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Pat
     ax.legend()
     paths.append(_save(fig, out / "speed.png"))
 
-    # Fig. 6: yaw error (ZYX Euler), and the heading error (swing–twist, defined inverted too).
+    # Fig. 6: yaw error, as the attitude law defines yaw (Flight.heading_rad).
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    ax.plot(t, np.degrees(flight.yaw_error_rad), "m-", lw=0.8, label="ZYX yaw ψ − ψ_ref")
-    ax.plot(t, np.degrees(flight.heading_error_rad), "k-", lw=0.6, alpha=0.7, label="heading (swing–twist)")
+    ax.plot(t, np.degrees(flight.yaw_error_rad), "m-", lw=0.8, label="heading − reference heading")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("error [deg]")
     ax.set_title(f"Yaw error, {title}")

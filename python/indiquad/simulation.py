@@ -175,16 +175,11 @@ class Plant:
 class Metrics:
     """The rows of Table II over the whole flight, sampled at the controller rate.
 
-    Position error ‖x − x_ref‖ [m]; yaw error |ψ − ψ_ref| wrapped to (−180°, 180°] [deg]
-    (ZYX Euler yaws: meaningless while pitching through 90°); speed ‖v‖ [m/s]; thrust
+    Position error ‖x − x_ref‖ [m]; yaw error |heading − reference heading| wrapped to
+    (−180°, 180°] [deg], each as the attitude law defines yaw (:attr:`Flight.heading_rad`: ZYX
+    ψ under the Euler law; the Hopf heading on the reference's chart under the quaternion law,
+    defined while pitching through 90°); speed ‖v‖ [m/s]; thrust
     acceleration ‖a − g i_z‖ of the true acceleration [m/s²].
-
-    Heading error [deg], defined at any attitude (swing–twist): the reference attitude is
-    ``R_N(b_ref) R_z(ψ_ref)`` on the north Hopf chart (``R_S`` = rotation by π about y of the
-    north chart of the mirrored axis, beyond 90° of tilt), ``b_ref`` the reference thrust
-    axis; the minimal rotation taking its body z onto the true one is removed, and the
-    heading error is the remaining angle about body z. Rows whose tilt error exceeds 90° are
-    left out of it and counted in ``heading_undefined_steps``. Level, it equals the yaw error.
     """
 
     rms_pos_err_m: float
@@ -195,9 +190,6 @@ class Metrics:
     max_speed_m_s: float
     rms_thrust_acc_m_s2: float
     max_thrust_acc_m_s2: float
-    rms_heading_err_deg: float = 0.0
-    max_heading_err_deg: float = 0.0
-    heading_undefined_steps: int = 0
 
 
 class Flight:
@@ -210,8 +202,7 @@ class Flight:
     offset and the Hopf heading on the reference's chart, defined at any pitch); true
     state ``position_m``, ``velocity_m_s``, ``quaternion_wxyz``, ``euler_rad``,
     ``body_rate_rad_s``, ``acceleration_m_s2``, ``motor_speed_rad_s``, ``battery_voltage_v``,
-    ``wind_m_s``; ``heading_error_rad`` (swing–twist heading error of :class:`Metrics`, NaN
-    where the tilt error exceeds 90°); sensor readings as the controller got them ``meas_*``; commands ``cmd_*``;
+    ``wind_m_s``; sensor readings as the controller got them ``meas_*``; commands ``cmd_*``;
     status ``status_*``; and :attr:`metrics` (Table II).
     """
 
@@ -232,7 +223,6 @@ class Flight:
     quaternion_wxyz: np.ndarray
     euler_rad: np.ndarray
     body_rate_rad_s: np.ndarray
-    heading_error_rad: np.ndarray
     acceleration_m_s2: np.ndarray
     motor_speed_rad_s: np.ndarray
     battery_voltage_v: np.ndarray

@@ -102,8 +102,7 @@ def metrics_of(r: FlightResult) -> Metrics:
     if isinstance(m, dict):
         return Metrics(**m)
     nan = math.nan
-    return Metrics(nan, r.position_error_m if r.position_error_m is not None else nan, nan, nan, nan, nan, nan, nan,
-                   rms_heading_err_deg=nan, max_heading_err_deg=nan)
+    return Metrics(nan, r.position_error_m if r.position_error_m is not None else nan, nan, nan, nan, nan, nan, nan)
 
 
 def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:

@@ -140,19 +140,6 @@ impl Maneuver {
         to_py_flat(py, &self.inner.flat_output(t))
     }
 
-    /// The reference attitude at `t` [s] as a unit quaternion [w, x, y, z] (body → inertial):
-    /// the thrust axis of the flat outputs under `gravity_m_s2` with the heading on the Hopf
-    /// charts, as the heading metric defines it (Rust `indi_sim::metrics` docs).
-    #[pyo3(signature = (t, gravity_m_s2 = 9.80665))]
-    fn reference_quaternion(&self, t: f64, gravity_m_s2: f64) -> [f64; 4] {
-        use indi_sim::Trajectory;
-        let f = self.inner.flat_output(t);
-        let b = indi_sim::thrust_axis(&f, gravity_m_s2).b_z;
-        let r = indi_sim::math::hopf_attitude(&b, f.yaw_rad);
-        let q = indi_sim::math::quaternion_of_rotation(&r);
-        [q.w, q.i, q.j, q.k]
-    }
-
     fn __reduce__<'py>(slf: &Bound<'py, Self>) -> PyResult<Bound<'py, PyAny>> {
         let py = slf.py();
         let cls = slf.get_type();

@@ -45,9 +45,6 @@ pub fn metrics_to_dict<'py>(py: Python<'py>, m: &Metrics) -> PyResult<Bound<'py,
     d.set_item("max_speed_m_s", m.max_speed_m_s)?;
     d.set_item("rms_thrust_acc_m_s2", m.rms_thrust_acc_m_s2)?;
     d.set_item("max_thrust_acc_m_s2", m.max_thrust_acc_m_s2)?;
-    d.set_item("rms_heading_err_deg", m.rms_heading_err_deg)?;
-    d.set_item("max_heading_err_deg", m.max_heading_err_deg)?;
-    d.set_item("heading_undefined_steps", m.heading_undefined_steps)?;
     Ok(d)
 }
 
@@ -71,7 +68,6 @@ pub fn flight_to_dict(py: Python<'_>, f: Flight) -> PyResult<Bound<'_, PyDict>> 
     d.set_item("quaternion_wxyz", rows(py, f.quaternion_wxyz)?)?;
     d.set_item("euler_rad", rows(py, f.euler_rad)?)?;
     d.set_item("body_rate_rad_s", rows(py, f.body_rate_rad_s)?)?;
-    d.set_item("heading_error_rad", col(py, f.heading_error_rad))?;
     d.set_item("acceleration_m_s2", rows(py, f.acceleration_m_s2)?)?;
     d.set_item("motor_speed_rad_s", rows(py, f.motor_speed_rad_s)?)?;
     d.set_item("battery_voltage_v", col(py, f.battery_voltage_v))?;

@@ -49,9 +49,6 @@ pub struct Flight {
     pub euler_rad: Vec<[f64; 3]>,
     /// True body rates Ω \[rad/s\].
     pub body_rate_rad_s: Vec<[f64; 3]>,
-    /// Heading error (swing–twist, [`crate::metrics`]) \[rad\]; NaN where undefined (tilt
-    /// error above 90°).
-    pub heading_error_rad: Vec<f64>,
     /// True linear acceleration v̇ \[m/s²\] (from the state derivative).
     pub acceleration_m_s2: Vec<[f64; 3]>,
     /// True motor speeds ω \[rad/s\].
@@ -126,7 +123,6 @@ impl Flight {
             quaternion_wxyz: Vec::with_capacity(n),
             euler_rad: Vec::with_capacity(n),
             body_rate_rad_s: Vec::with_capacity(n),
-            heading_error_rad: Vec::with_capacity(n),
             acceleration_m_s2: Vec::with_capacity(n),
             motor_speed_rad_s: Vec::with_capacity(n),
             battery_voltage_v: Vec::with_capacity(n),

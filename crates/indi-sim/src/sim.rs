@@ -31,7 +31,7 @@ use crate::error::{positive, SimError};
 use crate::feasibility::check_feasibility;
 use crate::flight::Flight;
 use crate::math::{euler_zyx, quaternion_of_rotation, yaw_zyx};
-use crate::metrics::{heading_error_rad, Metrics, MetricsAccumulator};
+use crate::metrics::{Metrics, MetricsAccumulator};
 use crate::options::PlantOptions;
 use crate::params::{Perturbation, PlantParams};
 use crate::plant::Plant;
@@ -325,7 +325,6 @@ struct Row<'a> {
     plant: &'a Plant,
     meas: &'a Measurement<f64>,
     out: &'a ControlOutput<f64>,
-    gravity_m_s2: f64,
 }
 
 /// Where the rows of a flight go: a whole log ([`Flight`]) or only its metrics.
@@ -344,12 +343,6 @@ impl Recorder for MetricsAccumulator {
             &v3(&x.velocity_m_s),
             &v3(&row.plant.acceleration_m_s2()),
         );
-        let q = &x.attitude;
-        self.push_heading(
-            &v3(&row.flat.acceleration_m_s2),
-            row.flat.yaw_rad,
-            &[q.w, q.i, q.j, q.k],
-        );
     }
 }
 
@@ -366,7 +359,6 @@ struct Run {
     duration_s: f64,
     seed: u64,
     actuator_delay_s: f64,
-    gravity_m_s2: f64,
 }
 
 impl Run {
@@ -411,7 +403,10 @@ impl Run {
         let controller = Controller::new(*quad, *gains, *ctrl)?;
         let params = PlantParams::new(quad.params(), perturb)?;
         let g = plant.gravity_m_s2;
-        check_feasibility(traj, quad, g, duration_s, &plant.feasibility)?;
+        // The tilt limit guards the Euler law's singularity; the quaternion law has none.
+        let mut limits = plant.feasibility;
+        limits.limit_tilt &= ctrl.attitude == AttitudeLaw::Euler;
+        check_feasibility(traj, quad, g, duration_s, &limits)?;
 
         let mut x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
         apply_initial_offset(&mut x0, plant);
@@ -429,7 +424,6 @@ impl Run {
             duration_s,
             seed,
             actuator_delay_s: plant.actuator_delay_s,
-            gravity_m_s2: g,
         })
     }
 
@@ -460,7 +454,6 @@ impl Run {
                 plant: &self.plant,
                 meas: &meas,
                 out: &out,
-                gravity_m_s2: self.gravity_m_s2,
             });
             if !x.is_finite() || !pos_err.is_finite() || pos_err > self.abort_m {
                 return Some(Stop {
@@ -510,15 +503,6 @@ impl Recorder for Flight {
         log.quaternion_wxyz.push([q.w, q.i, q.j, q.k]);
         log.euler_rad.push(v3(&euler_zyx(&r)));
         log.body_rate_rad_s.push(v3(&x.body_rate_rad_s));
-        log.heading_error_rad.push(
-            heading_error_rad(
-                &v3(&flat.acceleration_m_s2),
-                flat.yaw_rad,
-                &[q.w, q.i, q.j, q.k],
-                row.gravity_m_s2,
-            )
-            .unwrap_or(f64::NAN),
-        );
         log.acceleration_m_s2.push(v3(&p.acceleration_m_s2()));
         log.motor_speed_rad_s.push(v4(&x.motor_speed_rad_s));
         log.battery_voltage_v.push(p.battery_voltage_v());

@@ -151,11 +151,8 @@ fn a_diverging_flight_is_reported_with_its_log() {
 }
 
 /// Bit patterns of every field of the metrics.
-fn metric_bits(m: &indi_sim::Metrics) -> [u64; 11] {
+fn metric_bits(m: &indi_sim::Metrics) -> [u64; 8] {
     [
-        m.rms_heading_err_deg,
-        m.max_heading_err_deg,
-        m.heading_undefined_steps as f64,
         m.rms_pos_err_m,
         m.max_pos_err_m,
         m.rms_yaw_err_deg,
@@ -183,13 +180,6 @@ fn metrics_only_flight_gives_the_logged_flights_metrics_bit_for_bit() {
         // ...and those are the metrics of the log's columns.
         let again = indi_sim::Metrics::of_flight(&full, s.plant.gravity_m_s2);
         assert_eq!(metric_bits(&again), metric_bits(&full.metrics));
-        // The logged heading-error column is what the heading metrics summarise.
-        let col_max = full
-            .heading_error_rad
-            .iter()
-            .map(|e| e.to_degrees().abs())
-            .fold(0.0, f64::max);
-        assert_eq!(col_max, full.metrics.max_heading_err_deg);
     }
     // Another seed is another flight.
     let l = Lissajous::paper(0.9, 0.0).unwrap();
