@@ -564,7 +564,8 @@ def test_agreement_through_inverted_flight():
     for i in range(1100):  # 2.2 s: one lap at 3 rad/s, plus a bit
         ref = loop_flat_output(i * dt)
         t = ref["acceleration"] - g * qref.E3
-        psi_c, psi_d, psi_dd = heading.step(qref.body_z(t, qref.E3), ref["yaw"], 0.0, 0.0, dt)
+        psi_c, psi_d, psi_dd = heading.step(qref.body_z(t, qref.E3), qref.body_z_rate(t, ref["jerk"], 1.0),
+                                            ref["yaw"], 0.0, 0.0, dt)
         souths.append(heading.south)
         R_ref, om, _, _ = qref.feedforward(t, ref["jerk"], ref["snap"], heading.south, psi_c, psi_d, psi_dd, 1.0)
         rates.append(float(np.linalg.norm(om)))

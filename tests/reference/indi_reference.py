@@ -767,8 +767,10 @@ class ReferenceController:
 
     def _quaternion_law(self, ref, R, t_dir, bz, t_ff, om_fb):
         """Steps Q7-Q11 (quaternion_reference.py)."""
-        b_ref = qref.body_z(ref["acceleration"] - self.g * E3, E3)
-        psi_c, psi_c_dot, psi_c_ddot = self.heading.step(b_ref, float(ref["yaw"]), float(ref["yaw_rate"]),
+        t_pure = ref["acceleration"] - self.g * E3
+        b_ref = qref.body_z(t_pure, E3)
+        b_dot = qref.body_z_rate(t_pure, ref["jerk"], self.tau_min)
+        psi_c, psi_c_dot, psi_c_ddot = self.heading.step(b_ref, b_dot, float(ref["yaw"]), float(ref["yaw_rate"]),
                                                          float(ref["yaw_acc"]), self.dt)
         south = self.heading.south
         R_ref, om_ref, om_ref_dot, degenerate = qref.feedforward(t_ff, ref["jerk"], ref["snap"], south, psi_c,

@@ -112,6 +112,17 @@ def _value(m):
     return np.array([[Jet.of(x).a for x in row] for row in m])
 
 
+def body_z_rate(t, j, min_norm):
+    """d/dt of -t/||t|| for t' = j, from the jets of the normalisation (0 if ||t|| <= min_norm)."""
+    t = np.asarray(t, float)
+    n = float(np.linalg.norm(t))
+    if not (math.isfinite(n) and n > min_norm):
+        return np.zeros(3)
+    tj = [Jet(t[i], j[i]) for i in range(3)]
+    norm = (tj[0] * tj[0] + tj[1] * tj[1] + tj[2] * tj[2]).sqrt()
+    return np.array([-(x / norm).b for x in tj])
+
+
 def body_z(t, fallback):
     n = float(np.linalg.norm(t))
     if n > THRUST_EPS and math.isfinite(n):
@@ -132,8 +143,17 @@ class ReferenceHeading:
         w = BLEND_RAD_S
         return -2.0 * w * self.o_dot - w * w * (self.o - self.target)
 
-    def step(self, b_ref, psi, psi_dot, psi_ddot, dt):
-        if np.all(np.isfinite(b_ref)) and math.isfinite(psi) and math.isfinite(dt):
+    @staticmethod
+    def _twist_rate(south, b, b_dot):
+        """Body z rate of A_P(b(h), 0) for b(h) = b + b_dot h, by jets (not the doc's formula)."""
+        a = chart_attitude(south, [Jet(b[i], b_dot[i]) for i in range(3)], 0.0)
+        r0 = np.array([[Jet.of(x).a for x in row] for row in a])
+        r1 = np.array([[Jet.of(x).b for x in row] for row in a])
+        m = r0.T @ r1
+        return 0.5 * (m[1, 0] - m[0, 1])
+
+    def step(self, b_ref, b_dot, psi, psi_dot, psi_ddot, dt):
+        if np.all(np.isfinite(b_ref)) and np.all(np.isfinite(b_dot)) and math.isfinite(psi) and math.isfinite(dt):
             to_south = (not self.south) and b_ref[2] < -SWITCH_B3
             to_north = self.south and b_ref[2] > SWITCH_B3
             if to_south or to_north:
@@ -148,6 +168,8 @@ class ReferenceHeading:
                     wrapped += 2.0 * math.pi
                 self.target = 0.0 if to_north else self.target + delta + (wrapped - raw)
                 self.o = wrapped
+                # Omega_ref,z continuous: the offset rate takes up the charts' twist-rate difference.
+                self.o_dot += self._twist_rate(self.south, b_ref, b_dot) - self._twist_rate(not self.south, b_ref, b_dot)
                 self.south = not self.south
             self.o_dot += dt * self._acc()
             self.o += dt * self.o_dot

@@ -143,6 +143,15 @@ pub fn attitude<T: Real>(chart: Chart, b: &Vector3<T>, sp: T, cp: T) -> (Matrix3
     (chart.apply_p(&times_rz(&m, sp, cp)), ok)
 }
 
+/// The chart's twist rate `w_z = (b'₂ḃ'₁ − b'₁ḃ'₂)/(1 + b'₃)` (b' = Pᵀb, 1 + b'₃ guarded): the
+/// body z rate of `P R_N(Pᵀ b(t))` as b moves at `b_dot`. Ω_ref,z = w_z + ψ̇_c.
+#[inline]
+pub fn twist_rate<T: Real>(chart: Chart, b: &Vector3<T>, b_dot: &Vector3<T>) -> T {
+    let bp = chart.to_chart(b);
+    let bd = chart.to_chart(b_dot);
+    (bp[1] * bd[0] - bp[0] * bd[1]) / (T::one() + bp[2]).max(c::<T>(MIN_ONE_PLUS_B3))
+}
+
 /// The heading ψ of an attitude `rot` on `chart`: `rot = P R_N(Pᵀ b) R_z(ψ)` with b its body z
 /// axis. The flag is `false` at the chart's pole (ψ undefined there; 0 is returned).
 pub fn heading_of<T: Real>(chart: Chart, rot: &Matrix3<T>) -> (T, bool) {
@@ -202,12 +211,18 @@ impl<T: Real> HeadingChart<T> {
         -c::<T>(2.0) * w * self.offset_rate_rad_s - w * w * (self.offset_rad - self.target_rad)
     }
 
-    /// Advances the state over `dt_s` for the reference body z axis `b_ref` (unit; the
-    /// disturbance-free reference, so that the chart is a function of the trajectory alone), then
-    /// returns the heading for (ψ_ref, ψ̇_ref, ψ̈_ref). Non-finite inputs leave the state as it is.
+    /// Advances the state over `dt_s` for the reference body z axis `b_ref` (unit) and its rate
+    /// `b_ref_dot` (the disturbance-free reference, so that the chart is a function of the
+    /// trajectory alone), then returns the heading for (ψ_ref, ψ̇_ref, ψ̈_ref). Non-finite inputs
+    /// leave the state as it is.
+    ///
+    /// At a switch the offset jumps by δ (attitude continuous) and its rate by the difference of
+    /// the two charts' twist rates ([`twist_rate`]), so that Ω_ref stays continuous too: without
+    /// it Ω_ref,z would step by up to 2‖ḃ‖ (≈ 10 rad/s in a split-S).
     pub fn step(
         &mut self,
         b_ref: &Vector3<T>,
+        b_ref_dot: &Vector3<T>,
         psi: T,
         psi_dot: T,
         psi_ddot: T,
@@ -219,18 +234,23 @@ impl<T: Real> HeadingChart<T> {
             Chart::South if b_ref[2] > h => Chart::North,
             keep => keep,
         };
-        if crate::all_finite(b_ref) && psi.is_finite() && dt_s.is_finite() {
+        if crate::all_finite(b_ref)
+            && crate::all_finite(b_ref_dot)
+            && psi.is_finite()
+            && dt_s.is_finite()
+        {
             if next != self.chart {
                 // δ with R_z(δ) = R_N(b'')ᵀ P''ᵀ P' R_N(b'): compare the first column.
                 let (old, _) = attitude(self.chart, b_ref, T::zero(), T::one());
                 let (new, _) = attitude(next, b_ref, T::zero(), T::one());
                 let x_old = old.column(0);
                 let delta = new.column(1).dot(&x_old).fatan2(new.column(0).dot(&x_old));
-                let mut o = self.offset_rad + delta;
-                let wrapped = crate::kinematics::wrap_pi(o);
-                let shift = wrapped - o;
-                o = wrapped;
-                self.offset_rad = o;
+                let raw = self.offset_rad + delta;
+                let wrapped = crate::kinematics::wrap_pi(raw);
+                let shift = wrapped - raw;
+                self.offset_rad = wrapped;
+                self.offset_rate_rad_s +=
+                    twist_rate(self.chart, b_ref, b_ref_dot) - twist_rate(next, b_ref, b_ref_dot);
                 self.target_rad = match next {
                     Chart::North => T::zero(),
                     Chart::South => self.target_rad + delta + shift,
@@ -279,6 +299,19 @@ pub fn body_z_from_thrust<T: Real>(t: &Vector3<T>, fallback: &Vector3<T>) -> (Ve
     }
 }
 
+/// ḃ of `b = −t/‖t‖` for ṫ = `j`: `−(j − n(n·j))/‖t‖` with n = t/‖t‖ (0 if ‖t‖ is below
+/// `min_norm` or not finite).
+#[inline]
+pub fn body_z_rate<T: Real>(t: &Vector3<T>, j: &Vector3<T>, min_norm: T) -> Vector3<T> {
+    let r = T::fnorm(t);
+    if r.is_finite() && r > min_norm {
+        let n = t / r;
+        -(j - n * n.dot(j)) / r
+    } else {
+        Vector3::zeros()
+    }
+}
+
 /// TCST eqs. (14), (15) without the yaw singularity: Ω_ref and Ω̇_ref from the thrust vector
 /// `t_ref` = τ b_z, jerk `j` and snap `s` (derivatives of τ b_z) and the heading `hd`, on
 /// `hd.chart` (formulas in the module docs). `tau_min_m_s2` bounds ‖t‖ from below in the
@@ -307,7 +340,7 @@ pub fn reference<T: Real>(
     degenerate |= !ok;
     let (c1, c2) = (m.column(0), m.column(1));
     let k = T::one() / (T::one() + bp[2]).max(c::<T>(MIN_ONE_PLUS_B3));
-    let wz = (bp[1] * bd[0] - bp[0] * bd[1]) * k;
+    let wz = twist_rate(chart, &b, &-n_dot);
     let w = Vector3::new(-c2.dot(&bd), c1.dot(&bd), wz);
     let w_dot = Vector3::new(
         wz * w[1] - c2.dot(&bdd),
@@ -449,23 +482,30 @@ mod tests {
         let mut hc = HeadingChart::<f64>::default();
         let dt = 1e-3;
         let b_of = |t: f64| unit(Vector3::new(t.sin(), 0.35 * t.sin(), t.cos()));
-        let mut prev: Option<Matrix3<f64>> = None;
+        let b_dot = |t: f64| (b_of(t + 1e-6) - b_of(t - 1e-6)) / 2e-6;
+        let mut prev: Option<(Matrix3<f64>, f64)> = None;
         let mut switches = 0;
         let mut last = Chart::North;
         for i in 0..(2.0 * core::f64::consts::PI / dt) as usize {
             let t = i as f64 * dt;
             let b = b_of(t);
-            let h = hc.step(&b, 0.3, 0.0, 0.0, dt);
+            let h = hc.step(&b, &b_dot(t), 0.3, 0.0, 0.0, dt);
             if h.chart != last {
                 switches += 1;
                 last = h.chart;
             }
             let (r, ok) = attitude(h.chart, &b, h.psi_rad.sin(), h.psi_rad.cos());
             assert!(ok);
-            if let Some(p) = prev {
+            // Ω_ref,z = w_z + ψ̇_c: continuous through the switch as well.
+            let omega_z = twist_rate(h.chart, &b, &b_dot(t)) + h.psi_dot_rad_s;
+            if let Some((p, oz)) = prev {
                 assert!((r - p).norm() < 0.01, "jump at t={t}: {}", (r - p).norm());
+                assert!(
+                    (omega_z - oz).abs() < 0.02,
+                    "Ω_z jump at t={t}: {oz} → {omega_z}"
+                );
             }
-            prev = Some(r);
+            prev = Some((r, omega_z));
         }
         assert_eq!(switches, 2);
         assert_eq!(hc.chart(), Chart::North);
@@ -480,13 +520,29 @@ mod tests {
         let pi = core::f64::consts::PI;
         for i in 0..=1000 {
             let a = pi * i as f64 / 1000.0;
-            hc.step(&Vector3::new(0.0, -a.sin(), a.cos()), 0.0, 0.0, 0.0, dt);
+            let w = pi / 1000.0 / dt;
+            hc.step(
+                &Vector3::new(0.0, -a.sin(), a.cos()),
+                &(Vector3::new(0.0, -a.cos(), -a.sin()) * w),
+                0.0,
+                0.0,
+                0.0,
+                dt,
+            );
         }
         assert_eq!(hc.chart(), Chart::South);
         let mut left = 0.0;
         for i in 0..=1000 {
             let a = pi * (1.0 - i as f64 / 1000.0);
-            let h = hc.step(&Vector3::new(a.sin(), 0.0, a.cos()), 0.0, 0.0, 0.0, dt);
+            let w = -pi / 1000.0 / dt;
+            let h = hc.step(
+                &Vector3::new(a.sin(), 0.0, a.cos()),
+                &(Vector3::new(a.cos(), 0.0, -a.sin()) * w),
+                0.0,
+                0.0,
+                0.0,
+                dt,
+            );
             if h.chart == Chart::North && left == 0.0 {
                 left = hc.offset_rad().abs(); // just after the switch
             }
@@ -498,7 +554,7 @@ mod tests {
         );
         let mut peak_rate: f64 = 0.0;
         for _ in 0..10_000 {
-            let h = hc.step(&Vector3::z(), 0.0, 0.0, 0.0, dt);
+            let h = hc.step(&Vector3::z(), &Vector3::zeros(), 0.0, 0.0, 0.0, dt);
             peak_rate = peak_rate.max(h.psi_dot_rad_s.abs());
         }
         assert!(hc.offset_rad().abs() < 1e-4, "{}", hc.offset_rad());
@@ -548,7 +604,8 @@ mod tests {
                     continue;
                 }
                 let (b, _) = body_z_from_thrust(&tv, &Vector3::z());
-                let hd = hc.step(&b, yaw_rate * t, yaw_rate, 0.0, 1e-3);
+                let bd = body_z_rate(&tv, &f(t, 1), 1.0);
+                let hd = hc.step(&b, &bd, yaw_rate * t, yaw_rate, 0.0, 1e-3);
                 if hd.chart != chart {
                     switches += 1;
                     chart = hd.chart;
@@ -566,7 +623,14 @@ mod tests {
                 );
                 assert!(r.omega_ref_dot.iter().all(|x| x.is_finite()));
                 let cast = |v: Vector3<f64>| v.map(|x| x as f32);
-                let hd32 = hc32.step(&cast(b), (yaw_rate * t) as f32, yaw_rate as f32, 0.0, 1e-3);
+                let hd32 = hc32.step(
+                    &cast(b),
+                    &cast(bd),
+                    (yaw_rate * t) as f32,
+                    yaw_rate as f32,
+                    0.0,
+                    1e-3,
+                );
                 let r32 = reference(&cast(tv), &cast(j), &cast(f(t, 2)), &hd32, 1.0);
                 assert!(r32
                     .omega_ref
@@ -621,7 +685,14 @@ mod tests {
             .chain(r.omega_ref_dot.iter())
             .all(|x: &f64| x.is_finite()));
         let mut hc = HeadingChart::<f64>::default();
-        let h = hc.step(&Vector3::new(f64::NAN, 0.0, 1.0), 0.1, 0.0, 0.0, 1e-3);
+        let h = hc.step(
+            &Vector3::new(f64::NAN, 0.0, 1.0),
+            &Vector3::zeros(),
+            0.1,
+            0.0,
+            0.0,
+            1e-3,
+        );
         assert_eq!(h.psi_rad, 0.1);
         // At the chart's own pole the flag is raised.
         let (_, ok) = attitude(Chart::North, &Vector3::new(0.0, 0.0, -1.0), 0.0, 1.0);

@@ -277,8 +277,10 @@ impl<T: Real> Controller<T> {
         let mut t_pure = r.acceleration_m_s2;
         t_pure[2] -= self.config.gravity_m_s2;
         let (b_ref, _) = hopf::body_z_from_thrust(&t_pure, &Vector3::z());
+        let b_ref_dot = hopf::body_z_rate(&t_pure, &r.jerk_m_s3, self.config.tau_min_m_s2);
         let hd = self.heading.step(
             &b_ref,
+            &b_ref_dot,
             r.yaw_rad,
             r.yaw_rate_rad_s,
             r.yaw_acc_rad_s2,
