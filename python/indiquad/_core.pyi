@@ -18,6 +18,7 @@ __all__ = [
     "random_perturbation",
     "simulate",
     "default_quadrotor",
+    "racer_quadrotor",
     "default_gains",
     "design_poles",
     "gains_from_poles",
@@ -142,6 +143,7 @@ def simulate(
     options: dict[str, Any] | None,
 ) -> dict[str, Any]: ...
 def default_quadrotor() -> dict[str, Any]: ...
+def racer_quadrotor() -> dict[str, Any]: ...
 def default_gains(quad: Any, gravity_m_s2: float = ..., rate_hz: float = ...) -> dict[str, Any]: ...
 def gains_from_poles(
     quad: Any,

@@ -20,6 +20,9 @@ from .errors import NotOrthonormalError, ParameterError
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 
+#: Names of the vehicle presets of :meth:`Quadrotor.preset` (each a classmethod of that name).
+VEHICLE_PRESETS = ("default", "racer")
+
 
 def _set(obj: Any, name: str, value: Any) -> None:
     object.__setattr__(obj, name, value)
@@ -73,6 +76,21 @@ class Quadrotor:
     def default(cls) -> Quadrotor:
         """The documented default vehicle resembling the paper's 980 g quadrotor."""
         return cls(**_core.default_quadrotor())
+
+    @classmethod
+    def racer(cls) -> Quadrotor:
+        """A 5-inch racing quadrotor modelled on the TCST 2021 vehicle: 0.609 kg, adjacent motors
+        18 cm apart (l_x = l_y = 0.09 m), 4S, 5-inch propellers, thrust-to-weight ≈ 8.2, τ_m =
+        33 ms. Every parameter and its source is in the Rust docs of
+        ``indi_core::QuadrotorParams::racer``."""
+        return cls(**_core.racer_quadrotor())
+
+    @classmethod
+    def preset(cls, name: str) -> Quadrotor:
+        """The vehicle preset ``name``: one of :data:`VEHICLE_PRESETS` (``"default"``, ``"racer"``)."""
+        if name not in VEHICLE_PRESETS:
+            raise error(ParameterError, "name", f"unknown vehicle preset {name!r}; expected one of {list(VEHICLE_PRESETS)}", name)
+        return getattr(cls, name)()  # type: ignore[no-any-return]
 
     def g1(self) -> np.ndarray:
         """G1 of eq. (6), (4, 4): maps ω°² to [μ; T]."""

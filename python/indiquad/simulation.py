@@ -232,6 +232,7 @@ class Flight:
     status_invalid_inputs: np.ndarray
     status_failsafe: np.ndarray
     status_flatness_degenerate: np.ndarray
+    status_latency_uncompensated: np.ndarray
 
     def __init__(self, log: dict[str, Any]) -> None:
         self._fields = [k for k in log if k != "metrics"]

@@ -34,12 +34,31 @@ use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
 
 use crate::{c, Real};
 
-/// Control intervals kept for the latency compensation (32 ms at 2 kHz, 128 ms at 500 Hz).
+/// Entries of the history kept for the latency compensation (128 ms at 500 Hz, 64 ms at 1 kHz
+/// and, with [`MERGE_SPAN_S`], 64 ms at 2 kHz).
 pub const HISTORY_LEN: usize = 64;
 
-/// Intervals of [`HISTORY_LEN`] kept free for the age since arrival: the configured latency
-/// plus velocity lag may span at most `HISTORY_LEN − AGE_MARGIN` control periods.
+/// Entries of [`HISTORY_LEN`] kept free for the age since arrival: the configured latency
+/// plus velocity lag may span at most `HISTORY_LEN − AGE_MARGIN` entries ([`history_span_s`]).
 pub const AGE_MARGIN: usize = 8;
+
+/// Longest span of one history entry made of merged control intervals \[s\]. A step whose
+/// interval, added to the newest entry's, stays within this is merged into that entry (its
+/// length and end orientation extended, its acceleration the time-weighted mean), so that at
+/// rates above 1 kHz one entry covers several periods: two at 2 kHz (1 ms), and 64 entries
+/// hold 64 ms, enough for the TCST's 18 ms latency, the tracker's ≈ 9 ms velocity lag and the
+/// jittered age since arrival. At 1 kHz and below no two intervals fit (2 ms > 1.25 ms): every
+/// step is its own entry, exactly as without merging.
+pub const MERGE_SPAN_S: f64 = 1.25e-3;
+
+/// The time the configured latency plus velocity lag may span at control rate `rate_hz`:
+/// `(HISTORY_LEN − AGE_MARGIN)` entries of `n / rate_hz` each, n = ⌊MERGE_SPAN_S · rate_hz⌋
+/// control periods per entry when that is ≥ 2, else 1 (28 ms → 56 ms at 2 kHz; 112 ms at 500 Hz).
+pub fn history_span_s<T: Real>(rate_hz: T) -> T {
+    let n = (c::<T>(MERGE_SPAN_S) * rate_hz).floor();
+    let per_entry = if n >= c::<T>(2.0) { n } else { T::one() };
+    c::<T>((HISTORY_LEN - AGE_MARGIN) as f64) * per_entry / rate_hz
+}
 
 /// Samples kept by a [`DelayLine`] (the longest alignment delay is `(DELAY_LEN − 2)` periods).
 pub const DELAY_LEN: usize = 16;
@@ -142,16 +161,33 @@ impl<T: Real> ImuHistory<T> {
         };
         let q = q_prev * delta_q(&(gyro_rad_s * dt));
         let q = normalized(q);
-        if self.len == HISTORY_LEN {
-            self.span_s -= self.buf[(self.head + 1) % HISTORY_LEN].dt_s;
+        // Merge into the newest entry (never into the oldest, the anchor) while it stays within
+        // MERGE_SPAN_S; `merged` keeps that entry's length and acceleration for the mean.
+        let newest = *self.back(0);
+        let merged = (self.len >= 2 && dt > T::zero() && newest.dt_s + dt <= c::<T>(MERGE_SPAN_S))
+            .then_some((newest.dt_s, newest.accel_m_s2));
+        if merged.is_some() {
+            let e = &mut self.buf[self.head % HISTORY_LEN];
+            e.dt_s += dt;
+            e.q = q;
+        } else {
+            if self.len == HISTORY_LEN {
+                self.span_s -= self.buf[(self.head + 1) % HISTORY_LEN].dt_s;
+            }
+            self.head = (self.head + 1) % HISTORY_LEN;
+            self.len = (self.len + 1).min(HISTORY_LEN);
+            self.buf[self.head % HISTORY_LEN] = Interval {
+                dt_s: dt,
+                q,
+                accel_m_s2: Vector3::zeros(),
+            };
         }
-        self.head = (self.head + 1) % HISTORY_LEN;
-        self.len = (self.len + 1).min(HISTORY_LEN);
         self.span_s += dt;
-        self.buf[self.head % HISTORY_LEN] = Interval {
-            dt_s: dt,
-            q,
-            accel_m_s2: Vector3::zeros(),
+        // The newest entry's acceleration: this step's, or the time-weighted mean with the
+        // intervals merged into it.
+        let record = |a: Vector3<T>| match merged {
+            Some((d0, a0)) => (a0 * d0 + a * dt) / (d0 + dt),
+            None => a,
         };
 
         let raw = Propagated {
@@ -169,14 +205,14 @@ impl<T: Real> ImuHistory<T> {
         let mut g = Vector3::zeros();
         g[2] = g_m_s2;
         if !ok || !crate::all_finite(rotation) {
-            self.buf[self.head % HISTORY_LEN].accel_m_s2 = rotation * accel_body_m_s2 + g;
+            self.buf[self.head % HISTORY_LEN].accel_m_s2 = record(rotation * accel_body_m_s2 + g);
             return Propagated {
                 uncompensated: true,
                 ..raw
             };
         }
         if total <= T::zero() {
-            self.buf[self.head % HISTORY_LEN].accel_m_s2 = rotation * accel_body_m_s2 + g;
+            self.buf[self.head % HISTORY_LEN].accel_m_s2 = record(rotation * accel_body_m_s2 + g);
             return raw;
         }
 
@@ -202,7 +238,7 @@ impl<T: Real> ImuHistory<T> {
         } else {
             *rotation
         };
-        self.buf[self.head % HISTORY_LEN].accel_m_s2 = rot * accel_body_m_s2 + g;
+        self.buf[self.head % HISTORY_LEN].accel_m_s2 = record(rot * accel_body_m_s2 + g);
 
         // Velocity and position: S_v(h), S_x(h) over the last h, then S_v over [h, h + ℓ).
         let half = c::<T>(0.5);
@@ -356,6 +392,73 @@ mod tests {
             p.position_m - x_true
         );
         assert!((p.velocity_m_s - v_true).norm() < 1e-12);
+    }
+
+    /// At 2 kHz two control intervals share an entry: the history then holds an age of 32.3 ms
+    /// plus a 8.7 ms velocity lag (41 ms, more than 64 periods of 0.5 ms) and propagates
+    /// constant motion exactly, and the attitude by Ω h; [`history_span_s`] doubles there.
+    #[test]
+    fn merged_entries_hold_a_long_latency_at_2_khz() {
+        let dt = 0.0005;
+        let (age, lag) = (0.0323, 0.0087);
+        assert!(age + lag > HISTORY_LEN as f64 * dt);
+        let a = Vector3::new(1.0, -2.0, 0.5);
+        let spec = a - Vector3::new(0.0, 0.0, G);
+        let (x0, v0) = (Vector3::new(0.3, 0.1, -1.0), Vector3::new(2.0, 0.0, -0.5));
+        let mut h = ImuHistory::<f64>::new();
+        let mut last = None;
+        for k in 0..400 {
+            let t = k as f64 * dt;
+            let (tp, tv) = (t - age, t - age - lag);
+            let x_m = x0 + v0 * tp + a * (0.5 * tp * tp);
+            let v_m = v0 + a * tv;
+            let p = h.step(
+                dt,
+                &Vector3::zeros(),
+                &spec,
+                G,
+                &x_m,
+                &v_m,
+                &Matrix3::identity(),
+                age,
+                lag,
+            );
+            last = Some((t, p));
+        }
+        let (t, p) = last.unwrap();
+        assert!(!p.uncompensated);
+        assert!((p.position_m - (x0 + v0 * t + a * (0.5 * t * t))).norm() < 1e-12);
+        assert!((p.velocity_m_s - (v0 + a * t)).norm() < 1e-12);
+
+        let w = Vector3::new(0.0, 0.0, 2.0);
+        let mut h = ImuHistory::<f64>::new();
+        let mut r = Matrix3::zeros();
+        for _ in 0..400 {
+            let z = Vector3::zeros();
+            let gspec = Vector3::new(0.0, 0.0, -G);
+            let p = h.step(dt, &w, &gspec, G, &z, &z, &Matrix3::identity(), age, 0.0);
+            assert!(!p.uncompensated || h.span_s < age);
+            r = p.rotation;
+        }
+        let yaw = r[(1, 0)].atan2(r[(0, 0)]);
+        assert!((yaw - 2.0 * age).abs() < 1e-6, "{yaw}");
+
+        assert!((history_span_s(2000.0f64) - 0.056).abs() < 1e-12);
+        assert!((history_span_s(1000.0f64) - 0.056).abs() < 1e-12);
+        assert!((history_span_s(500.0f64) - 0.112).abs() < 1e-12);
+    }
+
+    /// At 500 Hz and 1 kHz no two intervals fit into [`MERGE_SPAN_S`]: one entry per step.
+    #[test]
+    fn no_merging_at_1_khz_and_below() {
+        for dt in [0.001, 0.002] {
+            let mut h = ImuHistory::<f64>::new();
+            let z = Vector3::zeros();
+            for k in 0..10 {
+                h.step(dt, &z, &z, G, &z, &z, &Matrix3::identity(), 0.0, 0.0);
+                assert_eq!(h.len, k + 1);
+            }
+        }
     }
 
     #[test]

@@ -131,8 +131,7 @@ impl<T: Real> ControllerConfig<T> {
         check::non_negative("imu_delay_s", self.imu_delay_s)?;
         check::non_negative("encoder_delay_s", self.encoder_delay_s)?;
         // The history must hold the latency with room for the age since arrival.
-        let span = c::<T>((crate::latency::HISTORY_LEN - crate::latency::AGE_MARGIN) as f64)
-            / self.rate_hz;
+        let span = crate::latency::history_span_s(self.rate_hz);
         if self.mocap_latency_s + self.mocap_velocity_lag_s > span {
             return Err(ConfigError::OutOfRange {
                 param: "mocap_latency_s",

@@ -91,6 +91,47 @@ impl QuadrotorParams<f64> {
             motor_time_constant_s: 0.030,
         }
     }
+
+    /// A 5-inch racing quadrotor modelled on the TCST vehicle (Tal & Karaman, IEEE TCST 29(3),
+    /// 2021, Sec. V-A: 609 g, adjacent motors 18 cm apart, F40 Pro II 2400 KV motors, Gemfan
+    /// Hulkie 5055 propellers, one 4S LiPo). "Agilicious" below is the 0.752 kg 5-inch racing
+    /// platform of Foehn et al., *Science Robotics* 7(67), 2022 (uzh-rpg/agilicious, as
+    /// transcribed into a RotorPy parameter file: J = diag(2.5, 2.1, 4.3)·10⁻³ kg·m², rotors at
+    /// (±0.075, ±0.10) m, thrust map 1.5625·10⁻⁶ N/(rad/s)², κ = 0.022 m, τ_m = 33 ms,
+    /// ω ∈ [150, 2800] rad/s).
+    ///
+    /// | parameter | value | source / reasoning |
+    /// |---|---|---|
+    /// | m | 0.609 kg | TCST, Sec. V-A ("total flying mass is 609 g") |
+    /// | J | diag(2.0, 2.0, 3.6)·10⁻³ kg·m² | Agilicious scaled by m l²: J_xx ∝ m l_y², J_yy ∝ m l_x², J_zz ∝ m (l_x² + l_y²) to 0.609 kg and l = 0.09 m gives 1.64 / 2.45 / 3.61·10⁻³; roll and pitch set to their mean because the TCST frame is square |
+    /// | l_x = l_y | 0.09 m | TCST: adjacent motors 18 cm apart, an X frame with the motors on a square: half of 18 cm on each axis |
+    /// | k_τ | 1.5625·10⁻⁶ N/(rad/s)² | Agilicious thrust map (5-inch propellers); 12.25 N per rotor at ω_max |
+    /// | k_μz | 3.4375·10⁻⁸ N·m/(rad/s)² | Agilicious κ = k_μz/k_τ = 0.022 m |
+    /// | J_rz | 5.5·10⁻⁶ kg·m² | assumption, because no source gives it: a ≈ 4.3 g three-blade 5-inch propeller as three 63.5 mm rods, (1/3) m r² ≈ 5.8·10⁻⁶, less for tapered blades (≈ 3.5·10⁻⁶), plus a ≈ 10 g 2306 bell at 14 mm (≈ 2·10⁻⁶) |
+    /// | ω_min, ω_max | 150, 2800 rad/s | Agilicious; 2800 rad/s = 26 700 rpm, 2400 KV at ≈ 11 V: a 4S pack under full load |
+    /// | p(ω) | 0.03 + 2.7·10⁻⁴ ω + 1.84·10⁻⁸ ω² | c1 ≈ 1/(K_V V_nom) = 1/(251.3 rad/s/V · 14.8 V) = 2.69·10⁻⁴ (2400 KV on the simulator's 14.8 V nominal 4S); c0 = 0.03 an assumption (ESC start-up offset); c2 so that p(ω_max) = 0.93, the default vehicle's 7 % headroom for battery sag; p(ω_hover ≈ 978) ≈ 0.31 |
+    /// | ζ range | [0, 1] | normalised duty |
+    /// | τ_m | 0.033 s | Agilicious and UZH agile_flight (33 ms); inside the 25–40 ms of INDIflight's 5-inch profiles |
+    ///
+    /// Thrust-to-weight at ω_max: 4·12.25 N / (0.609·9.81 N) ≈ 8.2 (a 5-inch racer), i.e.
+    /// ≈ 80 m/s² of specific thrust, of which the pre-flight check lets a reference use 85 %.
+    pub fn racer() -> Self {
+        QuadrotorParams {
+            mass_kg: 0.609,
+            inertia_kg_m2: Matrix3::from_diagonal(&Vector3::new(2.0e-3, 2.0e-3, 3.6e-3)),
+            l_x_m: 0.09,
+            l_y_m: 0.09,
+            k_tau_n_s2_rad2: 1.5625e-6,
+            k_mu_z_nm_s2_rad2: 3.4375e-8,
+            j_rz_kg_m2: 5.5e-6,
+            omega_min_rad_s: 150.0,
+            omega_max_rad_s: 2800.0,
+            pwm_poly: [0.03, 2.7e-4, 1.84e-8],
+            pwm_min: 0.0,
+            pwm_max: 1.0,
+            motor_time_constant_s: 0.033,
+        }
+    }
 }
 
 impl<T: Real> QuadrotorParams<T> {
@@ -289,6 +330,12 @@ impl Quadrotor<f64> {
         // Valid by construction (checked by `default_vehicle_is_valid_and_has_two_g_margin`).
         Quadrotor::build(QuadrotorParams::paper_default())
     }
+
+    /// The 5-inch racing vehicle of [`QuadrotorParams::racer`].
+    pub fn racer() -> Self {
+        // Valid by construction (checked by `racer_is_consistent`).
+        Quadrotor::build(QuadrotorParams::racer())
+    }
 }
 
 #[cfg(test)]
@@ -304,6 +351,42 @@ mod tests {
         assert!(spec_thrust_max > 2.0 * 9.81 + 5.0, "{spec_thrust_max}");
         // p(ω_max) must be reachable within the PWM range, with headroom.
         assert!(q.pwm_of_speed(p.omega_max_rad_s) < p.pwm_max);
+    }
+
+    /// Thrust per rotor at ω_max, T/W, hover speed and the PWM it needs, and the inertia
+    /// against bounds from the mass and the arms alone.
+    #[test]
+    fn racer_is_consistent() {
+        let g = crate::STANDARD_GRAVITY_M_S2;
+        let q = Quadrotor::new(QuadrotorParams::racer()).unwrap();
+        assert_eq!(q, Quadrotor::racer());
+        let p = q.params();
+        let t_w = 4.0 * p.k_tau_n_s2_rad2 * p.omega_max_rad_s.powi(2) / (p.mass_kg * g);
+        assert!(t_w >= 4.0, "T/W {t_w}");
+        // Hover well inside the speed range, leaving room for 3 g (√3 ω_hover) below ω_max.
+        let w_h = q.hover_speed_rad_s(g);
+        assert!(w_h > 2.0 * p.omega_min_rad_s, "{w_h}");
+        assert!(3.0f64.sqrt() * w_h < 0.7 * p.omega_max_rad_s, "{w_h}");
+        // PWM: hover and ω_max reachable inside the duty range, with headroom at ω_max.
+        let (z_h, z_max) = (q.pwm_of_speed(w_h), q.pwm_of_speed(p.omega_max_rad_s));
+        assert!(
+            p.pwm_min < z_h && z_h < z_max && z_max < p.pwm_max,
+            "{z_h} {z_max}"
+        );
+        // The 18 cm between adjacent motors: 2 l_y (front pair) and 2 l_x (left pair).
+        assert!((2.0 * p.l_y_m - 0.18).abs() < 1e-12 && (2.0 * p.l_x_m - 0.18).abs() < 1e-12);
+        // Inertia: J_zz ≤ J_xx + J_yy (perpendicular-axis bound, equality for a flat body);
+        // roll/pitch between a quarter of and all the mass at the arm's distance, m l².
+        let j = p.inertia_kg_m2;
+        assert!(j[(2, 2)] <= j[(0, 0)] + j[(1, 1)]);
+        for (jj, l) in [(j[(0, 0)], p.l_y_m), (j[(1, 1)], p.l_x_m)] {
+            let ml2 = p.mass_kg * l * l;
+            assert!(0.25 * ml2 <= jj && jj <= ml2, "{jj} vs m l² = {ml2}");
+        }
+        // The default vehicle passes the same inertia bounds (the bounds are not racer-made).
+        let d = QuadrotorParams::paper_default();
+        let ml2 = d.mass_kg * d.l_y_m * d.l_y_m;
+        assert!(0.25 * ml2 <= d.inertia_kg_m2[(0, 0)] && d.inertia_kg_m2[(0, 0)] <= ml2);
     }
 
     #[test]

@@ -25,6 +25,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;
+    m.add_function(wrap_pyfunction!(model::racer_quadrotor, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_gains, m)?)?;
     m.add_function(wrap_pyfunction!(model::gains_from_poles, m)?)?;
     m.add_function(wrap_pyfunction!(model::design_poles, m)?)?;

@@ -88,7 +88,16 @@ pub fn features_from_py(f: &Bound<'_, PyAny>) -> PyResult<Features> {
 /// The default vehicle's parameters as a dict of Python values (keys = `Quadrotor` fields).
 #[pyfunction]
 pub fn default_quadrotor(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let p = QuadrotorParams::paper_default();
+    params_dict(py, &QuadrotorParams::paper_default())
+}
+
+/// The 5-inch racing vehicle's parameters (`QuadrotorParams::racer`) as a dict.
+#[pyfunction]
+pub fn racer_quadrotor(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    params_dict(py, &QuadrotorParams::racer())
+}
+
+fn params_dict<'py>(py: Python<'py>, p: &QuadrotorParams<f64>) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     d.set_item("mass_kg", p.mass_kg)?;
     d.set_item("inertia_kg_m2", to_py_matrix(py, &p.inertia_kg_m2)?)?;

@@ -111,6 +111,10 @@ pub fn flight_to_dict(py: Python<'_>, f: Flight) -> PyResult<Bound<'_, PyDict>> 
         "status_flatness_degenerate",
         col(py, f.status_flatness_degenerate),
     )?;
+    d.set_item(
+        "status_latency_uncompensated",
+        col(py, f.status_latency_uncompensated),
+    )?;
     d.set_item("metrics", metrics_to_dict(py, &f.metrics)?)?;
     Ok(d)
 }

@@ -25,6 +25,25 @@ pub struct EscOptions {
     pub nominal_voltage_v: f64,
 }
 
+impl EscOptions {
+    /// The true polynomial of the ESC of a vehicle whose modelled p is `model_poly`. `poly` is
+    /// the true map of the default vehicle ([`indi_core::QuadrotorParams::paper_default`]);
+    /// another vehicle's ESC departs from its own p by the same coefficient ratios,
+    /// `c_true,i = (c_model,i / c_default,i) · poly_i` (exactly `poly` for the default vehicle,
+    /// a ≈ 1 % speed error for any p of the same shape). A default coefficient of 0 keeps the
+    /// model's coefficient.
+    pub fn true_poly(&self, model_poly: &[f64; 3]) -> [f64; 3] {
+        let d = indi_core::QuadrotorParams::paper_default().pwm_poly;
+        let mut out = *model_poly;
+        for i in 0..3 {
+            if d[i] != 0.0 {
+                out[i] = (model_poly[i] / d[i]) * self.poly[i];
+            }
+        }
+        out
+    }
+}
+
 impl Default for EscOptions {
     fn default() -> Self {
         EscOptions {
@@ -116,6 +135,23 @@ mod tests {
             let z = p[0] + p[1] * w + p[2] * w * w;
             let rel = esc.steady_speed_rad_s(z, 15.6) / w - 1.0;
             assert!(rel < -0.005 && rel > -0.04, "{w}: {rel}");
+        }
+    }
+
+    /// The default vehicle keeps `poly` bit for bit; the racer's ESC gets a mismatch of the
+    /// same size relative to its own p (checked through the speed it delivers).
+    #[test]
+    fn mismatch_follows_the_vehicle_polynomial() {
+        let o = EscOptions::default();
+        let d = indi_core::QuadrotorParams::paper_default();
+        assert_eq!(o.true_poly(&d.pwm_poly), o.poly);
+        let r = indi_core::QuadrotorParams::racer();
+        let p = r.pwm_poly;
+        let esc = Esc::new(o.true_poly(&p), 14.8, (0.0, 1.0), r.omega_max_rad_s).unwrap();
+        for w in [400.0, 978.0, 2000.0] {
+            let z = p[0] + p[1] * w + p[2] * w * w;
+            let rel = esc.steady_speed_rad_s(z, 14.8) / w - 1.0;
+            assert!(rel.abs() > 1e-4 && rel.abs() < 0.04, "{w}: {rel}");
         }
     }
 }

@@ -96,6 +96,9 @@ pub struct Flight {
     pub status_failsafe: Vec<bool>,
     /// Status: flatness feed-forward degenerate.
     pub status_flatness_degenerate: Vec<bool>,
+    /// Status: the mocap sample was used without latency compensation (older than the
+    /// controller's IMU history, or at the start before the history fills).
+    pub status_latency_uncompensated: Vec<bool>,
 
     /// Table II metrics over the whole log (see [`Metrics`]).
     pub metrics: Metrics,
@@ -140,6 +143,7 @@ impl Flight {
             status_invalid_inputs: Vec::with_capacity(n),
             status_failsafe: Vec::with_capacity(n),
             status_flatness_degenerate: Vec::with_capacity(n),
+            status_latency_uncompensated: Vec::with_capacity(n),
             ..Default::default()
         }
     }

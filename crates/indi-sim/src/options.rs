@@ -45,7 +45,9 @@ use crate::wind::WindOptions;
 pub struct PlantOptions {
     /// Gravity of the simulated world g \[m/s²\] (9.80665).
     pub gravity_m_s2: f64,
-    /// RK4 integration rate \[Hz\] (1000); an integer multiple of the controller rate.
+    /// RK4 integration rate \[Hz\] (1000); an integer multiple of the controller rate. A rate
+    /// below the controller's is raised to the controller rate (one plant step per control
+    /// period, [`PlantOptions::at_controller_rate`]): a 2 kHz controller gets a 0.5 ms step.
     pub plant_rate_hz: f64,
     /// IMU rate \[Hz\] (100, paper Sec. IV-A).
     pub imu_rate_hz: f64,
@@ -213,6 +215,19 @@ impl PlantOptions {
             disturbances: Vec::new(),
             ..d
         }
+    }
+
+    /// These options as flown with a controller at `controller_rate_hz`: `plant_rate_hz` raised
+    /// to the controller rate if it is lower (the plant must step at least once per control
+    /// period, and the plant instants must include the controller instants), otherwise
+    /// unchanged, so that every rate that divides 1 kHz flies exactly as before. A non-finite or
+    /// non-positive controller rate leaves the options unchanged (the flight reports it).
+    pub fn at_controller_rate(&self, controller_rate_hz: f64) -> PlantOptions {
+        let mut o = self.clone();
+        if controller_rate_hz.is_finite() && controller_rate_hz > o.plant_rate_hz {
+            o.plant_rate_hz = controller_rate_hz;
+        }
+        o
     }
 
     /// Validates every rate and coefficient. Sensor rates may not exceed the plant rate.

@@ -54,7 +54,7 @@ impl Plant {
         }
         let dt_s = 1.0 / o.plant_rate_hz;
         let poly = if o.esc_mismatch {
-            o.esc.poly
+            o.esc.true_poly(&model.pwm_poly)
         } else {
             model.pwm_poly
         };

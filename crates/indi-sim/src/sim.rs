@@ -372,6 +372,7 @@ impl Run {
         seed: u64,
     ) -> Result<Run, SimError> {
         plant.validate()?;
+        let plant = &plant.at_controller_rate(ctrl.rate_hz);
         positive("duration_s", duration_s)?;
         let sub = check_rates(plant, ctrl)?;
         let fc = ctrl.rate_hz;
@@ -508,5 +509,7 @@ impl Recorder for Flight {
         log.status_invalid_inputs.push(s.invalid_inputs);
         log.status_failsafe.push(s.failsafe);
         log.status_flatness_degenerate.push(s.flatness_degenerate);
+        log.status_latency_uncompensated
+            .push(s.latency_uncompensated);
     }
 }
