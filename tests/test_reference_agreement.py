@@ -284,6 +284,27 @@ def test_agreement_with_latency_compensation_and_alignment(timing):
     assert moved > 150
 
 
+def test_agreement_with_latency_compensation_at_2_khz():
+    """At 2 kHz two control intervals share a history entry (MERGE_SPAN_S): ages up to 8 ms on
+    top of the TCST's 18 ms latency and 9 ms lag (35 ms, more than 64 periods of 0.5 ms) are
+    propagated, and the Rust step agrees with the reference."""
+    timing = {"mocap_latency_s": 0.018, "mocap_velocity_lag_s": 0.009, "imu_delay_s": 0.0068, "encoder_delay_s": 0.0079}
+    quad = indiquad.Quadrotor.racer()
+    gains = indiquad.Gains.default(quad, rate_hz=2000.0)
+    ctrl, refc = make_pair(quad, gains, rate_hz=2000.0, **timing)
+    rng = np.random.default_rng(34)
+    seq = make_sequence(rng, quad, 400, 1.0 / 2000.0, nan_steps=(150, 151))
+    ages = rng.uniform(0.0, 0.008, len(seq))
+    ages[300] = 1.0  # older than the history: flagged
+    seq = [({**m, "mocap_age_s": float(a)}, r) for (m, r), a in zip(seq, ages)]
+    problems, _ = compare_runs(ctrl, refc, seq, label="[2 kHz]")
+    assert_no_problems(problems)
+    c2 = indiquad.Controller(quad, gains, 2000.0, **timing)
+    flags = [c2.step(*to_indiquad(m, r)).latency_uncompensated for m, r in seq]
+    assert flags[300] and not any(flags[100:300]) and not any(flags[301:])
+    assert sum(a + 0.027 > 64 * 0.0005 for a in ages[100:300]) > 50  # beyond an unmerged history
+
+
 def test_agreement_after_reset():
     quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
     ctrl, refc = make_pair(quad, gains)

@@ -1,6 +1,7 @@
 """The ``indiquad`` command line: fly the paper's trajectory, reproduce Table II, ablate.
 
     indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
+                 [--vehicle default|racer] [--trajectory lissajous|race] [--speed 15.5] [--rate 500]
     indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR]
     indiquad ablation [--seeds 3]
     indiquad faults [--seeds 3] [--quick]
@@ -23,14 +24,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import paper
-from ._model import Features, FlatOutput, Measurement, Quadrotor
+from ._model import VEHICLE_PRESETS, Features, FlatOutput, Measurement, Quadrotor
 from ._table import render
 from .controller import Controller
 from .errors import FlightDivergedError, IndiquadError
 from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
 from .simulation import Flight, Plant, simulate
 from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
-from .trajectories import Lissajous
+from .trajectories import Lissajous, race
 
 
 def _progress(msg: str) -> None:
@@ -67,17 +68,33 @@ def _yaw_label(yr: float) -> str:
 
 def cmd_fly(a: argparse.Namespace) -> int:
     plant = _plant(a.plant)
-    _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), seed {a.seed}, {a.plant} plant ...")
-    t0 = time.perf_counter()
-    f = _fly(a.k, a.yaw_rate, a.laps, a.seed, plant)
+    quad = Quadrotor.preset(a.vehicle)
+    where = f"{a.vehicle} vehicle, {a.rate:g} Hz, seed {a.seed}, {a.plant} plant"
+    if a.trajectory == "race":
+        a.laps = 2.0 if a.laps is None else a.laps
+        if a.laps != int(a.laps) or a.laps < 1:
+            print(f"indiquad fly: error: argument --laps: a race flies whole laps (an integer >= 1), got {a.laps:g}", file=sys.stderr)
+            return 2
+        traj = race(a.speed, int(a.laps), quad=quad)
+        _progress(f"flying the minimum-snap race, peak {a.speed:g} m/s, {int(a.laps)} lap(s), {where} ...")
+        t0 = time.perf_counter()
+        f = simulate(traj, quad=quad, plant=plant, seed=a.seed, duration_s=traj.lap_time_s, rate_hz=a.rate)
+        ref: dict[str, float] = paper.TCST_3D
+        title, ref_name = f"race at {a.speed:g} m/s peak", "TCST (hardware)"
+    else:
+        a.laps = 1.0 if a.laps is None else a.laps
+        _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), {where} ...")
+        t0 = time.perf_counter()
+        f = simulate(Lissajous(a.k, a.yaw_rate), quad=quad, plant=plant, seed=a.seed, duration_s=a.laps * 6.0 * math.pi / a.k, rate_hz=a.rate)
+        col = paper.column_for(a.k, a.yaw_rate)
+        ref = {} if col is None else dataclasses.asdict(col)
+        title, ref_name = f"k = {a.k:g} rad/s, ψ̇_ref = {_yaw_label(a.yaw_rate)} rad/s", "paper"
     wall = time.perf_counter() - t0
-    col = paper.column_for(a.k, a.yaw_rate)
-    title = f"k = {a.k:g} rad/s, ψ̇_ref = {_yaw_label(a.yaw_rate)} rad/s"
     m = dataclasses.asdict(f.metrics)
     rows = []
     for label, key, pkey, scale in _ROWS:
-        rows.append([label, getattr(col, pkey) if col else "—", m[key] * scale])
-    print(render(["Table II row", "paper", "indiquad"], rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
+        rows.append([label, ref.get(pkey, "—"), m[key] * scale])
+    print(render(["Table II row", ref_name, "indiquad"], rows, title=f"Tracking, {title} ({where}, {f.duration_s:.1f} s flight)"))
     print(f"\nsimulated {f.duration_s:.1f} s in {wall:.2f} s wall ({f.duration_s / wall:.0f}× real time)")
     if not a.no_plots:
         out = pathlib.Path(a.out)
@@ -271,9 +288,18 @@ def build_parser() -> argparse.ArgumentParser:
     f = sub.add_parser("fly", help="fly eq. (36) and print its Table II column")
     f.add_argument("--k", type=float, default=1.125, help="speed parameter k [rad/s] (default 1.125)")
     f.add_argument("--yaw-rate", type=float, default=0.0, help="reference yaw rate [rad/s]")
-    f.add_argument("--laps", type=float, default=1.0, help="laps of 6π/k s (default 1)")
+    f.add_argument("--laps", type=float, default=None, help="laps of 6π/k s (default 1); race: whole laps (default 2)")
     f.add_argument("--seed", type=int, default=0)
     f.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
+    f.add_argument("--vehicle", choices=list(VEHICLE_PRESETS), default="default",
+                   help="vehicle preset: the paper's 980 g quadrotor (default) or the TCST-like 5-inch racer")
+    f.add_argument("--trajectory", choices=["lissajous", "race"], default="lissajous",
+                   help="eq. (36) with --k/--yaw-rate (default), or the minimum-snap race of indiquad.trajectories.race "
+                   "(--speed, --laps whole laps; fly it with --vehicle racer)")
+    f.add_argument("--speed", type=positive_float, default=15.5, help="race: peak speed [m/s] (default 15.5)")
+    f.add_argument("--rate", type=positive_float, default=500.0,
+                   help="controller rate [Hz] (default 500, the CDC paper's; the TCST vehicle ran at 2000). A plant "
+                   "slower than the controller steps at the controller rate")
     f.add_argument("--out", default="indiquad-out", help="directory for plots and the log (default indiquad-out)")
     f.add_argument("--no-plots", action="store_true")
     f.set_defaults(func=cmd_fly)

@@ -34,6 +34,12 @@ TABLE_II: tuple[Table2Column, ...] = (
     Table2Column(0.9, math.pi, 2.8, 6.5, 5.0, 16.0, 3.3, 6.6, 11.0, 15.0),
 )
 
+#: The journal version's 3-D trajectory on its 609 g vehicle at 2 kHz (Tal & Karaman, IEEE TCST
+#: 29(3), 2021, Sec. V-B, Table III, forward yaw): the hardware figures a race is compared with,
+#: keyed like the Table II fields (the others were not published in this form).
+TCST_3D: dict[str, float] = {"rms_pos_err_cm": 6.6, "max_speed_m_s": 12.9, "max_thrust_acc_m_s2": 20.8}
+TCST_CONTROL_RATE_HZ = 2000.0
+
 #: Sec. IV-A: loop rates and filter of the experiments.
 CONTROL_RATE_HZ = 500.0
 IMU_RATE_HZ = 100.0

@@ -15,12 +15,12 @@ from typing import Any
 import numpy as np
 
 from . import _minsnap
-from ._arrays import as_array, as_float, error
+from ._arrays import as_array, as_float, error, require_type
 from ._core import Lissajous, Polynomial
 from ._model import STANDARD_GRAVITY_M_S2, Quadrotor
 from .errors import InfeasibleTrajectoryError, ParameterError, ShapeError
 
-__all__ = ["Lissajous", "Polynomial", "min_snap", "from_samples", "load_samples", "peak_specific_thrust"]
+__all__ = ["Lissajous", "Polynomial", "min_snap", "race", "race_gates", "from_samples", "load_samples", "peak_specific_thrust"]
 
 
 def _solve(w: np.ndarray, t: np.ndarray, psi: np.ndarray) -> Polynomial:
@@ -79,6 +79,99 @@ def min_snap(
         peak = _peak_speed(traj)
         if peak > 0.0:
             traj = _solve(w, t * (peak / v), psi)
+    return traj
+
+
+#: Duration of the launch (rest to the first gate) and of the braking (last gate to rest) in
+#: :func:`race`, relative to one gate-to-gate segment.
+_RACE_END_RATIO = 1.5
+
+
+def race_gates(laps: int = 2, *, length_m: float = 17.0, width_m: float = 6.0, altitude_m: float = 1.5, climb_m: float = 0.0) -> np.ndarray:
+    """The waypoints of :func:`race`: four gates per lap on an oval of ``length_m`` × ``width_m``
+    centred on the origin at ``altitude_m`` (z = −altitude_m, z down), the ends of its long axis
+    (±length/2, 0) and the middles of its sides (0, ±width/2), the (0, +width/2) gate ``climb_m``
+    higher. The vehicle starts at rest at (−length/4, −width/2), flies ``laps`` laps
+    counter-clockwise seen from below (+x along the y = −width/2 side), passes the first gate
+    once more and stops at rest at (+length/4, −width/2): (4·laps + 3, 3) positions [m]."""
+    n = int(laps)
+    if isinstance(laps, bool) or n != laps or n < 1:
+        raise error(ParameterError, "laps", f"must be an integer >= 1, got {laps!r}", laps)
+    vals = {k: as_float(k, v, finite=True) for k, v in (("length_m", length_m), ("width_m", width_m), ("altitude_m", altitude_m), ("climb_m", climb_m))}
+    for name in ("length_m", "width_m", "altitude_m"):
+        if vals[name] <= 0:
+            raise error(ParameterError, name, f"must be > 0, got {vals[name]}", vals[name])
+    a, b, z, up = 0.5 * vals["length_m"], 0.5 * vals["width_m"], -vals["altitude_m"], vals["climb_m"]
+    lap = [(0.0, -b, z), (a, 0.0, z), (0.0, b, z - up), (-a, 0.0, z)]
+    return np.array([(-0.5 * a, -b, z)] + lap * n + [(0.0, -b, z), (0.5 * a, -b, z)])
+
+
+def race(
+    speed_m_s: float = 15.5,
+    laps: int = 2,
+    *,
+    length_m: float = 17.0,
+    width_m: float = 6.0,
+    altitude_m: float = 1.5,
+    climb_m: float = 0.0,
+    yaw: float | str = 0.0,
+    quad: Quadrotor | None = None,
+    thrust_fraction: float = 0.85,
+) -> Polynomial:
+    """A minimum-snap race through the gates of :func:`race_gates` (an oval inside a flight
+    volume like the TCST's, 18 m × 7 m × 3 m), from rest to rest, with peak speed ``speed_m_s``.
+
+    Every gate-to-gate segment gets one time unit, the launch and the braking 1.5; all are then
+    scaled together so that the peak speed is ``speed_m_s`` (the minimum-snap solution scales
+    exactly with time, as in :func:`min_snap`). With the defaults: peak speed 15.5 m/s, peak
+    specific thrust ≈ 30.4 m/s² (3.1 g) through the gates at the ends of the oval, tilt ≈ 71°,
+    10.1 s for two laps; it needs a vehicle like :meth:`Quadrotor.racer`.
+
+    Args:
+        speed_m_s: peak speed [m/s].
+        laps: laps of the oval (integer ≥ 1).
+        length_m, width_m, altitude_m, climb_m: the oval (see :func:`race_gates`).
+        yaw: a constant heading ψ [rad], or ``"forward"`` (ψ at each gate along the direction of
+            flight there, unwrapped, interpolated by minimum snap).
+        quad: vehicle whose thrust the race must respect (default :meth:`Quadrotor.racer`).
+        thrust_fraction: fraction of its maximum specific thrust the race may use.
+
+    Raises:
+        ParameterError: bad arguments.
+        InfeasibleTrajectoryError: the race needs more specific thrust than ``thrust_fraction``
+            of the vehicle's maximum (slow it down); tilt, body rate and moment are checked by
+            :func:`indiquad.simulate` before flight.
+    """
+    v = as_float("speed_m_s", speed_m_s, finite=True)
+    if v <= 0:
+        raise error(ParameterError, "speed_m_s", f"must be > 0, got {v}", v)
+    if isinstance(yaw, str) and yaw != "forward":
+        raise error(ParameterError, "yaw", f"expected a heading in rad or 'forward', got {yaw!r}", yaw)
+    w = race_gates(laps, length_m=length_m, width_m=width_m, altitude_m=altitude_m, climb_m=climb_m)
+    t = np.array([_RACE_END_RATIO] + [1.0] * (len(w) - 3) + [_RACE_END_RATIO])
+    if not isinstance(yaw, str):
+        psi = np.full(len(w), as_float("yaw", yaw, finite=True))
+    else:
+        # Direction of flight at each gate (central difference of the gate positions).
+        psi = np.unwrap(np.arctan2(np.gradient(w[:, 1]), np.gradient(w[:, 0])))
+    traj = _solve(w, t, psi)
+    traj = _solve(w, t * (_peak_speed(traj) / v), psi)
+    q = quad if quad is not None else Quadrotor.racer()
+    require_type("quad", q, Quadrotor)
+    frac = as_float("thrust_fraction", thrust_fraction, finite=True)
+    limit = frac * 4.0 * q.k_tau * q.omega_max_rad_s**2 / q.mass_kg
+    peak = peak_specific_thrust(traj, traj.lap_time_s)
+    if peak > limit:
+        err = error(
+            InfeasibleTrajectoryError,
+            "speed_m_s",
+            f"the race at {v} m/s needs {peak:.1f} m/s² of specific thrust, the vehicle gives {limit:.1f} m/s² "
+            f"({frac:.0%} of its maximum); lower speed_m_s",
+            v,
+        )
+        assert isinstance(err, InfeasibleTrajectoryError)
+        err.quantity, err.peak, err.limit = "specific thrust (m/s^2)", peak, limit
+        raise err
     return traj
 
 

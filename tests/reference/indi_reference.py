@@ -470,9 +470,11 @@ def rotation_of_quaternion(q):
 
 class ReferenceLatency:
     """Step 0 of docs/controller-step.md: the mocap sample propagated over its age with the
-    history of the last 64 control intervals (a plain list, newest last)."""
+    history of the last 64 entries (a plain list, newest last); an interval that fits with the
+    newest entry (not the oldest) into MERGE_S is merged into it."""
 
     LEN = 64
+    MERGE_S = 1.25e-3
 
     def __init__(self):
         self.intervals = []  # dicts: dt, q (w, x, y, z), a (inertial)
@@ -483,16 +485,27 @@ class ReferenceLatency:
         dq = np.concatenate([[1.0], 0.5 * gyro * dt])
         q = quat_mul(q_prev, dq / np.linalg.norm(dq))
         q = q / np.linalg.norm(q)
-        self.intervals.append({"dt": dt, "q": q, "a": None})
-        self.intervals = self.intervals[-self.LEN:]
+        merged = None
+        if len(self.intervals) >= 2 and dt > 0 and self.intervals[-1]["dt"] + dt <= self.MERGE_S:
+            last = self.intervals[-1]
+            merged = (last["dt"], last["a"])
+            last["dt"], last["q"], last["a"] = last["dt"] + dt, q, None
+        else:
+            self.intervals.append({"dt": dt, "q": q, "a": None})
+            self.intervals = self.intervals[-self.LEN:]
         span = sum(e["dt"] for e in self.intervals)
         new = self.intervals[-1]
         gz = g * E3
+
+        def rec(a):
+            # The newest entry's acceleration: the time-weighted mean over what it merged.
+            return a if merged is None else (merged[1] * merged[0] + a * dt) / (merged[0] + dt)
+
         if not (math.isfinite(h) and math.isfinite(lag) and h >= 0 and lag >= 0 and h + lag <= span):
-            new["a"] = R @ acc_b + gz
+            new["a"] = rec(R @ acc_b + gz)
             return x, v, R, True
         if h + lag <= 0:
-            new["a"] = R @ acc_b + gz
+            new["a"] = rec(R @ acc_b + gz)
             return x, v, R, False
         R_hat = R
         if h > 0:
@@ -509,7 +522,7 @@ class ReferenceLatency:
             q_then = q_then / np.linalg.norm(q_then)
             conj = q_then * np.array([1.0, -1.0, -1.0, -1.0])
             R_hat = R @ rotation_of_quaternion(quat_mul(conj, q))
-        new["a"] = R_hat @ acc_b + gz
+        new["a"] = rec(R_hat @ acc_b + gz)
 
         def window(w, weight_pos):
             sv, sx, e = np.zeros(3), np.zeros(3), 0.0

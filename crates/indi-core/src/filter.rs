@@ -198,8 +198,15 @@ mod tests {
 
     #[test]
     fn cutoff_is_minus_3db() {
-        let (g, _) = measured_response(188.5, 500.0, 188.5 / (2.0 * core::f64::consts::PI));
-        assert!((g - core::f64::consts::FRAC_1_SQRT_2).abs() < 2e-3, "{g}");
+        // At the CDC paper's 500 Hz and the TCST vehicle's 2 kHz (the coefficients depend on
+        // the rate; the response at the cut-off must not).
+        for rate in [500.0, 2000.0] {
+            let (g, _) = measured_response(188.5, rate, 188.5 / (2.0 * core::f64::consts::PI));
+            assert!(
+                (g - core::f64::consts::FRAC_1_SQRT_2).abs() < 2e-3,
+                "{rate}: {g}"
+            );
+        }
     }
 
     #[test]

@@ -90,6 +90,24 @@ mod tests {
         assert!((out.pwm[0] - q.pwm_of_speed(1386.0)).abs() < 1e-15);
     }
 
+    /// Eq. (35) integrates over time, not steps: 20 ms of a constant 100 rad/s error gives
+    /// K_Iω · 100 · 0.02 at 500 Hz (10 steps) and at 2 kHz (40 steps).
+    #[test]
+    fn integral_is_rate_independent() {
+        let q = Quadrotor::paper_default();
+        let (wc, wm, ki) = (Vector4::repeat(1400.0), Vector4::repeat(1300.0), 0.002);
+        for (rate, n) in [(500.0, 10), (2000.0, 40)] {
+            let mut m = MotorSpeedControl::default();
+            for _ in 0..n {
+                m.step(&q, ki, &wc, &wm, 1.0 / rate, true);
+            }
+            assert!(
+                (m.integral()[0] - ki * 100.0 * 0.02).abs() < 1e-12,
+                "{rate}"
+            );
+        }
+    }
+
     #[test]
     fn integrator_ramps_linearly_and_stops_at_limit() {
         let q = Quadrotor::paper_default();
