@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 import indiquad as iq
+from indiquad import paper
 from indiquad.cli import main
 from indiquad.errors import InfeasibleTrajectoryError
 from indiquad.trajectories import Lissajous, race, race_gates
@@ -94,6 +95,10 @@ def test_race_refuses_what_the_vehicle_cannot_fly() -> None:
         race(laps=1.5)  # type: ignore[arg-type]
     with pytest.raises(iq.ParameterError, match="yaw"):
         race(yaw="sideways")
+    with pytest.raises(iq.ParameterError, match="thrust_fraction"):
+        race(thrust_fraction=0.0)
+    with pytest.raises(iq.ParameterError, match="speed_m_s"):
+        race(-1.0)
     with pytest.raises(iq.ParameterError, match="width_m"):
         race_gates(width_m=-1.0)
 
@@ -109,6 +114,20 @@ def test_racer_flies_the_race_at_2_khz() -> None:
     rms = [m.rms_pos_err_m * 100 for m in runs]
     assert float(np.mean(rms)) < 5.89, rms
     assert all(m.max_speed_m_s >= 15.0 and m.max_thrust_acc_m_s2 >= 3 * G for m in runs)
+
+
+def test_racer_flies_the_race_with_the_tcst_imu_rate() -> None:
+    """The TCST vehicle's IMU ran at 2 kHz too (ADIS16477-3): with it, and gains designed for
+    its 2 ms delay, seeds 0–2 measured a mean 3.24 cm (seeds 0–9: 3.24 ± 0.02); bound 1.3×. A
+    2 kHz sensor is valid on the 1 kHz plant because the plant steps at the controller rate."""
+    q, traj = iq.Quadrotor.racer(), race()
+    plant = iq.Plant.default().replace(imu_rate_hz=2000.0)
+    assert iq.nominal_timing(plant, q, 2000.0)["imu_delay_s"] == pytest.approx(0.002)
+    gains = iq.Gains.from_poles(q, **iq.Gains.design_poles(q, rate_hz=2000.0, imu_delay_s=0.002))
+    runs = iq.simulate_many([dict(trajectory=traj, quad=q, gains=gains, plant=plant, rate_hz=2000.0, seed=s, duration_s=traj.lap_time_s)
+                             for s in range(3)], metrics_only=True)
+    rms = [m.rms_pos_err_m * 100 for m in runs if isinstance(m, iq.Metrics)]
+    assert len(rms) == 3 and float(np.mean(rms)) < 4.21, rms
 
 
 def test_cli_flies_the_race(capsys: pytest.CaptureFixture[str]) -> None:
@@ -133,3 +152,15 @@ def test_cli_fly_bad_arguments_exit_2_naming_the_argument(argv: list[str], name:
         rc = int(e.code) if isinstance(e.code, int) else 2
     assert rc == 2
     assert f"argument {name}" in capsys.readouterr().err
+
+
+def test_cli_table2_for_the_racer_at_2_khz(capsys: pytest.CaptureFixture[str]) -> None:
+    rc = main(["table2", "--seed", "0", "--laps", "0.25", "--vehicle", "racer", "--rate", "2000"])
+    out = capsys.readouterr().out
+    assert rc == 0 and "racer vehicle at 2000 Hz" in out
+    line = next(ln for ln in out.splitlines() if ln.startswith("RMS ‖x − x_ref‖ [cm]"))
+    cells = line[len("RMS ‖x − x_ref‖ [cm]"):].split()
+    for i, col in enumerate(paper.TABLE_II):
+        f = iq.simulate(Lissajous(col.k_rad_s, col.yaw_rate_rad_s), quad=iq.Quadrotor.racer(), rate_hz=2000.0, seed=0,
+                        duration_s=0.25 * 6.0 * math.pi / col.k_rad_s)
+        assert float(cells[2 * i + 1]) == pytest.approx(f.metrics.rms_pos_err_m * 100, abs=0.005)

@@ -2,7 +2,7 @@
 
     indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
                  [--vehicle default|racer] [--trajectory lissajous|race] [--speed 15.5] [--rate 500]
-    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR]
+    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR] [--vehicle default|racer] [--rate 500]
     indiquad ablation [--seeds 3]
     indiquad faults [--seeds 3] [--quick]
     indiquad sweep [--runs 64] [--csv sweep.csv]
@@ -42,9 +42,10 @@ def _plant(name: str) -> Plant:
     return Plant.ideal() if name == "ideal" else Plant.default()
 
 
-def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, features: Features | None = None) -> Flight:
+def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, features: Features | None = None,
+         quad: Quadrotor | None = None, rate_hz: float = 500.0) -> Flight:
     traj = Lissajous(k, yaw_rate)
-    return simulate(traj, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features)
+    return simulate(traj, quad=quad, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features, rate_hz=rate_hz)
 
 
 _ROWS = (
@@ -139,9 +140,10 @@ def cmd_table2(a: argparse.Namespace) -> int:
     n = len(seeds)
     note_seeds = seed_note(seeds)
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
-    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {laps} each ...")
-    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s)
-            for c in paper.TABLE_II for s in seeds]
+    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {a.vehicle} vehicle, {a.rate:g} Hz, {laps} each ...")
+    quad = Quadrotor.preset(a.vehicle)
+    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=quad, plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s,
+                 rate_hz=a.rate) for c in paper.TABLE_II for s in seeds]
     results = fly_all(scen, workers=a.workers, what="Table II flights")
     per_col = [results[i * n : (i + 1) * n] for i in range(len(paper.TABLE_II))]
 
@@ -183,7 +185,8 @@ def cmd_table2(a: argparse.Namespace) -> int:
         note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
         notes.append(note)
     what = "one seed" if n == 1 else f"mean ± sd over {n} seeds"
-    title = f"Table II: paper vs indiquad ({a.plant} plant, {laps} each, {what}; {note_seeds})"
+    setup = "" if (a.vehicle, a.rate) == ("default", 500.0) else f"{a.vehicle} vehicle at {a.rate:g} Hz, "
+    title = f"Table II: paper vs indiquad ({setup}{a.plant} plant, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()
     for note in notes:
@@ -210,7 +213,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
             # Plots and the full log of the first seed's flight of each column.
             for c in paper.TABLE_II:
                 try:
-                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant)
+                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant, quad=quad, rate_hz=a.rate)
                 except FlightDivergedError:
                     continue
                 d = out / f"k{c.k_rad_s:g}_yaw{c.yaw_rate_rad_s:.3f}"
@@ -315,6 +318,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--seed", type=nonnegative_int, default=None, help="fly this one seed only (same as --seed-start S --seeds 1)")
     t.add_argument("--laps", type=positive_float, default=1.0, help="laps of 6π/k s per flight (default 1)")
     t.add_argument("--plant", choices=["realistic", "ideal"], default="realistic")
+    t.add_argument("--vehicle", choices=list(VEHICLE_PRESETS), default="default", help="vehicle preset (default: the paper's)")
+    t.add_argument("--rate", type=positive_float, default=500.0, help="controller rate [Hz] (default 500, the paper's)")
     t.add_argument("--workers", type=positive_int, default=None, help="threads (default: one per CPU)")
     t.add_argument("--out", default=None, help="also write table2.csv (per flight), table2_summary.csv and the first seed's plots and logs")
     t.add_argument("--no-plots", action="store_true", help="with --out: only the CSV files")

@@ -159,6 +159,8 @@ def race(
     q = quad if quad is not None else Quadrotor.racer()
     require_type("quad", q, Quadrotor)
     frac = as_float("thrust_fraction", thrust_fraction, finite=True)
+    if not 0.0 < frac <= 1.0:
+        raise error(ParameterError, "thrust_fraction", f"must be in (0, 1], got {frac}", frac)
     limit = frac * 4.0 * q.k_tau * q.omega_max_rad_s**2 / q.mass_kg
     peak = peak_specific_thrust(traj, traj.lap_time_s)
     if peak > limit:

@@ -52,12 +52,19 @@ pub const AGE_MARGIN: usize = 8;
 pub const MERGE_SPAN_S: f64 = 1.25e-3;
 
 /// The time the configured latency plus velocity lag may span at control rate `rate_hz`:
-/// `(HISTORY_LEN − AGE_MARGIN)` entries of `n / rate_hz` each, n = ⌊MERGE_SPAN_S · rate_hz⌋
-/// control periods per entry when that is ≥ 2, else 1 (28 ms → 56 ms at 2 kHz; 112 ms at 500 Hz).
+/// `(HISTORY_LEN − AGE_MARGIN)` entries of `n / rate_hz` each, n the number of control periods
+/// whose sum fits into [`MERGE_SPAN_S`] (at least 1, at most 16), as [`ImuHistory::step`] merges
+/// them: 56 ms at 2 kHz (n = 2), 56 ms at 1 kHz and 112 ms at 500 Hz (n = 1). Comparisons only
+/// (no `floor`), so that a constant rate folds at compile time.
 pub fn history_span_s<T: Real>(rate_hz: T) -> T {
-    let n = (c::<T>(MERGE_SPAN_S) * rate_hz).floor();
-    let per_entry = if n >= c::<T>(2.0) { n } else { T::one() };
-    c::<T>((HISTORY_LEN - AGE_MARGIN) as f64) * per_entry / rate_hz
+    let (merge, dt) = (c::<T>(MERGE_SPAN_S), T::one() / rate_hz);
+    let mut n = T::one();
+    let mut k = 0;
+    while k < 15 && (n + T::one()) * dt <= merge {
+        n += T::one();
+        k += 1;
+    }
+    c::<T>((HISTORY_LEN - AGE_MARGIN) as f64) * n / rate_hz
 }
 
 /// Samples kept by a [`DelayLine`] (the longest alignment delay is `(DELAY_LEN − 2)` periods).

@@ -115,6 +115,12 @@ impl QuadrotorParams<f64> {
     ///
     /// Thrust-to-weight at ω_max: 4·12.25 N / (0.609·9.81 N) ≈ 8.2 (a 5-inch racer), i.e.
     /// ≈ 80 m/s² of specific thrust, of which the pre-flight check lets a reference use 85 %.
+    ///
+    /// Build it with `Quadrotor::new(QuadrotorParams::racer())` (valid: checked by a unit test).
+    /// There is deliberately no `Quadrotor::racer()` next to [`Quadrotor::paper_default`]: a
+    /// second f64 preset built through the same private constructor kept LLVM from folding
+    /// the default vehicle into constants in the hard-float f32 firmware, which then linked
+    /// f64 soft-float routines (`embedded/check_elf.py` refuses any).
     pub fn racer() -> Self {
         QuadrotorParams {
             mass_kg: 0.609,
@@ -330,12 +336,6 @@ impl Quadrotor<f64> {
         // Valid by construction (checked by `default_vehicle_is_valid_and_has_two_g_margin`).
         Quadrotor::build(QuadrotorParams::paper_default())
     }
-
-    /// The 5-inch racing vehicle of [`QuadrotorParams::racer`].
-    pub fn racer() -> Self {
-        // Valid by construction (checked by `racer_is_consistent`).
-        Quadrotor::build(QuadrotorParams::racer())
-    }
 }
 
 #[cfg(test)]
@@ -359,7 +359,6 @@ mod tests {
     fn racer_is_consistent() {
         let g = crate::STANDARD_GRAVITY_M_S2;
         let q = Quadrotor::new(QuadrotorParams::racer()).unwrap();
-        assert_eq!(q, Quadrotor::racer());
         let p = q.params();
         let t_w = 4.0 * p.k_tau_n_s2_rad2 * p.omega_max_rad_s.powi(2) / (p.mass_kg * g);
         assert!(t_w >= 4.0, "T/W {t_w}");

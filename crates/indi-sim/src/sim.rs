@@ -371,8 +371,10 @@ impl Run {
         duration_s: f64,
         seed: u64,
     ) -> Result<Run, SimError> {
-        plant.validate()?;
+        // The plant as flown: stepped at least at the controller rate (then validated, so that
+        // a sensor may be as fast as a controller that is faster than the nominal plant rate).
         let plant = &plant.at_controller_rate(ctrl.rate_hz);
+        plant.validate()?;
         positive("duration_s", duration_s)?;
         let sub = check_rates(plant, ctrl)?;
         let fc = ctrl.rate_hz;

@@ -108,10 +108,10 @@ pub fn nominal_timing_at(
     quad: &Quadrotor<f64>,
     observer_rate_hz: f64,
 ) -> Result<SensorTiming, SimError> {
-    o.validate()?;
-    positive("observer_rate_hz", observer_rate_hz)?;
     // The plant as flown with a controller at the observer's rate (its step may be raised).
     let o = &o.at_controller_rate(observer_rate_hz);
+    o.validate()?;
+    positive("observer_rate_hz", observer_rate_hz)?;
     let dt = 1.0 / o.plant_rate_hz;
     let f_obs = observer_rate_hz.min(o.plant_rate_hz);
     let mocap_latency_s = if o.mocap_latency {

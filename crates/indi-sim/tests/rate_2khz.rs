@@ -1,7 +1,7 @@
 //! The controller at 2 kHz (the TCST vehicle's rate) in the realistic plant, with the default
 //! vehicle and the racer: the plant steps at 0.5 ms, the latency history holds the 18 ms mocap
 //! latency on every step, and the paper's trajectory is tracked.
-use indi_core::{ControllerConfig, Gains, Quadrotor, STANDARD_GRAVITY_M_S2};
+use indi_core::{ControllerConfig, Gains, Quadrotor, QuadrotorParams, STANDARD_GRAVITY_M_S2};
 use indi_sim::{Flight, Hover, Lissajous, PlantOptions, Scenario};
 use nalgebra::Vector3;
 
@@ -16,6 +16,10 @@ fn scenario(quad: Quadrotor<f64>) -> Scenario {
         ..Scenario::default()
     }
     .with_nominal_timing()
+}
+
+fn racer() -> Quadrotor<f64> {
+    Quadrotor::new(QuadrotorParams::racer()).unwrap()
 }
 
 fn rms_cm(f: &Flight) -> f64 {
@@ -46,7 +50,7 @@ fn paper_trajectory_at_2_khz_in_the_realistic_plant() {
     let lap = Lissajous::paper(1.125, 0.0).unwrap();
     for (name, quad, bound_cm) in [
         ("default", Quadrotor::paper_default(), 2.17),
-        ("racer", Quadrotor::racer(), 2.51),
+        ("racer", racer(), 2.51),
     ] {
         let s = scenario(quad);
         let f = s.simulate(&lap, None, 0).unwrap();
@@ -60,7 +64,7 @@ fn paper_trajectory_at_2_khz_in_the_realistic_plant() {
 /// RMS, bound 1.3× that.
 #[test]
 fn racer_hovers_at_2_khz() {
-    let s = scenario(Quadrotor::racer());
+    let s = scenario(racer());
     let f = s
         .simulate(&Hover::new(Vector3::new(0.0, 0.0, -1.5), 0.0), Some(5.0), 0)
         .unwrap();
