@@ -1,8 +1,10 @@
 """The ``indiquad`` command line: fly the paper's trajectory, reproduce Table II, ablate.
 
     indiquad fly [--k 1.125] [--yaw-rate 0] [--laps 1] [--seed 0] [--out DIR]
-    indiquad fly --trajectory {loop,roll,split-s,flip,flip-roll} [--radius R] [--rate W]
-    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR]
+                 [--vehicle default|racer] [--rate 500] [--attitude quaternion|euler]
+    indiquad fly --trajectory {loop,roll,split-s,flip,flip-roll} [--radius R] [--omega W]
+    indiquad fly --trajectory race --vehicle racer --rate 2000 [--speed 15.5]
+    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR] [--vehicle default|racer] [--rate 500]
     indiquad ablation [--seeds 3]
     indiquad faults [--seeds 3] [--quick]
     indiquad sweep [--runs 64] [--csv sweep.csv]
@@ -24,15 +26,14 @@ from collections.abc import Sequence
 import numpy as np
 
 from . import paper
-from ._model import Features, FlatOutput, Measurement, Quadrotor
+from ._model import VEHICLE_PRESETS, Features, FlatOutput, Measurement, Quadrotor
 from ._table import render
 from .controller import ATTITUDE_LAWS, Controller, ControllerOptions
 from .errors import FlightDivergedError, IndiquadError
 from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
-from .simulation import Flight, Plant, simulate
+from .simulation import Flight, Plant, TrajectoryLike, simulate
 from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
-from .controller import ControllerOptions
-from .trajectories import MANEUVERS, Lissajous, Maneuver
+from .trajectories import MANEUVERS, Lissajous, Maneuver, race
 
 
 def _progress(msg: str) -> None:
@@ -44,10 +45,10 @@ def _plant(name: str) -> Plant:
 
 
 def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, features: Features | None = None,
-         attitude: str = "quaternion") -> Flight:
+         attitude: str = "quaternion", quad: Quadrotor | None = None, rate_hz: float = 500.0) -> Flight:
     traj = Lissajous(k, yaw_rate)
-    return simulate(traj, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features,
-                    controller_options=ControllerOptions(attitude=attitude))
+    return simulate(traj, quad=quad, plant=plant, seed=seed, duration_s=laps * 6.0 * math.pi / k, features=features,
+                    rate_hz=rate_hz, controller_options=ControllerOptions(attitude=attitude))
 
 
 _ROWS = (
@@ -80,11 +81,12 @@ def _usage_error(argument: str, message: str) -> SystemExit:
 
 
 def _build_maneuver(a: argparse.Namespace) -> Maneuver:
-    if a.laps != int(a.laps) or a.laps < 1:
-        raise _usage_error("--laps", f"a maneuver flies whole laps, got {a.laps:g}")
-    kw: dict[str, object] = {"radius_m": a.radius, "rate_rad_s": a.rate}
+    laps = 1.0 if a.laps is None else a.laps
+    if laps != int(laps) or laps < 1:
+        raise _usage_error("--laps", f"a maneuver flies whole laps, got {laps:g}")
+    kw: dict[str, object] = {"radius_m": a.radius, "rate_rad_s": a.omega}
     if a.trajectory != "split-s":
-        kw["laps"] = int(a.laps)
+        kw["laps"] = int(laps)
     if a.forward_speed is not None:
         if a.trajectory not in ("roll", "split-s"):
             raise _usage_error("--forward-speed", f"applies to roll and split-s, not {a.trajectory}")
@@ -96,7 +98,8 @@ def _build_maneuver(a: argparse.Namespace) -> Maneuver:
 
 def _report_flight(a: argparse.Namespace, f: Flight, wall: float, title: str, rows: list[list[object]], headers: list[str]) -> int:
     """Prints a flight's tracking table and, unless ``--no-plots``, writes its plots and log."""
-    print(render(headers, rows, title=f"Tracking, {title} ({a.plant} plant, {f.duration_s:.1f} s flight)"))
+    where = f"{a.vehicle} vehicle, {a.rate:g} Hz, seed {a.seed}, {a.plant} plant"
+    print(render(headers, rows, title=f"Tracking, {title} ({where}, {f.duration_s:.1f} s flight)"))
     print(f"\nsimulated {f.duration_s:.1f} s in {wall:.2f} s wall ({f.duration_s / wall:.0f}× real time)")
     if not a.no_plots:
         out = pathlib.Path(a.out)
@@ -109,30 +112,41 @@ def _report_flight(a: argparse.Namespace, f: Flight, wall: float, title: str, ro
 
 
 def cmd_fly(a: argparse.Namespace) -> int:
-    """``indiquad fly``: eq. (36) with its Table II column, or a maneuver through inverted flight.
-    The pre-flight check follows the attitude law (``simulate`` drops the tilt limit under the
-    quaternion law, which has no singularity)."""
+    """``indiquad fly``: eq. (36) with its Table II column, the minimum-snap race beside the
+    TCST hardware figure, or a maneuver through inverted flight. The pre-flight check follows
+    the attitude law (``simulate`` drops the tilt limit under the quaternion law)."""
     opts = ControllerOptions(attitude=a.attitude)
     plant = _plant(a.plant)
-    if a.trajectory != "lissajous":
-        traj: object = _build_maneuver(a)
-        duration = traj.lap_time_s + SETTLE_S  # type: ignore[attr-defined]
-        _progress(f"flying {traj!r} ({a.attitude} attitude law), {a.plant} plant, seed {a.seed}, {duration:.2f} s ...")
-        col, title = None, f"{a.trajectory}, {a.attitude} attitude law"
+    quad = Quadrotor.preset(a.vehicle)
+    ref: dict[str, float] | None = None
+    ref_name = "paper"
+    if a.trajectory == "race":
+        laps = 2.0 if a.laps is None else a.laps
+        if laps != int(laps) or laps < 1:
+            raise _usage_error("--laps", f"a race flies whole laps (an integer >= 1), got {laps:g}")
+        traj: TrajectoryLike = race(a.speed, int(laps), quad=quad)
+        duration = traj.lap_time_s  # type: ignore[attr-defined]
+        title, ref, ref_name = f"race at {a.speed:g} m/s peak", paper.TCST_3D, "TCST (hardware)"
+    elif a.trajectory != "lissajous":
+        maneuver = _build_maneuver(a)
+        traj, duration = maneuver, maneuver.lap_time_s + SETTLE_S
+        title = f"{a.trajectory}"
     else:
-        traj, duration = Lissajous(a.k, a.yaw_rate), a.laps * 6.0 * math.pi / a.k
-        _progress(f"flying eq. (36), k = {a.k} rad/s, ψ̇_ref = {a.yaw_rate} rad/s, {a.laps} lap(s), seed {a.seed}, {a.plant} plant, "
-                  f"{a.attitude} attitude law ...")
+        laps = 1.0 if a.laps is None else a.laps
+        traj, duration = Lissajous(a.k, a.yaw_rate), laps * 6.0 * math.pi / a.k
         col = paper.column_for(a.k, a.yaw_rate)
+        ref = {} if col is None else dataclasses.asdict(col)
         title = f"k = {a.k:g} rad/s, ψ̇_ref = {_yaw_label(a.yaw_rate)} rad/s"
+    title += f", {a.attitude} attitude law"
+    _progress(f"flying {title}: {a.vehicle} vehicle, {a.rate:g} Hz, seed {a.seed}, {a.plant} plant, {duration:.2f} s ...")
     t0 = time.perf_counter()
-    f = simulate(traj, plant=plant, seed=a.seed, duration_s=duration, controller_options=opts)
+    f = simulate(traj, quad=quad, plant=plant, seed=a.seed, duration_s=duration, rate_hz=a.rate, controller_options=opts)
     wall = time.perf_counter() - t0
     m = dataclasses.asdict(f.metrics)
-    if col is None:
+    if ref is None:
         return _report_flight(a, f, wall, title, [[label, m[key] * scale] for label, key, _, scale in _ROWS], ["metric", "indiquad"])
-    rows = [[label, getattr(col, pkey), m[key] * scale] for label, key, pkey, scale in _ROWS]
-    return _report_flight(a, f, wall, title, rows, ["Table II row", "paper", "indiquad"])
+    rows = [[label, ref.get(pkey, "—"), m[key] * scale] for label, key, pkey, scale in _ROWS]
+    return _report_flight(a, f, wall, title, rows, ["Table II row", ref_name, "indiquad"])
 
 
 def _table2_seeds(a: argparse.Namespace) -> list[int] | str:
@@ -168,10 +182,12 @@ def cmd_table2(a: argparse.Namespace) -> int:
     n = len(seeds)
     note_seeds = seed_note(seeds)
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
-    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {laps} each ...")
+    _progress(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {a.vehicle} vehicle, "
+              f"{a.rate:g} Hz, {a.attitude} attitude law, {laps} each ...")
     opts = ControllerOptions(attitude=a.attitude)
-    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, seed=s, duration_s=a.laps * 6.0 * math.pi / c.k_rad_s,
-                 controller_options=opts)
+    quad = Quadrotor.preset(a.vehicle)
+    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=quad, plant=plant, seed=s,
+                 duration_s=a.laps * 6.0 * math.pi / c.k_rad_s, rate_hz=a.rate, controller_options=opts)
             for c in paper.TABLE_II for s in seeds]
     results = fly_all(scen, workers=a.workers, what="Table II flights")
     per_col = [results[i * n : (i + 1) * n] for i in range(len(paper.TABLE_II))]
@@ -214,7 +230,8 @@ def cmd_table2(a: argparse.Namespace) -> int:
         note += f"; {len(div)}/{n} diverged" + (f" (seeds {', '.join(map(str, div))})" if div else "")
         notes.append(note)
     what = "one seed" if n == 1 else f"mean ± sd over {n} seeds"
-    title = f"Table II: paper vs indiquad ({a.plant} plant, {a.attitude} attitude law, {laps} each, {what}; {note_seeds})"
+    setup = "" if (a.vehicle, a.rate) == ("default", 500.0) else f"{a.vehicle} vehicle at {a.rate:g} Hz, "
+    title = f"Table II: paper vs indiquad ({setup}{a.plant} plant, {a.attitude} attitude law, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()
     for note in notes:
@@ -241,7 +258,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
             # Plots and the full log of the first seed's flight of each column.
             for c in paper.TABLE_II:
                 try:
-                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant, attitude=a.attitude)
+                    f = _fly(c.k_rad_s, c.yaw_rate_rad_s, a.laps, seeds[0], plant, attitude=a.attitude, quad=quad, rate_hz=a.rate)
                 except FlightDivergedError:
                     continue
                 d = out / f"k{c.k_rad_s:g}_yaw{c.yaw_rate_rad_s:.3f}"
@@ -320,21 +337,29 @@ def build_parser() -> argparse.ArgumentParser:
                        description="Flies eq. (36) and prints its Table II column beside the paper's; with --trajectory, "
                        "flies an aerobatic maneuver from hover to hover (plus 1 s of hover) with the quaternion attitude "
                        "law and the tilt-free pre-flight check.")
-    f.add_argument("--trajectory", choices=["lissajous", *MANEUVERS], default="lissajous",
-                   help="lissajous: eq. (36); loop: vertical loop; roll: barrel roll; split-s: half roll and half loop "
-                   "down; flip / flip-roll: tight pitch / roll flip (default lissajous)")
+    f.add_argument("--trajectory", choices=["lissajous", "race", *MANEUVERS], default="lissajous",
+                   help="lissajous: eq. (36); race: the minimum-snap race of indiquad.trajectories.race (--speed, whole "
+                   "--laps; fly it with --vehicle racer); loop: vertical loop; roll: barrel roll; split-s: half roll and "
+                   "half loop down; flip / flip-roll: tight pitch / roll flip (default lissajous)")
     f.add_argument("--k", type=float, default=1.125, help="lissajous: speed parameter k [rad/s] (default 1.125)")
     f.add_argument("--yaw-rate", type=float, default=0.0, help="lissajous: reference yaw rate [rad/s] (default 0)")
-    f.add_argument("--laps", type=float, default=1.0, help="lissajous: laps of 6π/k s; maneuvers: whole laps (default 1)")
+    f.add_argument("--laps", type=float, default=None,
+                   help="lissajous: laps of 6π/k s; maneuvers: whole laps (default 1); race: whole laps (default 2)")
     f.add_argument("--radius", type=positive_float, default=None, help="maneuvers: radius [m] (default: the maneuver's)")
-    f.add_argument("--rate", type=positive_float, default=None,
+    f.add_argument("--omega", type=positive_float, default=None,
                    help="maneuvers: phase rate Ω [rad/s]; r Ω²(1 + 0.3)² must exceed g (default: the maneuver's)")
+    f.add_argument("--speed", type=positive_float, default=15.5, help="race: peak speed [m/s] (default 15.5)")
     f.add_argument("--forward-speed", type=float, default=None, help="roll, split-s: speed along the heading [m/s]")
     f.add_argument("--attitude", choices=list(ATTITUDE_LAWS), default="quaternion",
                    help="attitude law: quaternion (default, the TCST journal form, flies inverted) or euler (the CDC "
                    "paper's ZYX law, which keeps the 80° tilt limit of the pre-flight check)")
     f.add_argument("--seed", type=int, default=0, help="random seed of the plant (default 0)")
     f.add_argument("--plant", choices=["realistic", "ideal"], default="realistic", help="plant (default realistic)")
+    f.add_argument("--vehicle", choices=list(VEHICLE_PRESETS), default="default",
+                   help="vehicle preset: the paper's 980 g quadrotor (default) or the TCST-like 5-inch racer")
+    f.add_argument("--rate", type=positive_float, default=500.0,
+                   help="controller rate [Hz] (default 500, the CDC paper's; the TCST vehicle ran at 2000). A plant "
+                   "slower than the controller steps at the controller rate")
     f.add_argument("--out", default="indiquad-out", help="directory for plots and the log (default indiquad-out)")
     f.add_argument("--no-plots", action="store_true", help="print the metrics only")
     f.set_defaults(func=cmd_fly)
@@ -353,6 +378,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="realistic: the default plant with hardware timing; ideal: every effect off")
     t.add_argument("--attitude", choices=list(ATTITUDE_LAWS), default="quaternion",
                    help="attitude law: quaternion (default, TCST journal form) or euler (the CDC paper's ZYX law)")
+    t.add_argument("--vehicle", choices=list(VEHICLE_PRESETS), default="default", help="vehicle preset (default: the paper's)")
+    t.add_argument("--rate", type=positive_float, default=500.0, help="controller rate [Hz] (default 500, the paper's)")
     t.add_argument("--workers", type=positive_int, default=None, help="threads (default: one per CPU)")
     t.add_argument("--out", default=None, help="also write table2.csv (per flight), table2_summary.csv and the first seed's plots and logs")
     t.add_argument("--no-plots", action="store_true", help="with --out: only the CSV files")

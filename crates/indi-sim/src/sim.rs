@@ -389,6 +389,9 @@ impl Run {
         duration_s: f64,
         seed: u64,
     ) -> Result<Run, SimError> {
+        // The plant as flown: stepped at least at the controller rate (then validated, so that
+        // a sensor may be as fast as a controller that is faster than the nominal plant rate).
+        let plant = &plant.at_controller_rate(ctrl.rate_hz);
         plant.validate()?;
         positive("duration_s", duration_s)?;
         let sub = check_rates(plant, ctrl)?;
@@ -532,5 +535,7 @@ impl Recorder for Flight {
         log.status_invalid_inputs.push(s.invalid_inputs);
         log.status_failsafe.push(s.failsafe);
         log.status_flatness_degenerate.push(s.flatness_degenerate);
+        log.status_latency_uncompensated
+            .push(s.latency_uncompensated);
     }
 }
