@@ -371,6 +371,21 @@ def test_hummingbird_smoke() -> None:
     assert not res["control"]["failsafe"].any()
 
 
+@pytest.mark.parametrize("make", [iq.trajectories.vertical_loop, iq.trajectories.barrel_roll])
+def test_hummingbird_flies_the_maneuvers_through_inverted_flight(make: Any) -> None:
+    """The quaternion law (the default) in RotorPy's plant, with rotor drag: a vertical loop and a
+    barrel roll (tilt through 180°, hover to hover; measured 0.97 / 1.01 cm RMS, 2.5 cm max).
+    The px4 vehicle (T/W 2.04) cannot give the 2.2 g these need; the hummingbird has T/W 10."""
+    qp = params("hummingbird")
+    m = make()
+    res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), irp.as_rotorpy_trajectory(m), m.lap_time_s + 1.0)
+    assert rms_pos_err_m(res) < 0.015
+    assert not res["control"]["failsafe"].any()
+    # It really went upside down: body z (RotorPy FLU, up) pointed down at some point.
+    up_z = Rotation.from_quat(res["state"]["q"]).as_matrix()[:, 2, 2]
+    assert up_z.min() < -0.95
+
+
 def px4_frame() -> dict[str, Any]:
     return params("px4_sihsim_quadx")
 
