@@ -183,3 +183,16 @@ def test_preflight_mode_follows_the_attitude_law() -> None:
     assert e.value.quantity == "tilt (deg)"
     f = indiquad.simulate(m, plant=indiquad.Plant.ideal(), controller_options=ControllerOptions(attitude="quaternion"))
     assert f.metrics.rms_pos_err_m < 0.03
+
+
+# Measured over the held-out seeds 0–9 (scripts/maneuvers_figure.py, README "Inverted flight"),
+# realistic plant, quaternion law: mean RMS 1.85 / 1.93 / 2.51 / 1.59 cm. Bounds at ~1.3× the
+# mean (split-S: the 3 cm target, 1.2×), so a regression fails while seed spread does not.
+@pytest.mark.parametrize("name, bound_cm", [("loop", 2.4), ("roll", 2.5), ("split-s", 3.0), ("flip", 2.1)])
+def test_maneuvers_track_in_the_realistic_plant(name: str, bound_cm: float) -> None:
+    m = MANEUVERS[name]()
+    res = indiquad.simulate_many([dict(trajectory=m, plant=indiquad.Plant.default(), seed=s, duration_s=m.lap_time_s + cli.SETTLE_S)
+                                  for s in range(3)], metrics_only=True)
+    rms = [r.rms_pos_err_m * 100 for r in res]
+    assert max(rms) < bound_cm, rms
+    assert all(r.max_speed_m_s > (4.5 if name != "flip" else 3.0) for r in res)

@@ -378,7 +378,7 @@ def split_s(
 
     Args:
         radius_m: radius r of the vertical motion [m] (default 1.3).
-        rate_rad_s: phase rate Ω [rad/s] (default 3.4).
+        rate_rad_s: phase rate Ω [rad/s] (default 3.0).
         forward_speed_m_s: entry (and reversed exit) speed along the heading [m/s], > 0
             (default 1.5).
         lateral_offset_m: drift to the right during the roll [m], ≥ 0 (default 5: the lateral

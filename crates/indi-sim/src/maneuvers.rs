@@ -115,9 +115,11 @@ impl ManeuverParams {
     /// quarter on a grid of radius, rate and ε):
     /// * loop: r = 1.5 m, Ω = 3 rad/s (the example), ramps 0.9 s;
     /// * barrel roll: the loop's circle across the heading, v_f = 2 m/s;
-    /// * split-S: r = 1.3 m, Ω = 3.4 rad/s, v_f = 1.5 m/s, 5 m to the right, 0.3 m lower,
+    /// * split-S: r = 1.3 m, Ω = 3 rad/s, v_f = 1.5 m/s, 5 m to the right, 0.3 m lower,
     ///   ramps 0.9 s; a wide lateral drift keeps the thrust up while it rolls through the
-    ///   horizontal;
+    ///   horizontal. Ω was 3.4 rad/s (7.5 m/s, 22.9 m/s² peak): on the tuning seeds 100–104 that
+    ///   saturated the default vehicle in the pull-out (4.70 cm RMS with the quaternion law);
+    ///   3 rad/s gives 6.7 m/s, 19.8 m/s² and 2.27 cm;
     /// * flip: r = 0.5 m, Ω = 5 rad/s, ramps 0.6 s.
     pub fn default_for(kind: ManeuverKind) -> Self {
         let base = ManeuverParams {
@@ -142,7 +144,6 @@ impl ManeuverParams {
             },
             ManeuverKind::SplitS => ManeuverParams {
                 radius_m: 1.3,
-                rate_rad_s: 3.4,
                 forward_speed_m_s: 1.5,
                 lateral_offset_m: 5.0,
                 drop_m: 0.3,
