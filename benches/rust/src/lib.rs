@@ -68,7 +68,13 @@ pub fn record_flight(duration_s: f64) -> Recording {
         .unwrap_or_else(|e| panic!("controller: {e}"));
     let params = PlantParams::new(scenario.quad.params(), &scenario.perturbation)
         .unwrap_or_else(|e| panic!("plant params: {e}"));
-    let x0 = initial_state(&traj, &params, g, SensorSuite::initial_rotor_angles(SEED));
+    let x0 = initial_state(
+        &traj,
+        &params,
+        g,
+        SensorSuite::initial_rotor_angles(SEED),
+        indi_core::AttitudeLaw::default(),
+    );
     let plant0 = Plant::new(params, &scenario.plant, scenario.quad.params(), x0, SEED)
         .unwrap_or_else(|e| panic!("plant: {e}"));
     let mut p = plant0.clone();

@@ -159,30 +159,53 @@ impl Scenario {
 }
 
 /// The initial plant state on the reference at t = 0 (see the module documentation), with the
-/// rotor angles `rotor_angle_rad`.
+/// rotor angles `rotor_angle_rad`, in the attitude law's own definition of the reference
+/// attitude: ZYX flatness (Euler law, Ω̇ by one-sided differences), or the Hopf chart's attitude
+/// with ψ_ref and the TCST eqs. (14), (15) (quaternion law, `indi_core::hopf`; the north chart
+/// unless the start is within 2.6° of upside down).
 pub fn initial_state<Tr: Trajectory + ?Sized>(
     traj: &Tr,
     params: &PlantParams,
     gravity_m_s2: f64,
     rotor_angle_rad: nalgebra::Vector4<f64>,
+    attitude: AttitudeLaw,
 ) -> PlantState {
     let f0 = traj.flat_output(0.0);
     let r0 = reference_state(&f0, gravity_m_s2);
-    let h = 1e-4;
-    let w1 = reference_state(&traj.flat_output(h), gravity_m_s2).body_rate_rad_s;
-    let w2 = reference_state(&traj.flat_output(2.0 * h), gravity_m_s2).body_rate_rad_s;
-    let mut w_dot = (w1 * 4.0 - r0.body_rate_rad_s * 3.0 - w2) / (2.0 * h);
+    let (rotation, om, mut w_dot) = match attitude {
+        AttitudeLaw::Euler => {
+            let h = 1e-4;
+            let w1 = reference_state(&traj.flat_output(h), gravity_m_s2).body_rate_rad_s;
+            let w2 = reference_state(&traj.flat_output(2.0 * h), gravity_m_s2).body_rate_rad_s;
+            let w_dot = (w1 * 4.0 - r0.body_rate_rad_s * 3.0 - w2) / (2.0 * h);
+            (r0.rotation, r0.body_rate_rad_s, w_dot)
+        }
+        AttitudeLaw::Quaternion => {
+            use indi_core::hopf::{self, Chart, Heading};
+            let mut t = f0.acceleration_m_s2;
+            t[2] -= gravity_m_s2;
+            let (b, _) = hopf::body_z_from_thrust(&t, &Vector3::z());
+            let (_, north_ok) = hopf::tilt_frame(&b);
+            let hd = Heading {
+                chart: if north_ok { Chart::North } else { Chart::South },
+                psi_rad: f0.yaw_rad,
+                psi_dot_rad_s: f0.yaw_rate_rad_s,
+                psi_ddot_rad_s2: f0.yaw_acc_rad_s2,
+            };
+            let r = hopf::reference(&t, &f0.jerk_m_s3, &f0.snap_m_s4, &hd, 1.0);
+            (r.rotation, r.omega_ref, r.omega_ref_dot)
+        }
+    };
     if !w_dot.iter().all(|x| x.is_finite()) {
         w_dot = Vector3::zeros();
     }
-    let om = r0.body_rate_rad_s;
     let j = &params.inertia_kg_m2;
     let moment = j * w_dot + om.cross(&(j * om));
     let thrust = params.mass_kg * r0.specific_thrust_m_s2;
     PlantState {
         position_m: f0.position_m,
         velocity_m_s: f0.velocity_m_s,
-        attitude: quaternion_of_rotation(&r0.rotation),
+        attitude: quaternion_of_rotation(&rotation),
         body_rate_rad_s: om,
         motor_speed_rad_s: params.speeds_for_wrench(&moment, thrust),
         rotor_angle_rad,
@@ -411,7 +434,13 @@ impl Run {
         limits.limit_tilt &= ctrl.attitude == AttitudeLaw::Euler;
         check_feasibility(traj, quad, g, duration_s, &limits)?;
 
-        let mut x0 = initial_state(traj, &params, g, SensorSuite::initial_rotor_angles(seed));
+        let mut x0 = initial_state(
+            traj,
+            &params,
+            g,
+            SensorSuite::initial_rotor_angles(seed),
+            ctrl.attitude,
+        );
         apply_initial_offset(&mut x0, plant);
         let p = Plant::new(params, plant, quad.params(), x0, seed)?;
         let sensors = SensorSuite::new(plant, seed, &p)?;
