@@ -1,0 +1,211 @@
+//! The pipeline's wiring, tested in Rust on its own (not only through Python): hold-last-valid
+//! at values that differ from the construction defaults, the reference channel's validation,
+//! the failsafe command and its frozen integrator, and the feedback limit of eq. (17).
+use indi_core::pipeline::channel;
+use indi_core::{
+    ControlOutput, Controller, ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor,
+};
+use nalgebra::{Matrix3, Rotation3, Vector3, Vector4};
+
+const G: f64 = 9.80665;
+
+fn controller(cfg: ControllerConfig<f64>) -> Controller<f64> {
+    Controller::new(Quadrotor::paper_default(), Gains::paper_default(), cfg).unwrap()
+}
+
+/// A measurement away from hover and from every construction default (tilted, turning,
+/// accelerating, motors uneven), so that holding a channel differs from resetting it.
+fn busy_measurement(q: &Quadrotor<f64>, k: usize) -> Measurement<f64> {
+    let s = k as f64 * 0.01;
+    let w = q.hover_speed_rad_s(G);
+    Measurement {
+        position_m: Vector3::new(0.3 + s, -0.2, -1.1),
+        velocity_m_s: Vector3::new(1.2, -0.4 + s, 0.1),
+        rotation: Rotation3::from_euler_angles(0.2, -0.15 + s, 0.7).into_inner(),
+        gyro_rad_s: Vector3::new(0.4, -0.3, 0.2 + s),
+        accel_m_s2: Vector3::new(1.5, -0.8, -G - 0.5 + s),
+        motor_speeds_rad_s: Vector4::new(w * 1.05, w * 0.97, w * 1.02, w * (0.99 + s)),
+        mocap_age_s: 0.0,
+    }
+}
+
+fn moving_reference(k: usize) -> FlatOutput<f64> {
+    let t = k as f64 * 0.002;
+    let mut r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.6 + 0.5 * t);
+    r.velocity_m_s = Vector3::new(1.0, -0.5, 0.0);
+    r.acceleration_m_s2 = Vector3::new(2.0, 1.0, -0.5);
+    r.jerk_m_s3 = Vector3::new(-3.0, 2.0, 0.5);
+    r.snap_m_s4 = Vector3::new(10.0, -5.0, 1.0);
+    r.yaw_rate_rad_s = 0.5;
+    r
+}
+
+/// Every output but the validity status, bit for bit.
+fn same_command(a: &ControlOutput<f64>, b: &ControlOutput<f64>) -> bool {
+    let mut a = *a;
+    a.status.invalid_inputs = b.status.invalid_inputs;
+    a.status.invalid_count = b.status.invalid_count;
+    a == *b
+}
+
+#[test]
+fn each_invalid_channel_holds_its_last_valid_value() {
+    let q = Quadrotor::paper_default();
+    let bad_measurements: [(u8, fn(&mut Measurement<f64>)); 6] = [
+        (channel::POSITION, |m| m.position_m[1] = f64::NAN),
+        (channel::VELOCITY, |m| m.velocity_m_s[2] = f64::INFINITY),
+        (channel::ROTATION, |m| {
+            m.rotation = Matrix3::identity() * 2.0
+        }),
+        (channel::GYRO, |m| m.gyro_rad_s[0] = 1e3),
+        (channel::ACCEL, |m| m.accel_m_s2[0] = f64::NAN),
+        (channel::MOTORS, |m| {
+            m.motor_speeds_rad_s[3] = -f64::INFINITY
+        }),
+    ];
+    for (bit, corrupt) in bad_measurements {
+        let mut held = controller(ControllerConfig::default_for_rate(500.0));
+        let mut twin = controller(ControllerConfig::default_for_rate(500.0));
+        for k in 0..40 {
+            held.step(&busy_measurement(&q, k), &moving_reference(k));
+            twin.step(&busy_measurement(&q, k), &moving_reference(k));
+        }
+        // The twin sees the held value itself; the other one sees the corrupted channel (the
+        // remaining channels move on in both).
+        let last = busy_measurement(&q, 39);
+        let mut m = busy_measurement(&q, 40);
+        let mut m_twin = m;
+        corrupt(&mut m);
+        match bit {
+            channel::POSITION => m_twin.position_m = last.position_m,
+            channel::VELOCITY => m_twin.velocity_m_s = last.velocity_m_s,
+            channel::ROTATION => m_twin.rotation = last.rotation,
+            channel::GYRO => m_twin.gyro_rad_s = last.gyro_rad_s,
+            channel::ACCEL => m_twin.accel_m_s2 = last.accel_m_s2,
+            _ => m_twin.motor_speeds_rad_s = last.motor_speeds_rad_s,
+        }
+        let mut defaulted = twin.clone();
+        let a = held.step(&m, &moving_reference(40));
+        let b = twin.step(&m_twin, &moving_reference(40));
+        assert_eq!(a.status.invalid_inputs, bit);
+        assert_eq!(b.status.invalid_inputs, 0);
+        assert!(same_command(&a, &b), "channel {bit:#b} is not held");
+        // ...and holding is not resetting: the construction default gives another command.
+        let mut fresh = busy_measurement(&q, 40);
+        match bit {
+            channel::POSITION => fresh.position_m = Vector3::zeros(),
+            channel::VELOCITY => fresh.velocity_m_s = Vector3::zeros(),
+            channel::ROTATION => fresh.rotation = Matrix3::identity(),
+            channel::GYRO => fresh.gyro_rad_s = Vector3::zeros(),
+            channel::ACCEL => fresh.accel_m_s2 = Vector3::new(0.0, 0.0, -G),
+            _ => fresh.motor_speeds_rad_s = Vector4::repeat(q.hover_speed_rad_s(G)),
+        }
+        let c = defaulted.step(&fresh, &moving_reference(40));
+        assert!(
+            !same_command(&a, &c),
+            "channel {bit:#b}: held and construction default give the same command"
+        );
+    }
+}
+
+#[test]
+fn an_invalid_reference_is_flagged_and_held() {
+    let q = Quadrotor::paper_default();
+    for field in 0..8 {
+        let mut held = controller(ControllerConfig::default_for_rate(500.0));
+        let mut twin = controller(ControllerConfig::default_for_rate(500.0));
+        for k in 0..20 {
+            held.step(&busy_measurement(&q, k), &moving_reference(k));
+            twin.step(&busy_measurement(&q, k), &moving_reference(k));
+        }
+        let mut r = moving_reference(20);
+        match field {
+            0 => r.position_m[0] = f64::NAN,
+            1 => r.velocity_m_s[1] = f64::NAN,
+            2 => r.acceleration_m_s2[2] = f64::INFINITY,
+            3 => r.jerk_m_s3[0] = f64::NAN,
+            4 => r.snap_m_s4[1] = f64::NAN,
+            5 => r.yaw_rad = f64::NAN,
+            6 => r.yaw_rate_rad_s = f64::NAN,
+            _ => r.yaw_acc_rad_s2 = f64::NEG_INFINITY,
+        }
+        let m = busy_measurement(&q, 20);
+        let a = held.step(&m, &r);
+        let b = twin.step(&m, &moving_reference(19));
+        assert_eq!(a.status.invalid_inputs, channel::REFERENCE, "field {field}");
+        assert!(
+            same_command(&a, &b),
+            "field {field}: the reference is not held"
+        );
+        assert!(a.pwm.iter().all(|x| x.is_finite()));
+    }
+}
+
+#[test]
+fn failsafe_applies_the_hover_command_and_freezes_the_integrator() {
+    let q = Quadrotor::paper_default();
+    let cfg = ControllerConfig::default_for_rate(500.0);
+    let mut c = controller(cfg);
+    // Motors slower than commanded: the eq. (35) integrator winds up.
+    for k in 0..100 {
+        let mut m = busy_measurement(&q, 0);
+        m.motor_speeds_rad_s *= 0.9;
+        c.step(&m, &moving_reference(k));
+    }
+    let wound = *c.motor_integrals();
+    assert!(wound.norm() > 1e-3, "{wound}");
+    let w_h = q.hover_speed_rad_s(G);
+    let mut bad = busy_measurement(&q, 0);
+    bad.gyro_rad_s[1] = f64::NAN;
+    let mut failsafe_steps = 0;
+    let mut wound = wound;
+    for k in 0..cfg.max_invalid_steps as usize + 10 {
+        let out = c.step(&bad, &moving_reference(100 + k));
+        if !out.status.failsafe {
+            wound = *c.motor_integrals(); // still integrating while invalid, before the failsafe
+        }
+        if out.status.failsafe {
+            failsafe_steps += 1;
+            assert_eq!(out.motor_speed_cmd_rad_s, Vector4::repeat(w_h));
+            assert_eq!(
+                *c.motor_integrals(),
+                wound,
+                "the integrator moved in failsafe"
+            );
+            for i in 0..4 {
+                let expect =
+                    (q.pwm_of_speed(w_h) + wound[i]).clamp(q.params().pwm_min, q.params().pwm_max);
+                assert!(
+                    (out.pwm[i] - expect).abs() < 1e-12,
+                    "{} vs {expect}",
+                    out.pwm[i]
+                );
+            }
+        } else {
+            assert!(k < cfg.max_invalid_steps as usize);
+        }
+    }
+    assert_eq!(failsafe_steps, 11);
+    // One valid step ends it.
+    let out = c.step(&busy_measurement(&q, 0), &moving_reference(200));
+    assert!(!out.status.failsafe && out.status.invalid_count == 0);
+}
+
+#[test]
+fn the_feedback_limit_of_eq17_is_wired() {
+    let q = Quadrotor::paper_default();
+    let r = FlatOutput::hover(Vector3::new(0.0, 0.0, -1.0), 0.0);
+    let mut m = busy_measurement(&q, 0);
+    m.position_m = Vector3::new(3.0, -2.0, -1.0); // 3.6 m off: K_x alone asks for far more
+    for (limit, expect_limited) in [(8.0, true), (2.5, true), (f64::INFINITY, false)] {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.max_feedback_accel_m_s2 = limit;
+        let out = controller(cfg).step(&m, &r);
+        let fb = (out.accel_cmd_m_s2 - r.acceleration_m_s2).norm();
+        if expect_limited {
+            assert!((fb - limit).abs() < 1e-9, "limit {limit}: feedback {fb}");
+        } else {
+            assert!(fb > 20.0, "no limit: feedback {fb}");
+        }
+    }
+}
