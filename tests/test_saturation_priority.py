@@ -481,3 +481,19 @@ def test_priority_switched_off_in_controller():
                     prioritize=False)
         np.testing.assert_allclose(out.motor_speed_cmd, plain.omega_c, rtol=RTOL, atol=ATOL)
         assert out.saturated_motors == plain.saturated_motors != 0
+
+
+def test_saturation_priority_changes_the_outcome_of_a_loop_at_the_thrust_limit() -> None:
+    """A loop at Ω = 3.3 rad/s (the default vehicle at its thrust limit in the pull-out) is where
+    the priority of eq. (34) matters: measured seeds 0–4, 5.5 cm RMS with it against 25.5 cm
+    without (split-S at 3.4 rad/s: 5.2 against 12.6 cm). Seeds 0–2 here."""
+    import indiquad as iq
+
+    m = iq.trajectories.vertical_loop(rate_rad_s=3.3)
+    def rms(priority: bool) -> list[float]:
+        res = iq.simulate_many([dict(trajectory=m, seed=s, duration_s=m.lap_time_s + 1.0,
+                                     features=iq.Features(saturation_priority=priority)) for s in range(3)], metrics_only=True)
+        return [r.rms_pos_err_m for r in res]
+    with_p, without = rms(True), rms(False)
+    assert max(with_p) < 0.075, with_p
+    assert all(a < 0.4 * b for a, b in zip(with_p, without)), (with_p, without)
