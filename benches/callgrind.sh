@@ -18,7 +18,14 @@ N2=${N2:-6000}
 BUDGET_F32=${BUDGET_F32:-5800}
 BUDGET_F64=${BUDGET_F64:-6900}
 
-command -v valgrind >/dev/null || { echo "valgrind not found (apt-get install valgrind)" >&2; exit 2; }
+if ! command -v valgrind >/dev/null; then
+    # A fresh CI machine may lack it: install it from Debian (as embedded/run.sh does for QEMU).
+    SUDO=""
+    [ "$(id -u)" -eq 0 ] || SUDO="sudo"
+    command -v apt-get >/dev/null || { echo "valgrind not found and no apt-get" >&2; exit 2; }
+    echo "apt-get install valgrind"
+    $SUDO apt-get update -qq && DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y -qq valgrind >/dev/null
+fi
 cargo build --release -q -p indiquad-benches --bin step_count
 BIN=target/release/step_count
 OUT=$(mktemp -d)

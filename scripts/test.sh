@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # The whole test suite (README command 2): Rust formatting and lints, Rust tests, the API
-# docs, the no_std/no-alloc and no-panic build checks, pytest against the installed wheel, then
+# docs, the no_std/no-alloc and no-panic build checks, the callgrind instruction budget, pytest
+# against the installed wheel, then
 # the Cortex-M firmware under QEMU (embedded/run.sh, which installs its targets and QEMU).
 # Uses ./.venv (created, and the package installed from this checkout, if missing).
 set -euo pipefail
@@ -26,6 +27,9 @@ cargo build --release --locked --manifest-path ci/nostd-check/Cargo.toml
 cargo clippy --release --locked --manifest-path ci/nostd-check/Cargo.toml -- -D warnings
 step "link-time no-panic check (ci/nopanic-check: a reachable panic in Controller::step fails the link)"
 cargo build --release --locked --manifest-path ci/nopanic-check/Cargo.toml
+
+step "instruction budget per controller step (benches/callgrind.sh: both attitude laws, budgets, quaternion <= euler)"
+bash benches/callgrind.sh
 
 step "python package (release wheel) with the test and rotorpy extras into .venv"
 if [ ! -x .venv/bin/python ]; then
