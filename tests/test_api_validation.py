@@ -154,3 +154,12 @@ def test_step_with_measured_dt() -> None:
         assert o.dt_rejected and np.all(np.isfinite(o.pwm))
     with pytest.raises(iq.ArgumentTypeError, match="dt_s"):
         iq.Controller(q).step(m, r, dt_s="2 ms")  # type: ignore[arg-type]
+
+
+def test_every_exception_is_exported_at_the_top_level() -> None:
+    import indiquad
+    from indiquad import errors
+
+    missing = [name for name in errors.__all__ if getattr(indiquad, name, None) is not getattr(errors, name)]
+    assert not missing, missing
+    assert set(errors.__all__) <= set(indiquad.__all__)

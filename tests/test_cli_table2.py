@@ -134,3 +134,13 @@ def test_tuning_seeds_are_flagged(capsys: pytest.CaptureFixture[str]) -> None:
     rc, out, err = _run(["table2", "--seed-start", "99", "--seeds", "2", "--laps", "0.1"], capsys)
     assert rc == 0, err
     assert "seeds 99–100: INCLUDES TUNING SEEDS" in out
+
+
+def test_cli_version(capsys) -> None:  # type: ignore[no-untyped-def]
+    import indiquad
+    from indiquad import cli
+
+    with pytest.raises(SystemExit) as e:
+        cli.main(["--version"])
+    assert e.value.code == 0
+    assert capsys.readouterr().out.strip() == f"indiquad {indiquad.__version__}"

@@ -19,9 +19,14 @@ from .errors import (
     AboveNyquistError,
     ArgumentTypeError,
     BoundsOrderError,
+    DiscontinuousTrajectoryError,
+    FlightDivergedError,
     IndiquadError,
+    InfeasibleTrajectoryError,
+    MissingDurationError,
     NegativeParameterError,
     NonFiniteParameterError,
+    NonFiniteTrajectoryError,
     NonPositiveParameterError,
     NotMonotonicError,
     NotOrthonormalError,
@@ -29,7 +34,9 @@ from .errors import (
     NotSymmetricError,
     OutOfRangeError,
     ParameterError,
+    RateMismatchError,
     ShapeError,
+    TrajectoryError,
 )
 from .inversion import Inversion, invert_wrench
 from .batch import simulate_many
@@ -73,4 +80,11 @@ __all__ = [
     "nominal_timing",
     "simulate_many",
     "trajectories",
+    "DiscontinuousTrajectoryError",
+    "FlightDivergedError",
+    "InfeasibleTrajectoryError",
+    "MissingDurationError",
+    "NonFiniteTrajectoryError",
+    "RateMismatchError",
+    "TrajectoryError",
 ]

@@ -332,6 +332,9 @@ def cmd_hover(a: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="indiquad", description="INDI + differential-flatness quadrotor control (Tal & Karaman)")
+    from . import __version__
+
+    p.add_argument("--version", action="version", version=f"indiquad {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     f = sub.add_parser("fly", help="fly eq. (36) (or a maneuver through inverted flight) and print its metrics",
                        description="Flies eq. (36) and prints its Table II column beside the paper's; with --trajectory, "
