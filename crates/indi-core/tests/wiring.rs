@@ -51,7 +51,8 @@ fn same_command(a: &ControlOutput<f64>, b: &ControlOutput<f64>) -> bool {
 #[test]
 fn each_invalid_channel_holds_its_last_valid_value() {
     let q = Quadrotor::paper_default();
-    let bad_measurements: [(u8, fn(&mut Measurement<f64>)); 6] = [
+    type Corrupt = fn(&mut Measurement<f64>);
+    let bad_measurements: [(u8, Corrupt); 6] = [
         (channel::POSITION, |m| m.position_m[1] = f64::NAN),
         (channel::VELOCITY, |m| m.velocity_m_s[2] = f64::INFINITY),
         (channel::ROTATION, |m| {
