@@ -78,6 +78,7 @@ pub fn feasible_interval<T: Real>(
 }
 
 /// Saturation priority (module docs): returns the reduced `(μ, T)` and the [`priority`] bits.
+#[inline(never)]
 pub fn prioritize<T: Real>(
     quad: &Quadrotor<T>,
     mu_c: &Vector3<T>,
