@@ -78,7 +78,6 @@ pub fn feasible_interval<T: Real>(
 }
 
 /// Saturation priority (module docs): returns the reduced `(μ, T)` and the [`priority`] bits.
-#[inline(never)]
 pub fn prioritize<T: Real>(
     quad: &Quadrotor<T>,
     mu_c: &Vector3<T>,
@@ -170,17 +169,23 @@ pub fn invert<T: Real>(
     dt_s: T,
     settings: &NewtonSettings<T>,
 ) -> Inversion<T> {
-    let first = newton(quad, mu_c, thrust_c, omega_f, dt_s, settings);
-    if !settings.prioritize || (first.saturated == 0 && first.converged) {
-        return first;
+    // One call site of `newton` (a loop of at most two passes), so that it is inlined into
+    // the step once: no second copy, and no Newton frame on top of the step's.
+    let (mut mu, mut thrust, mut prio) = (*mu_c, thrust_c, 0u8);
+    loop {
+        let mut inv = newton(quad, &mu, thrust, omega_f, dt_s, settings);
+        if prio != 0 {
+            inv.priority = prio;
+            return inv;
+        }
+        if !settings.prioritize || (inv.saturated == 0 && inv.converged) {
+            return inv;
+        }
+        (mu, thrust, prio) = prioritize(quad, mu_c, thrust_c);
+        if prio == 0 {
+            return inv;
+        }
     }
-    let (mu, thrust, prio) = prioritize(quad, mu_c, thrust_c);
-    if prio == 0 {
-        return first;
-    }
-    let mut second = newton(quad, &mu, thrust, omega_f, dt_s, settings);
-    second.priority = prio;
-    second
 }
 
 /// The Newton step `δ = Jac⁻¹ F` for the Jacobian of eq. (34), `Jac = G1 D + Δt⁻¹ G2` with
@@ -212,6 +217,7 @@ fn newton_step<T: Real>(
 }
 
 /// Projected Newton iteration for eq. (34) (no prioritisation).
+#[inline(always)]
 fn newton<T: Real>(
     quad: &Quadrotor<T>,
     mu: &Vector3<T>,
