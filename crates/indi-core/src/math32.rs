@@ -73,7 +73,8 @@ fn sin_cos_kernel(r: f32) -> (f32, f32) {
 }
 
 /// (sin x, cos x) for x in radians.
-#[inline]
+// Out of line: one copy in the image instead of one per call site (flash).
+#[inline(never)]
 pub fn sin_cos(x: f32) -> (f32, f32) {
     // k = round(x·2/π), saturating for huge |x| (`as` saturates, NaN → 0).
     let half = if x < 0.0 { -0.5 } else { 0.5 };
@@ -125,7 +126,8 @@ fn atan_01(t: f32) -> f32 {
 
 /// atan2(y, x) ∈ [−π, π] in radians, with libm's conventions for signed zeros
 /// (atan2(±0, −0) = ±π, atan2(±0, +0) = ±0) and NaN propagation.
-#[inline]
+// Out of line: one copy in the image instead of one per call site (flash).
+#[inline(never)]
 pub fn atan2(y: f32, x: f32) -> f32 {
     if x.is_nan() || y.is_nan() {
         return x + y;
@@ -158,7 +160,8 @@ pub fn atan2(y: f32, x: f32) -> f32 {
 }
 
 /// asin x ∈ [−π/2, π/2] in radians for x ∈ [−1, 1]; NaN outside.
-#[inline]
+// Out of line: one copy in the image instead of one per call site (flash).
+#[inline(never)]
 pub fn asin(x: f32) -> f32 {
     let ax = x.abs();
     let poly = |v: f32, z: f32| v + v * z * (B0 + z * (B1 + z * (B2 + z * (B3 + z * B4))));
