@@ -67,8 +67,8 @@ pub fn feasible_interval<T: Real>(
         }
         let (s1, s2) = ((lo - base[i]) / d, (hi - base[i]) / d);
         let (smin, smax) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
-        a = a.max(smin);
-        b = b.min(smax);
+        a = crate::max_nn(smin, a); // a is never NaN
+        b = crate::min_nn(smax, b);
     }
     if a <= b && a.is_finite() && b.is_finite() {
         Some((a, b))

@@ -172,7 +172,7 @@ pub fn reference_at<T: Real>(
     let t_ref = *t_ref;
     let norm = T::fnorm(&t_ref);
     let mut degenerate = norm.is_nan_value() || norm < tau_min_m_s2;
-    let tau = -norm.max(tau_min_m_s2);
+    let tau = -crate::max_nn(norm, tau_min_m_s2);
     let psi = r.yaw_rad;
     let (phi, theta) = tilt_from_thrust_vector(&t_ref, psi, &Vector3::z());
     let xi = Vector3::new(phi, theta, psi);

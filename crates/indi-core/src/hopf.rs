@@ -292,7 +292,7 @@ pub fn reference<T: Real>(
 ) -> HopfReference<T> {
     let (b, r) = body_z_from_thrust(t_ref, &Vector3::z());
     let mut degenerate = r.is_nan_value() || r < tau_min_m_s2;
-    let r_eff = r.max(tau_min_m_s2);
+    let r_eff = crate::max_nn(r, tau_min_m_s2);
     let n = -b;
     let two = c::<T>(2.0);
     let r_dot = n.dot(j);
@@ -306,7 +306,7 @@ pub fn reference<T: Real>(
     let (m, ok) = tilt_frame(&bp);
     degenerate |= !ok;
     let (c1, c2) = (m.column(0), m.column(1));
-    let k = T::one() / (T::one() + bp[2]).max(c::<T>(MIN_ONE_PLUS_B3));
+    let k = T::one() / crate::max_nn(T::one() + bp[2], c::<T>(MIN_ONE_PLUS_B3));
     let wz = (bp[1] * bd[0] - bp[0] * bd[1]) * k;
     let w = Vector3::new(-c2.dot(&bd), c1.dot(&bd), wz);
     let w_dot = Vector3::new(

@@ -214,7 +214,7 @@ impl<T: Real> ImuHistory<T> {
         let step_back = |i: usize| (i + HISTORY_LEN - 1) % HISTORY_LEN;
         while left > 0 && elapsed < age_s {
             let e = &self.buf[idx];
-            let end = (elapsed + e.dt_s).min(age_s);
+            let end = crate::min_nn(elapsed + e.dt_s, age_s);
             let o = end - elapsed;
             s_v_h += e.accel_m_s2 * o;
             s_x_h += e.accel_m_s2 * (o * (elapsed + end) * half);
@@ -228,8 +228,8 @@ impl<T: Real> ImuHistory<T> {
         }
         while left > 0 && elapsed < total {
             let e = &self.buf[idx];
-            let start = elapsed.max(age_s);
-            let end = (elapsed + e.dt_s).min(total);
+            let start = crate::max_nn(elapsed, age_s);
+            let end = crate::min_nn(elapsed + e.dt_s, total);
             s_v_lag += e.accel_m_s2 * (end - start);
             elapsed += e.dt_s;
             idx = step_back(idx);

@@ -184,3 +184,36 @@ where
     // element (this runs on every input channel and in every Newton iteration).
     m.iter().fold(T::zero(), |acc, &x| acc + x * T::zero()) == T::zero()
 }
+
+/// `a.max(b)` for a `b` that is not NaN (then equal: a NaN `a` gives `b`), by one comparison.
+/// `f32::max` is a call to `fmaxf` on FPUs without `vmaxnm` (Cortex-M4F).
+#[inline(always)]
+pub(crate) fn max_nn<T: Real>(a: T, b: T) -> T {
+    if a > b {
+        a
+    } else {
+        b
+    }
+}
+
+/// `a.min(b)` for a `b` that is not NaN (then equal: a NaN `a` gives `b`), by one comparison.
+#[inline(always)]
+pub(crate) fn min_nn<T: Real>(a: T, b: T) -> T {
+    if a < b {
+        a
+    } else {
+        b
+    }
+}
+
+/// Largest |element| of a matrix of finite elements (`m.abs().max()` without a call to `fmaxf`
+/// per element).
+#[inline(always)]
+pub(crate) fn max_abs<T: Real, R: nalgebra::Dim, C: nalgebra::Dim, S>(
+    m: &nalgebra::Matrix<T, R, C, S>,
+) -> T
+where
+    S: nalgebra::RawStorage<T, R, C>,
+{
+    m.iter().fold(T::zero(), |acc, &x| max_nn(x.abs(), acc))
+}

@@ -387,20 +387,18 @@ impl<T: Real> Controller<T> {
 
     /// Screens every channel and replaces invalid ones by their last valid value.
     fn validate_inputs(&mut self, m: &Measurement<T>, r: &FlatOutput<T>) -> u8 {
-        use crate::all_finite;
+        use crate::{all_finite, max_abs};
         let h = &mut self.held;
         let mut bad = 0u8;
         let w_lim = self.quad.omega_bounds().1 * c::<T>(10.0);
         let ok_pos = all_finite(&m.position_m);
         let ok_vel = all_finite(&m.velocity_m_s);
         let ok_rot = all_finite(&m.rotation)
-            && (m.rotation.transpose() * m.rotation - Matrix3::identity())
-                .abs()
-                .max()
+            && max_abs(&(m.rotation.transpose() * m.rotation - Matrix3::identity()))
                 <= c::<T>(1e-2);
-        let ok_gyro = all_finite(&m.gyro_rad_s) && m.gyro_rad_s.abs().max() <= c::<T>(100.0);
-        let ok_acc = all_finite(&m.accel_m_s2) && m.accel_m_s2.abs().max() <= c::<T>(1000.0);
-        let ok_mot = all_finite(&m.motor_speeds_rad_s) && m.motor_speeds_rad_s.abs().max() <= w_lim;
+        let ok_gyro = all_finite(&m.gyro_rad_s) && max_abs(&m.gyro_rad_s) <= c::<T>(100.0);
+        let ok_acc = all_finite(&m.accel_m_s2) && max_abs(&m.accel_m_s2) <= c::<T>(1000.0);
+        let ok_mot = all_finite(&m.motor_speeds_rad_s) && max_abs(&m.motor_speeds_rad_s) <= w_lim;
         let ok_ref = r.is_finite();
         macro_rules! take {
             ($ok:expr, $bit:expr, $dst:expr, $src:expr) => {
