@@ -78,6 +78,8 @@ pub fn feasible_interval<T: Real>(
 }
 
 /// Saturation priority (module docs): returns the reduced `(μ, T)` and the [`priority`] bits.
+// Out of line: it runs only on saturation (see `invert`).
+#[inline(never)]
 pub fn prioritize<T: Real>(
     quad: &Quadrotor<T>,
     mu_c: &Vector3<T>,
@@ -169,8 +171,9 @@ pub fn invert<T: Real>(
     dt_s: T,
     settings: &NewtonSettings<T>,
 ) -> Inversion<T> {
-    // One call site of `newton` (a loop of at most two passes), so that it is inlined into
-    // the step once: no second copy, and no Newton frame on top of the step's.
+    // One call site of `newton` (a loop of at most two passes). `newton` and `prioritize`
+    // stay out of line (#[inline(never)]): inlined, their registers and slots made the
+    // whole step spill more (measured on the M4F: +90 and +130 instructions per step).
     let (mut mu, mut thrust, mut prio) = (*mu_c, thrust_c, 0u8);
     loop {
         let mut inv = newton(quad, &mu, thrust, omega_f, dt_s, settings);
@@ -217,7 +220,7 @@ fn newton_step<T: Real>(
 }
 
 /// Projected Newton iteration for eq. (34) (no prioritisation).
-#[inline(always)]
+#[inline(never)]
 fn newton<T: Real>(
     quad: &Quadrotor<T>,
     mu: &Vector3<T>,
