@@ -15,13 +15,13 @@
 #   6. fails on a budget overrun and prints the table (also written to target/results.md).
 #
 # Budgets (override by environment): BUDGET_M4F_INSTR = mean instructions per step on the M4F
-# over the realistic part of the scenario (hover + eq. (36) segments), default 5200;
+# over the realistic part of the scenario (hover + eq. (36) segments), default 5000;
 # BUDGET_FLASH_BYTES (controller flash, hard-float targets) 29800; BUDGET_STACK_BYTES (stack
-# of one step, hard-float cores) 950. FUZZ_STEPS default 1000000.
+# of one step, hard-float cores) 940. FUZZ_STEPS default 1000000.
 # The issue's targets are 4000 instructions, 20 KB and 1 KiB of stack. Before the latency
 # compensation, the INDI alignment and the quaternion law existed the step met them (3458,
-# 19.3 KB); with them it measures 5021 instructions, 29.2 KB and 908 B (M4F), so the stack
-# target is met and these budgets (measured + < 4 %) guard against regressions from there.
+# 19.3 KB); with them it measures 4797 instructions, 29.0 KB and 896 B (M4F), so the stack
+# target is met and these budgets (measured + < 5 %) guard against regressions from there.
 #
 # Toolchain routes (INDI_EMBEDDED_ROUTE=auto|rustup|debian, default auto): `rustup target add`
 # first; if that fails (offline, no rustup), Debian's rustc-web/cargo-web/rust-web-src building
@@ -30,9 +30,9 @@ set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=never
 
-BUDGET_M4F_INSTR=${BUDGET_M4F_INSTR:-5200}
+BUDGET_M4F_INSTR=${BUDGET_M4F_INSTR:-5000}
 BUDGET_FLASH_BYTES=${BUDGET_FLASH_BYTES:-29800}
-BUDGET_STACK_BYTES=${BUDGET_STACK_BYTES:-950}
+BUDGET_STACK_BYTES=${BUDGET_STACK_BYTES:-940}
 FUZZ_STEPS=${FUZZ_STEPS:-1000000}
 ROUTE=${INDI_EMBEDDED_ROUTE:-auto}
 TARGETS=(thumbv7em-none-eabihf thumbv8m.main-none-eabihf thumbv7m-none-eabi)
