@@ -16,11 +16,11 @@
 #
 # Budgets (override by environment): BUDGET_M4F_INSTR = mean instructions per step on the M4F
 # over the realistic part of the scenario (hover + eq. (36) segments), default 5000;
-# BUDGET_FLASH_BYTES (controller flash, hard-float targets) 29800; BUDGET_STACK_BYTES (stack
+# BUDGET_FLASH_BYTES (controller flash, hard-float targets) 28000; BUDGET_STACK_BYTES (stack
 # of one step, hard-float cores) 940. FUZZ_STEPS default 1000000.
 # The targets are 4000 instructions, 20 KB and 1 KiB of stack. Before the latency
 # compensation, the INDI alignment and the quaternion law existed the step met them (3458,
-# 19.3 KB); with them it measures 4797 instructions, 29.0 KB and 896 B (M4F), so the stack
+# 19.3 KB); with them it measures 4813 instructions, 26.9 KB and 896 B (M4F), so the stack
 # target is met and these budgets (measured + < 5 %) guard against regressions from there.
 #
 # Toolchain routes (INDI_EMBEDDED_ROUTE=auto|rustup|debian, default auto): `rustup target add`
@@ -31,7 +31,7 @@ cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=never
 
 BUDGET_M4F_INSTR=${BUDGET_M4F_INSTR:-5000}
-BUDGET_FLASH_BYTES=${BUDGET_FLASH_BYTES:-29800}
+BUDGET_FLASH_BYTES=${BUDGET_FLASH_BYTES:-28000}
 BUDGET_STACK_BYTES=${BUDGET_STACK_BYTES:-940}
 FUZZ_STEPS=${FUZZ_STEPS:-1000000}
 ROUTE=${INDI_EMBEDDED_ROUTE:-auto}

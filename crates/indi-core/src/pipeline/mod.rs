@@ -385,7 +385,10 @@ impl<T: Real> Controller<T> {
         self.motor_ctrl.integral()
     }
 
-    /// Screens every channel and replaces invalid ones by their last valid value.
+    /// Screens every channel and replaces invalid ones by their last valid value. Out of line:
+    /// inlined, the step took 2 KB more flash on the M4F (LLVM inlines the rest of the step
+    /// differently), for 16 fewer instructions per step.
+    #[inline(never)]
     fn validate_inputs(&mut self, m: &Measurement<T>, r: &FlatOutput<T>) -> u8 {
         use crate::{all_finite, max_abs};
         let h = &mut self.held;
