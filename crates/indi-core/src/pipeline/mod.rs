@@ -301,7 +301,15 @@ pub struct Controller<T: Real> {
 /// second copy of the loop (about 1 KB less flash than testing the vector first).
 #[inline(always)]
 fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
-    v.map(|x| if x.is_finite() { x } else { T::zero() })
+    // x·0 is ±0 exactly for finite x and NaN for ±∞ and NaN: `is_finite` by one multiply and a
+    // compare with zero (18 instructions per step fewer on the M4F than |x| < ∞).
+    v.map(|x| {
+        if x * T::zero() == T::zero() {
+            x
+        } else {
+            T::zero()
+        }
+    })
 }
 
 impl<T: Real> Controller<T> {
