@@ -20,7 +20,7 @@
 # of one step, hard-float cores) 940. FUZZ_STEPS default 1000000.
 # The targets are 4000 instructions, 20 KB and 1 KiB of stack. Before the latency
 # compensation, the INDI alignment and the quaternion law existed the step met them (3458,
-# 19.3 KB); with them it measures 4813 instructions, 26.9 KB and 896 B (M4F), so the stack
+# 19.3 KB); with them it measures 4795 instructions, 26.9 KB and 896 B (M4F), so the stack
 # target is met and these budgets (measured + < 5 %) guard against regressions from there.
 #
 # Toolchain routes (INDI_EMBEDDED_ROUTE=auto|rustup|debian, default auto): `rustup target add`
