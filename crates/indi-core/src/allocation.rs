@@ -67,8 +67,8 @@ pub fn feasible_interval<T: Real>(
         }
         let (s1, s2) = ((lo - base[i]) / d, (hi - base[i]) / d);
         let (smin, smax) = if s1 <= s2 { (s1, s2) } else { (s2, s1) };
-        a = a.max(smin);
-        b = b.min(smax);
+        a = crate::max_nn(smin, a); // a is never NaN
+        b = crate::min_nn(smax, b);
     }
     if a <= b && a.is_finite() && b.is_finite() {
         Some((a, b))
@@ -78,6 +78,8 @@ pub fn feasible_interval<T: Real>(
 }
 
 /// Saturation priority (module docs): returns the reduced `(μ, T)` and the [`priority`] bits.
+// Out of line: it runs only on saturation (see `invert`).
+#[inline(never)]
 pub fn prioritize<T: Real>(
     quad: &Quadrotor<T>,
     mu_c: &Vector3<T>,
@@ -169,17 +171,24 @@ pub fn invert<T: Real>(
     dt_s: T,
     settings: &NewtonSettings<T>,
 ) -> Inversion<T> {
-    let first = newton(quad, mu_c, thrust_c, omega_f, dt_s, settings);
-    if !settings.prioritize || (first.saturated == 0 && first.converged) {
-        return first;
+    // One call site of `newton` (a loop of at most two passes). `newton` and `prioritize`
+    // stay out of line (#[inline(never)]): inlined, their registers and slots made the
+    // whole step spill more (measured on the M4F: +90 and +130 instructions per step).
+    let (mut mu, mut thrust, mut prio) = (*mu_c, thrust_c, 0u8);
+    loop {
+        let mut inv = newton(quad, &mu, thrust, omega_f, dt_s, settings);
+        if prio != 0 {
+            inv.priority = prio;
+            return inv;
+        }
+        if !settings.prioritize || (inv.saturated == 0 && inv.converged) {
+            return inv;
+        }
+        (mu, thrust, prio) = prioritize(quad, mu_c, thrust_c);
+        if prio == 0 {
+            return inv;
+        }
     }
-    let (mu, thrust, prio) = prioritize(quad, mu_c, thrust_c);
-    if prio == 0 {
-        return first;
-    }
-    let mut second = newton(quad, &mu, thrust, omega_f, dt_s, settings);
-    second.priority = prio;
-    second
 }
 
 /// The Newton step `δ = Jac⁻¹ F` for the Jacobian of eq. (34), `Jac = G1 D + Δt⁻¹ G2` with
@@ -211,6 +220,7 @@ fn newton_step<T: Real>(
 }
 
 /// Projected Newton iteration for eq. (34) (no prioritisation).
+#[inline(never)]
 fn newton<T: Real>(
     quad: &Quadrotor<T>,
     mu: &Vector3<T>,
