@@ -160,11 +160,11 @@ def test_scenarios_and_results_pickle(sequential):
     p = indiquad.Plant.default().replace(mass_factor=1.2)
     q = pickle.loads(pickle.dumps(p))
     assert all(np.array_equal(getattr(p, k), getattr(q, k)) for k in p.__dataclass_fields__)
-    try:
+    with pytest.raises(indiquad.errors.InfeasibleTrajectoryError) as info:
         indiquad.simulate(trajectory=Lissajous(k=3.0), duration_s=1.0)
-    except indiquad.errors.InfeasibleTrajectoryError as exc:
-        e2 = pickle.loads(pickle.dumps(exc))
-        assert type(e2) is type(exc) and e2.param == exc.param and str(e2) == str(exc)
+    exc = info.value
+    e2 = pickle.loads(pickle.dumps(exc))
+    assert type(e2) is type(exc) and e2.param == exc.param and str(e2) == str(exc)
 
 
 def test_thread_pool_executor(sequential):

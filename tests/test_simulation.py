@@ -204,7 +204,10 @@ def test_cli_fly_writes_plots_and_log(tmp_path: object) -> None:
         text=True,
     )
     assert r.returncode == 0, r.stderr
-    assert "RMS ‖x − x_ref‖ [cm]" in r.stdout and "1.80" in r.stdout
+    # The printed RMS is the flight's own (the same flight through the API), not the paper's 1.80.
+    f = iq.simulate(Lissajous(0.9), duration_s=0.2 * 6.0 * math.pi / 0.9, seed=0)
+    row = next(line for line in r.stdout.splitlines() if line.startswith("RMS ‖x − x_ref‖ [cm]"))
+    assert float(row.split()[-1]) == pytest.approx(f.metrics.rms_pos_err_m * 100.0, abs=0.005), row
     import pathlib
 
     names = {p.name for p in pathlib.Path(out).iterdir()}
