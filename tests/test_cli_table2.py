@@ -144,3 +144,20 @@ def test_cli_version(capsys) -> None:  # type: ignore[no-untyped-def]
         cli.main(["--version"])
     assert e.value.code == 0
     assert capsys.readouterr().out.strip() == f"indiquad {indiquad.__version__}"
+
+
+def test_sweep_refuses_bad_arguments_before_flying_and_reports_failures(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from indiquad import cli
+
+    with pytest.raises(SystemExit) as e:
+        cli.main(["sweep", "--runs", "0"])
+    assert e.value.code == 2 and "--runs" in capsys.readouterr().err
+    assert cli.main(["sweep", "--runs", "1", "--csv", str(tmp_path / "missing" / "x.csv")]) == 2
+    assert "argument --csv" in capsys.readouterr().err
+    # k = 2 is refused by the pre-flight check: the reason is printed, not only a count.
+    assert cli.main(["sweep", "--runs", "2", "--k", "2.0", "--csv", str(tmp_path / "s.csv")]) == 1
+    out = capsys.readouterr().out
+    assert "0 flew, 2 failed" in out and "InfeasibleTrajectoryError × 2" in out and "specific thrust" in out
+    with open(tmp_path / "s.csv") as fh:
+        rows = list(csv.DictReader(fh))
+    assert len(rows) == 2 and all(r["reason"].startswith("infeasible trajectory") for r in rows)

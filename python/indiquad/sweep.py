@@ -133,7 +133,25 @@ def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:
     return out
 
 
+def _positive_int(text: str) -> int:
+    """argparse type: an integer ≥ 1."""
+    try:
+        n = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {n}")
+    return n
+
+
 def cmd_sweep(args: argparse.Namespace) -> int:
+    # The CSV must be writable before any flight is flown.
+    try:
+        with open(args.csv, "a", newline=""):
+            pass
+    except OSError as e:
+        print(f"indiquad sweep: error: argument --csv: cannot write {args.csv!r}: {e.strerror or e}", file=sys.stderr)
+        return 2
     sc = scenarios(args)
     results: list[Any] = []
     t0 = time.perf_counter()
@@ -154,9 +172,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
             "wind_m_s": float(np.linalg.norm(p.wind_mean_m_s)),
         }
         if isinstance(r, BaseException):
-            rows.append({**base, "status": type(r).__name__, **{k: math.nan for k in _METRIC_KEYS}})
+            rows.append({**base, "status": type(r).__name__, "reason": str(r), **{k: math.nan for k in _METRIC_KEYS}})
         else:
-            rows.append({**base, "status": "ok", **dataclasses.asdict(r)})
+            rows.append({**base, "status": "ok", "reason": "", **dataclasses.asdict(r)})
     with open(args.csv, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=list(rows[0]))
         w.writeheader()
@@ -174,7 +192,15 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     )
     print(render(["metric", "median", "p95", "worst"], table, title=title))
     failed = len(rows) - len(ok)
-    print(f"\n{len(ok)} flew, {failed} failed (see 'status' in {args.csv}); {time.perf_counter() - t0:.1f} s wall")
+    print(f"\n{len(ok)} flew, {failed} failed (see 'status' and 'reason' in {args.csv}); {time.perf_counter() - t0:.1f} s wall")
+    if failed:
+        print("The statistics above cover the flights that finished only.")
+        kinds: dict[str, int] = {}
+        for r in rows:
+            if r["status"] != "ok":
+                kinds[str(r["status"])] = kinds.get(str(r["status"]), 0) + 1
+        first = next(r for r in rows if r["status"] != "ok")
+        print("failures: " + ", ".join(f"{k} × {n}" for k, n in kinds.items()) + f"; first (seed {first['seed']}): {first['reason']}")
     return 0 if failed == 0 else 1
 
 
@@ -211,7 +237,7 @@ def add_parser(sub: Any) -> None:
 
 
 def _add_arguments(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--runs", type=int, default=64, help="number of flights (default 64)")
+    s.add_argument("--runs", type=_positive_int, default=64, help="number of flights (default 64)")
     s.add_argument("--k", type=float, default=0.9, help="eq. (36) speed parameter (default 0.9)")
     s.add_argument("--yaw-rate", type=float, default=0.0)
     s.add_argument("--laps", type=float, default=1.0)
