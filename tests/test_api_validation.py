@@ -163,3 +163,17 @@ def test_every_exception_is_exported_at_the_top_level() -> None:
     missing = [name for name in errors.__all__ if getattr(indiquad, name, None) is not getattr(errors, name)]
     assert not missing, missing
     assert set(errors.__all__) <= set(indiquad.__all__)
+
+
+def test_lissajous_and_plant_replace_name_the_bad_argument() -> None:
+    import indiquad
+
+    with pytest.raises(indiquad.ArgumentTypeError) as e:
+        indiquad.trajectories.Lissajous(k="a")
+    assert e.value.param == "k" and "'a'" in str(e.value)
+    with pytest.raises(indiquad.OutOfRangeError) as e2:
+        indiquad.trajectories.Lissajous(k=0)
+    assert e2.value.param == "k" and "(0, inf]" in str(e2.value)
+    with pytest.raises(indiquad.ArgumentTypeError) as e3:
+        indiquad.Plant.default().replace(mass_factr=0.9)
+    assert e3.value.param == "mass_factr" and "mass_factor" in str(e3.value)

@@ -161,7 +161,12 @@ class Plant:
         return cls(**_core.ideal_plant())
 
     def replace(self, **changes: Any) -> Plant:
-        """A copy with ``changes`` applied (validated)."""
+        """A copy with ``changes`` applied (validated); an unknown name raises
+        :class:`~indiquad.errors.ArgumentTypeError` listing the known ones."""
+        names = {f.name for f in dataclasses.fields(self)}
+        for k in changes:
+            if k not in names:
+                raise error(ArgumentTypeError, k, f"unknown Plant field (known: {', '.join(sorted(names))})", k)
         return dataclasses.replace(self, **changes)
 
     def random_vehicle(self, seed: int) -> Plant:

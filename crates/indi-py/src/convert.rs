@@ -78,6 +78,23 @@ pub fn attr_f64(py: Python<'_>, owner: &str, obj: &Bound<'_, PyAny>, attr: &str)
     })
 }
 
+/// A real-number argument `name`: anything Python converts with `float()` but `bool`; else an
+/// `ArgumentTypeError` naming the argument and the value.
+pub fn real_arg(py: Python<'_>, name: &str, v: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let is_bool = v.is_instance_of::<pyo3::types::PyBool>();
+    match v.extract::<f64>() {
+        Ok(x) if !is_bool => Ok(x),
+        _ => Err(crate::errors::type_error(
+            py,
+            name,
+            format!(
+                "expected a real number, got {}",
+                v.repr().map(|r| r.to_string()).unwrap_or_default()
+            ),
+        )),
+    }
+}
+
 /// A numpy 1-D array from a slice.
 pub fn to_py1<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
     PyArray1::from_slice(py, v)

@@ -78,6 +78,16 @@ pub fn shape_error(py: Python<'_>, name: &str, detail: String) -> PyErr {
     )
 }
 
+/// A wrong-type argument `name` (`indiquad.ArgumentTypeError`, a `TypeError`).
+pub fn type_error(py: Python<'_>, name: &str, detail: String) -> PyErr {
+    raise(
+        py,
+        "ArgumentTypeError",
+        format!("{name}: {detail}"),
+        &[("param", obj(py, name))],
+    )
+}
+
 fn obj<'py, T: pyo3::IntoPyObject<'py>>(py: Python<'py>, v: T) -> Py<PyAny> {
     use pyo3::IntoPyObjectExt;
     v.into_py_any(py).unwrap_or_else(|_| py.None())

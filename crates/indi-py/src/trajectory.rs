@@ -21,9 +21,24 @@ pub struct Lissajous {
 #[pymethods]
 impl Lissajous {
     #[new]
-    #[pyo3(signature = (k, yaw_rate = 0.0, r_xy = 1.5, r_z = 0.5))]
-    fn new(py: Python<'_>, k: f64, yaw_rate: f64, r_xy: f64, r_z: f64) -> PyResult<Self> {
-        let inner = CoreLissajous::new(k, yaw_rate, r_xy, r_z).map_err(|e| sim_error(py, e))?;
+    #[pyo3(signature = (k, yaw_rate = None, r_xy = None, r_z = None))]
+    fn new(
+        py: Python<'_>,
+        k: &Bound<'_, PyAny>,
+        yaw_rate: Option<&Bound<'_, PyAny>>,
+        r_xy: Option<&Bound<'_, PyAny>>,
+        r_z: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let opt = |name: &str, v: Option<&Bound<'_, PyAny>>, default: f64| {
+            v.map_or(Ok(default), |v| crate::convert::real_arg(py, name, v))
+        };
+        let inner = CoreLissajous::new(
+            crate::convert::real_arg(py, "k", k)?,
+            opt("yaw_rate", yaw_rate, 0.0)?,
+            opt("r_xy", r_xy, 1.5)?,
+            opt("r_z", r_z, 0.5)?,
+        )
+        .map_err(|e| sim_error(py, e))?;
         Ok(Lissajous { inner })
     }
 

@@ -141,12 +141,18 @@ impl std::error::Error for SimError {
     }
 }
 
-/// `Ok(x)` if `x` is finite and > 0, else [`SimError::InvalidArgument`].
+/// `Ok(x)` if `x` is finite and > 0, else [`SimError::OutOfRange`] with the interval (0, ∞].
 pub(crate) fn positive(name: &'static str, x: f64) -> Result<f64, SimError> {
     if x.is_finite() && x > 0.0 {
         Ok(x)
     } else {
-        Err(SimError::InvalidArgument { name, value: x })
+        // OutOfRange names the allowed interval in its message.
+        Err(SimError::OutOfRange {
+            name,
+            value: x,
+            min: 0.0,
+            max: f64::INFINITY,
+        })
     }
 }
 
