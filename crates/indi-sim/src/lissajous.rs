@@ -142,7 +142,7 @@ mod tests {
     fn rejects_bad_parameters() {
         assert!(matches!(
             Lissajous::paper(0.0, 0.0),
-            Err(SimError::InvalidArgument { name: "k", .. })
+            Err(SimError::OutOfRange { name: "k", .. })
         ));
         assert!(Lissajous::paper(f64::NAN, 0.0).is_err());
         assert!(Lissajous::paper(f64::INFINITY, 0.0).is_err());

@@ -337,7 +337,7 @@ mod tests {
         p.mass_factor = 0.0;
         assert!(matches!(
             PlantParams::new(q.params(), &p),
-            Err(SimError::InvalidArgument {
+            Err(SimError::OutOfRange {
                 name: "mass_factor",
                 ..
             })
