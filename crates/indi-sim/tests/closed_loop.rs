@@ -71,14 +71,14 @@ fn bad_arguments_are_typed_errors() {
     let h = Hover::new(Vector3::zeros(), 0.0);
     assert!(matches!(
         s.simulate(&h, Some(0.0), 0),
-        Err(SimError::InvalidArgument {
+        Err(SimError::OutOfRange {
             name: "duration_s",
             ..
         })
     ));
     assert!(matches!(
         s.simulate(&h, Some(f64::NAN), 0),
-        Err(SimError::InvalidArgument { .. })
+        Err(SimError::OutOfRange { .. })
     ));
     assert!(matches!(
         s.simulate(&h, None, 0),
@@ -109,7 +109,7 @@ fn bad_arguments_are_typed_errors() {
     bad.perturbation.mass_factor = f64::INFINITY;
     assert!(matches!(
         bad.simulate(&h, Some(1.0), 0),
-        Err(SimError::InvalidArgument {
+        Err(SimError::OutOfRange {
             name: "mass_factor",
             ..
         })
