@@ -195,7 +195,7 @@ fn refuses_infeasible_and_broken_trajectories() {
     check_feasibility(&Wrapped, &q, 9.80665, 5.0, &lim).unwrap();
     assert!(matches!(
         check_feasibility(&l, &q, 9.80665, -1.0, &lim),
-        Err(SimError::InvalidArgument {
+        Err(SimError::OutOfRange {
             name: "duration_s",
             ..
         })
