@@ -124,6 +124,9 @@ fn bad_arguments_are_typed_errors() {
         Err(SimError::InvalidArgument {
             name: "battery.initial_soc",
             ..
+        } | SimError::OutOfRange {
+            name: "battery.initial_soc",
+            ..
         })
     ));
     // The error messages name the problem.

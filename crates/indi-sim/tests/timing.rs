@@ -542,6 +542,9 @@ fn random_perturbation_is_deterministic_and_within_the_spread() {
         Err(SimError::InvalidArgument {
             name: "spread.mass",
             ..
+        } | SimError::OutOfRange {
+            name: "spread.mass",
+            ..
         })
     ));
 }
@@ -575,7 +578,8 @@ fn new_timing_fields_are_validated_by_name() {
             let mut o = PlantOptions::default();
             edit(&mut o, bad);
             match o.validate() {
-                Err(SimError::InvalidArgument { name: n, .. }) => assert_eq!(n, name),
+                Err(SimError::InvalidArgument { name: n, .. })
+                | Err(SimError::OutOfRange { name: n, .. }) => assert_eq!(n, name),
                 other => panic!("{name} = {bad}: {other:?}"),
             }
         }
@@ -587,6 +591,9 @@ fn new_timing_fields_are_validated_by_name() {
     assert!(matches!(
         o.validate(),
         Err(SimError::InvalidArgument {
+            name: "motor_spin_down_ratio",
+            ..
+        } | SimError::OutOfRange {
             name: "motor_spin_down_ratio",
             ..
         })
@@ -602,6 +609,9 @@ fn new_timing_fields_are_validated_by_name() {
     assert!(matches!(
         r,
         Err(SimError::InvalidArgument {
+            name: "mocap.velocity_cutoff_hz",
+            ..
+        } | SimError::OutOfRange {
             name: "mocap.velocity_cutoff_hz",
             ..
         })
