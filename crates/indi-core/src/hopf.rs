@@ -312,6 +312,44 @@ pub fn body_z_rate<T: Real>(t: &Vector3<T>, j: &Vector3<T>, min_norm: T) -> Vect
     }
 }
 
+/// The body z axis of a thrust vector and its first two derivatives.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ThrustAxis<T> {
+    /// b = −t/‖t‖ (i_z if ‖t‖ is below [`MIN_THRUST_VECTOR_M_S2`] or not finite).
+    pub b: Vector3<T>,
+    /// ḃ [1/s].
+    pub b_dot: Vector3<T>,
+    /// b̈ [1/s²].
+    pub b_ddot: Vector3<T>,
+    /// ‖t‖ [m/s²].
+    pub norm: T,
+}
+
+/// b = −n, n = t/r, r = ‖t‖, and its derivatives for ṫ = `j`, ẗ = `s`: `ṙ = n·j`,
+/// `ṅ = (j − n ṙ)/r_e`, `r̈ = ṅ·j + n·s`, `n̈ = (s − 2ṅṙ − n r̈)/r_e`, with r_e = max(r,
+/// `min_norm`) (the free-fall guard of the divisions).
+#[inline]
+pub fn thrust_axis<T: Real>(
+    t: &Vector3<T>,
+    j: &Vector3<T>,
+    s: &Vector3<T>,
+    min_norm: T,
+) -> ThrustAxis<T> {
+    let (b, r) = body_z_from_thrust(t, &Vector3::z());
+    let r_eff = crate::max_nn(r, min_norm);
+    let n = -b;
+    let r_dot = n.dot(j);
+    let n_dot = (j - n * r_dot) / r_eff;
+    let r_ddot = n_dot.dot(j) + n.dot(s);
+    let n_ddot = (s - n_dot * (c::<T>(2.0) * r_dot) - n * r_ddot) / r_eff;
+    ThrustAxis {
+        b,
+        b_dot: -n_dot,
+        b_ddot: -n_ddot,
+        norm: r,
+    }
+}
+
 /// TCST eqs. (14), (15) without the yaw singularity: Ω_ref and Ω̇_ref from the thrust vector
 /// `t_ref` = τ b_z, jerk `j` and snap `s` (derivatives of τ b_z) and the heading `hd`, on
 /// `hd.chart` (formulas in the module docs). `tau_min_m_s2` bounds ‖t‖ from below in the
@@ -323,24 +361,19 @@ pub fn reference<T: Real>(
     hd: &Heading<T>,
     tau_min_m_s2: T,
 ) -> HopfReference<T> {
-    let (b, r) = body_z_from_thrust(t_ref, &Vector3::z());
-    let mut degenerate = r.is_nan_value() || r < tau_min_m_s2;
-    let r_eff = crate::max_nn(r, tau_min_m_s2);
-    let n = -b;
-    let two = c::<T>(2.0);
-    let r_dot = n.dot(j);
-    let n_dot = (j - n * r_dot) / r_eff;
-    let r_ddot = n_dot.dot(j) + n.dot(s);
-    let n_ddot = (s - n_dot * (two * r_dot) - n * r_ddot) / r_eff;
+    let ax = thrust_axis(t_ref, j, s, tau_min_m_s2);
+    let b = ax.b;
+    let mut degenerate = ax.norm.is_nan_value() || ax.norm < tau_min_m_s2;
+    let r_eff = crate::max_nn(ax.norm, tau_min_m_s2);
     let chart = hd.chart;
     let bp = chart.to_chart(&b);
-    let bd = chart.to_chart(&-n_dot);
-    let bdd = chart.to_chart(&-n_ddot);
+    let bd = chart.to_chart(&ax.b_dot);
+    let bdd = chart.to_chart(&ax.b_ddot);
     let (m, ok) = tilt_frame(&bp);
     degenerate |= !ok;
     let (c1, c2) = (m.column(0), m.column(1));
     let k = T::one() / crate::max_nn(T::one() + bp[2], c::<T>(MIN_ONE_PLUS_B3));
-    let wz = twist_rate(chart, &b, &-n_dot);
+    let wz = twist_rate(chart, &b, &ax.b_dot);
     let w = Vector3::new(-c2.dot(&bd), c1.dot(&bd), wz);
     let w_dot = Vector3::new(
         wz * w[1] - c2.dot(&bdd),

@@ -105,14 +105,12 @@ pub fn thrust_axis(f: &FlatOutput<f64>, g_m_s2: f64) -> ThrustAxis {
             specific_thrust_m_s2: rho,
         };
     }
-    let n = t / rho;
-    let (j, s) = (f.jerk_m_s3, f.snap_m_s4);
-    let n_dot = (j - n * n.dot(&j)) / rho;
-    let n_ddot = (s - n * n.dot(&s) - 2.0 * n_dot * n.dot(&j) - n * n_dot.dot(&j)) / rho;
+    // The controller's own derivation (the quaternion law's feed-forward uses the same).
+    let ax = indi_core::hopf::thrust_axis(&t, &f.jerk_m_s3, &f.snap_m_s4, 0.0);
     ThrustAxis {
-        b_z: -n,
-        b_z_rate: -n_dot,
-        b_z_acc: -n_ddot,
+        b_z: ax.b,
+        b_z_rate: ax.b_dot,
+        b_z_acc: ax.b_ddot,
         specific_thrust_m_s2: rho,
     }
 }
