@@ -112,6 +112,12 @@ def _value(m):
     return np.array([[Jet.of(x).a for x in row] for row in m])
 
 
+def _vee(m):
+    """The vector of the antisymmetric part of m ([w]x -> w)."""
+    a = 0.5 * (m - m.T)
+    return np.array([a[2, 1], a[0, 2], a[1, 0]])
+
+
 def body_z_rate(t, j, min_norm):
     """d/dt of -t/||t|| for t' = j, from the jets of the normalisation (0 if ||t|| <= min_norm)."""
     t = np.asarray(t, float)
@@ -149,8 +155,7 @@ class ReferenceHeading:
         a = chart_attitude(south, [Jet(b[i], b_dot[i]) for i in range(3)], 0.0)
         r0 = np.array([[Jet.of(x).a for x in row] for row in a])
         r1 = np.array([[Jet.of(x).b for x in row] for row in a])
-        m = r0.T @ r1
-        return 0.5 * (m[1, 0] - m[0, 1])
+        return float(_vee(r0.T @ r1)[2])
 
     def step(self, b_ref, b_dot, psi, psi_dot, psi_ddot, dt):
         if np.all(np.isfinite(b_ref)) and np.all(np.isfinite(b_dot)) and math.isfinite(psi) and math.isfinite(dt):
@@ -199,12 +204,7 @@ def feedforward(t, jerk, snap, south, psi_c, psi_c_dot, psi_c_ddot, tau_min):
     r0 = np.array([[x.a for x in row] for row in rm])
     r1 = np.array([[x.b for x in row] for row in rm])
     r2 = np.array([[x.c for x in row] for row in rm])
-
-    def vee(m):
-        a = 0.5 * (m - m.T)
-        return np.array([a[2, 1], a[0, 2], a[1, 0]])
-
-    return r0, vee(r0.T @ r1), vee(r1.T @ r1 + r0.T @ r2), degenerate
+    return r0, _vee(r0.T @ r1), _vee(r1.T @ r1 + r0.T @ r2), degenerate
 
 
 def _qmul(p, q):
