@@ -290,7 +290,7 @@ def test_agreement_with_latency_compensation_and_alignment(timing):
 
 
 def test_agreement_with_latency_compensation_at_2_khz():
-    """At 2 kHz two control intervals share a history entry (MERGE_SPAN_S): ages up to 8 ms on
+    """At 2 kHz eight control intervals share a history entry (MERGE_SPAN_S): ages up to 8 ms on
     top of the TCST's 18 ms latency and 9 ms lag (35 ms, more than 64 periods of 0.5 ms) are
     propagated, and the Rust step agrees with the reference."""
     timing = {"mocap_latency_s": 0.018, "mocap_velocity_lag_s": 0.009, "imu_delay_s": 0.0068, "encoder_delay_s": 0.0079}

@@ -87,7 +87,7 @@ fn check<T: Real>(q: &Quadrotor<T>, o: &ControlOutput<T>) {
         &o.moment_cmd_nm,
         &o.accel_cmd_m_s2,
         &o.thrust_vector_cmd_m_s2,
-        &o.attitude_cmd_rad,
+        &o.attitude_cmd_rad(),
         &o.xi_ref_dot_rad_s,
         &o.xi_ref_ddot_rad_s2,
         &o.angular_accel_cmd_rad_s2,

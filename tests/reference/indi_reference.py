@@ -480,7 +480,7 @@ class ReferenceLatency:
     newest entry (not the oldest) into MERGE_S is merged into it."""
 
     LEN = 64
-    MERGE_S = 1.25e-3
+    MERGE_S = 4.25e-3
 
     def __init__(self):
         self.intervals = []  # dicts: dt, q (w, x, y, z), a (inertial)

@@ -276,7 +276,7 @@ pub fn stage_inputs<T: Real>(rec: &Recording) -> Vec<StageInputs<T>> {
                 tau_f: thrust_f / q.mass_kg(),
                 b_z: linear_accel::body_z(&m.rotation),
                 xi: euler_from_rotation(&m.rotation),
-                xi_c: out.attitude_cmd_rad,
+                xi_c: out.attitude_cmd_rad(),
                 xi_ref_dot: out.xi_ref_dot_rad_s,
                 xi_ref_ddot: out.xi_ref_ddot_rad_s2,
                 gyro_f: y.fixed_rows::<3>(3).into_owned(),

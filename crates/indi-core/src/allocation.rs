@@ -255,17 +255,19 @@ fn newton<T: Real>(
         f.z += g2_yaw_dt.dot(&(w - omega_f));
         f
     };
+    // Converged: |Fᵢ| < tol·sᵢ in every row, i.e. scaled residual < tol, tested without a
+    // division per row (false for NaN: keep iterating). The residual is reported once, at the end.
+    let tol_f = scale * settings.tol;
+    let done = |f: &Vector4<T>| (0..4).all(|i| f[i].abs() < tol_f[i]);
     let mut w = clamp(*omega_f);
     let mut f = residual_at(&w);
-    let mut r = scaled_residual(&f, &scale);
     let max_iter = if settings.full_newton {
         settings.max_iter.max(1)
     } else {
         1
     };
     let mut iterations = 0u8;
-    let done = |r: T| r < settings.tol; // false for NaN: keep iterating
-    while iterations < max_iter && (!settings.full_newton || !done(r)) {
+    while iterations < max_iter && (!settings.full_newton || !done(&f)) {
         // w is finite here (clamped), so a plain comparison equals `max`.
         let two_w = w.map(|x| (if x > w_floor { x } else { w_floor }) * c::<T>(2.0));
         let Some(step) = newton_step(g1_inv, &g2_yaw_dt, &two_w, &f) else {
@@ -273,7 +275,6 @@ fn newton<T: Real>(
         };
         w = clamp(w - step);
         f = residual_at(&w);
-        r = scaled_residual(&f, &scale);
         iterations += 1;
     }
     let mut saturated = 0u8;
@@ -285,8 +286,8 @@ fn newton<T: Real>(
     Inversion {
         omega_c: w,
         iterations,
-        residual: r,
-        converged: r < settings.tol,
+        residual: scaled_residual(&f, &scale),
+        converged: done(&f),
         saturated,
         priority: 0,
         moment_nm: *mu,

@@ -34,8 +34,8 @@ use nalgebra::{Matrix3, Quaternion, SVector, UnitQuaternion, Vector3};
 
 use crate::{c, Real};
 
-/// Entries of the history kept for the latency compensation (128 ms at 500 Hz, 64 ms at 1 kHz
-/// and, with [`MERGE_SPAN_S`], 64 ms at 2 kHz).
+/// Entries of the history kept for the latency compensation (with [`MERGE_SPAN_S`], 256 ms at
+/// every rate from 250 Hz to 2 kHz).
 pub const HISTORY_LEN: usize = 64;
 
 /// Entries of [`HISTORY_LEN`] kept free for the age since arrival: the configured latency
@@ -44,17 +44,23 @@ pub const AGE_MARGIN: usize = 8;
 
 /// Longest span of one history entry made of merged control intervals \[s\]. A step whose
 /// interval, added to the newest entry's, stays within this is merged into that entry (its
-/// length and end orientation extended, its acceleration the time-weighted mean), so that at
-/// rates above 1 kHz one entry covers several periods: two at 2 kHz (1 ms), and 64 entries
-/// hold 64 ms, enough for the TCST's 18 ms latency, the tracker's ≈ 9 ms velocity lag and the
-/// jittered age since arrival. At 1 kHz and below no two intervals fit (2 ms > 1.25 ms): every
-/// step is its own entry, exactly as without merging.
-pub const MERGE_SPAN_S: f64 = 1.25e-3;
+/// length and end orientation extended, its acceleration the time-weighted mean), so that one
+/// entry covers 4 ms: two periods at 500 Hz, four at 1 kHz, eight at 2 kHz (one at 250 Hz).
+///
+/// Why 4 ms: the step walks the history back over the latency plus velocity lag (≈ 30 ms), and
+/// that walk was a fifth of a step on the Cortex-M4F with one entry per 2 ms period; entries of
+/// 4 ms halve it (−260 instructions per step at 500 Hz). The price is the attitude at t − h,
+/// interpolated linearly inside an entry: it misses the rotation's curvature by α d²/8 (d the
+/// entry length), 1.3e-4 rad at α = 63 rad/s², 14× below the tracker's 0.1° noise; position and
+/// velocity are unchanged to the µm and 0.1 mm/s (`smooth_motion` tests), and so is Table II.
+/// 64 entries then hold 256 ms, enough for the TCST's 18 ms latency, the tracker's ≈ 9 ms
+/// velocity lag and the jittered age since arrival at any rate.
+pub const MERGE_SPAN_S: f64 = 4.25e-3;
 
 /// The time the configured latency plus velocity lag may span at control rate `rate_hz`:
 /// `(HISTORY_LEN − AGE_MARGIN)` entries of `n / rate_hz` each, n the number of control periods
 /// whose sum fits into [`MERGE_SPAN_S`] (at least 1, at most 16), as [`ImuHistory::step`] merges
-/// them: 56 ms at 2 kHz (n = 2), 56 ms at 1 kHz and 112 ms at 500 Hz (n = 1). Comparisons only
+/// them: 224 ms at 250 Hz (n = 1), 500 Hz (n = 2), 1 kHz (n = 4) and 2 kHz (n = 8). Comparisons only
 /// (no `floor`), so that a constant rate folds at compile time.
 pub fn history_span_s<T: Real>(rate_hz: T) -> T {
     let (merge, dt) = (c::<T>(MERGE_SPAN_S), T::one() / rate_hz);
@@ -204,11 +210,8 @@ impl<T: Real> ImuHistory<T> {
             uncompensated: false,
         };
         let total = age_s + vel_lag_s;
-        let ok = age_s.is_finite()
-            && vel_lag_s.is_finite()
-            && age_s >= T::zero()
-            && vel_lag_s >= T::zero()
-            && total <= self.span_s;
+        // Comparisons only: a NaN fails each of them, and +∞ (either term) fails the last.
+        let ok = age_s >= T::zero() && vel_lag_s >= T::zero() && total <= self.span_s;
         let mut g = Vector3::zeros();
         g[2] = g_m_s2;
         if !ok || !crate::all_finite(rotation) {
@@ -401,9 +404,10 @@ mod tests {
         assert!((p.velocity_m_s - v_true).norm() < 1e-12);
     }
 
-    /// At 2 kHz two control intervals share an entry: the history then holds an age of 32.3 ms
+    /// At 2 kHz eight control intervals share an entry: the history then holds an age of 32.3 ms
     /// plus a 8.7 ms velocity lag (41 ms, more than 64 periods of 0.5 ms) and propagates
-    /// constant motion exactly, and the attitude by Ω h; [`history_span_s`] doubles there.
+    /// constant motion exactly, and the attitude by Ω h; [`history_span_s`] is 224 ms at every
+    /// rate from 250 Hz to 2 kHz.
     #[test]
     fn merged_entries_hold_a_long_latency_at_2_khz() {
         let dt = 0.0005;
@@ -450,20 +454,23 @@ mod tests {
         let yaw = r[(1, 0)].atan2(r[(0, 0)]);
         assert!((yaw - 2.0 * age).abs() < 1e-6, "{yaw}");
 
-        assert!((history_span_s(2000.0f64) - 0.056).abs() < 1e-12);
-        assert!((history_span_s(1000.0f64) - 0.056).abs() < 1e-12);
-        assert!((history_span_s(500.0f64) - 0.112).abs() < 1e-12);
+        for rate in [250.0, 500.0, 1000.0, 2000.0] {
+            assert!((history_span_s(rate) - 0.224f64).abs() < 1e-12, "{rate}");
+        }
     }
 
-    /// At 500 Hz and 1 kHz no two intervals fit into [`MERGE_SPAN_S`]: one entry per step.
+    /// An entry holds as many intervals as fit into [`MERGE_SPAN_S`]: one at 250 Hz, two at
+    /// 500 Hz, four at 1 kHz, eight at 2 kHz (the first entry, of length 0, is never merged
+    /// into).
     #[test]
-    fn no_merging_at_1_khz_and_below() {
-        for dt in [0.001, 0.002] {
+    fn entries_hold_the_intervals_that_fit_into_the_merge_span() {
+        for (dt, per_entry) in [(0.004, 1), (0.002, 2), (0.001, 4), (0.0005, 8)] {
             let mut h = ImuHistory::<f64>::new();
             let z = Vector3::zeros();
-            for k in 0..10 {
+            for k in 0..40usize {
                 h.step(dt, &z, &z, G, &z, &z, &Matrix3::identity(), 0.0, 0.0);
-                assert_eq!(h.len, k + 1);
+                // Step 0 pushes the empty first entry; from step 1 on, entries of per_entry.
+                assert_eq!(h.len, 1 + k.div_ceil(per_entry), "dt {dt}, step {k}");
             }
         }
     }
@@ -552,5 +559,88 @@ mod tests {
         let mut z = DelayLine::<f64, 1>::new(0.0);
         assert!(!z.is_active());
         assert_eq!(z.step(&SVector::<f64, 1>::new(7.0))[0], 7.0);
+    }
+}
+
+#[cfg(test)]
+mod smooth_motion {
+    use super::*;
+
+    const G: f64 = 9.80665;
+
+    /// Errors (position [m], velocity [m/s], attitude [rad]) of the propagation over the TCST
+    /// latency on a smooth, aggressive motion (±10 m/s² per axis at 2 Hz, yaw rate ±5 rad/s at
+    /// 2 Hz) against its closed form, at control rate `rate_hz`; the worst over 1 s.
+    pub(super) fn errors(rate_hz: f64) -> (f64, f64, f64) {
+        let dt = 1.0 / rate_hz;
+        let (h, lag) = (0.020, 0.0087);
+        let w = 4.0 * core::f64::consts::PI;
+        let amp = Vector3::new(10.0, -7.0, 5.0) / (w * w);
+        let x = |t: f64| amp * (w * t).sin();
+        let v = |t: f64| amp * (w * (w * t).cos());
+        let a = |t: f64| -amp * (w * w * (w * t).sin());
+        let (b, wy) = (5.0 / w, w);
+        let yaw = |t: f64| b * (wy * t).sin();
+        let yaw_rate = |t: f64| b * wy * (wy * t).cos();
+        let rot =
+            |t: f64| *nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), yaw(t)).matrix();
+        let mut hist = ImuHistory::<f64>::new();
+        let (mut ex, mut ev, mut er) = (0.0f64, 0.0f64, 0.0f64);
+        let steps = (2.0 * rate_hz) as usize;
+        for k in 0..steps {
+            let t = k as f64 * dt;
+            // The gyro and accelerometer of step k: their mean over the interval just ended
+            // (what an IMU's internal low-pass and decimation deliver), here by the midpoint.
+            let tm = t - 0.5 * dt;
+            let gyro = Vector3::new(0.0, 0.0, yaw_rate(tm));
+            let spec = rot(tm).transpose() * (a(tm) - Vector3::new(0.0, 0.0, G));
+            let p = hist.step(
+                dt,
+                &gyro,
+                &spec,
+                G,
+                &x(t - h),
+                &v(t - h - lag),
+                &rot(t - h),
+                h,
+                lag,
+            );
+            if t > 1.0 {
+                assert!(!p.uncompensated);
+                ex = ex.max((p.position_m - x(t)).norm());
+                ev = ev.max((p.velocity_m_s - v(t)).norm());
+                let r_err = p.rotation.transpose() * rot(t);
+                er = er.max(r_err[(1, 0)].atan2(r_err[(0, 0)]).abs());
+            }
+        }
+        (ex, ev, er)
+    }
+
+    /// Position and velocity: the merged entries (4 ms) cost nothing measurable against
+    /// one entry per step (1.25 ms merge span: 11.3 µm / 0.86 mm/s at 500 Hz, 2.8 µm /
+    /// 0.21 mm/s at 2 kHz, measured when the span was changed); the bounds are 2× the figures
+    /// measured with 4 ms entries. Attitude: the normalised linear interpolation inside an entry
+    /// of length d misses the rotation's curvature by α d²/8 (α = 5 · 4π rad/s², the peak yaw
+    /// acceleration; d = 4 ms: 1.26e-4 rad, 14× below the tracker's 0.1° noise), the error the
+    /// flight sees at every rate at and above 500 Hz, where t − h falls inside an entry.
+    #[test]
+    fn smooth_motion_is_propagated_within_the_interpolation_error() {
+        let alpha = 5.0 * 4.0 * core::f64::consts::PI;
+        let curvature = alpha * 0.004f64.powi(2) / 8.0;
+        for (rate, x_max, v_max) in [
+            (500.0, 2.3e-5, 1.8e-3),
+            (1000.0, 1.3e-5, 1.1e-3),
+            (2000.0, 8e-6, 7.3e-4),
+        ] {
+            let (ex, ev, er) = errors(rate);
+            assert!(ex < x_max && ev < v_max, "{rate} Hz: {ex} m, {ev} m/s");
+            assert!(
+                (er - curvature).abs() < 0.05 * curvature,
+                "{rate} Hz: {er} rad vs {curvature}"
+            );
+        }
+        // At 250 Hz every 4 ms step is its own entry and h = 20 ms is a whole number of them.
+        let (ex, ev, er) = errors(250.0);
+        assert!(ex < 4.6e-5 && ev < 3.5e-3 && er < 1.5e-5, "{ex} {ev} {er}");
     }
 }

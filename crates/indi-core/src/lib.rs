@@ -57,7 +57,8 @@ pub mod vehicle;
 pub use error::ConfigError;
 pub use gains::{Features, Gains};
 pub use pipeline::{
-    AttitudeLaw, ControlOutput, Controller, ControllerConfig, FlatOutput, Measurement, Status,
+    AttitudeCommand, AttitudeLaw, ControlOutput, Controller, ControllerConfig, FlatOutput,
+    Measurement, Status,
 };
 pub use vehicle::{Quadrotor, QuadrotorParams};
 

@@ -64,10 +64,20 @@ impl<T: Real> MotorSpeedControl<T> {
             let unsat = ff + self.integral[i];
             let winding = (unsat >= hi && e > T::zero()) || (unsat <= lo && e < T::zero());
             if integrate && !winding && e.is_finite() {
-                self.integral[i] = (self.integral[i] + k_i_omega * e * dt_s).clamp(-span, span);
+                // Finite here (e is), so two plain comparisons equal `clamp`.
+                let x = self.integral[i] + k_i_omega * e * dt_s;
+                self.integral[i] = crate::max_nn(crate::min_nn(x, span), -span);
             }
             let z = ff + self.integral[i];
-            let z_c = if z.is_finite() { z.clamp(lo, hi) } else { lo };
+            // In range first (two comparisons in the common case); NaN and ±∞ go to ζ_min, as
+            // `if z.is_finite() { z.clamp(lo, hi) } else { lo }`.
+            let z_c = if z >= lo && z <= hi {
+                z
+            } else if z > hi && z.is_finite() {
+                hi
+            } else {
+                lo
+            };
             if z_c != z {
                 saturated |= 1 << i;
             }

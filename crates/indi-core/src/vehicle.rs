@@ -309,12 +309,14 @@ impl<T: Real> Quadrotor<T> {
     }
 
     /// Eq. (5): `[μ; T] = G1 ω°² + G2 ω̇`. Returns (μ [N·m], T \[N\], negative upward).
+    /// G2 of eq. (7) is zero but for its yaw row, so only that row is multiplied.
     pub fn wrench(
         &self,
         omega_rad_s: &Vector4<T>,
         omega_dot_rad_s2: &Vector4<T>,
     ) -> (Vector3<T>, T) {
-        let w = self.g1 * omega_rad_s.component_mul(omega_rad_s) + self.g2 * omega_dot_rad_s2;
+        let mut w = self.g1 * omega_rad_s.component_mul(omega_rad_s);
+        w[2] += self.g2.row(2).transpose().dot(omega_dot_rad_s2);
         (Vector3::new(w[0], w[1], w[2]), w[3])
     }
 

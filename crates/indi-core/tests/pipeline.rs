@@ -47,7 +47,7 @@ fn hover_with_zero_error_gives_weight_and_no_moment() {
         assert!((out.motor_speed_cmd_rad_s - Vector4::repeat(w_h)).norm() < 1e-6);
         assert!((out.pwm[0] - q.pwm_of_speed(w_h)).abs() < 1e-9);
         assert!(out.status.newton_converged && out.status.invalid_inputs == 0);
-        assert!(out.attitude_cmd_rad.norm() < 1e-12);
+        assert!(out.attitude_cmd_rad().norm() < 1e-12);
     }
 }
 
@@ -275,4 +275,43 @@ fn measured_dt_drives_the_integrator_and_bad_dt_is_rejected() {
         assert!(finite_and_bounded(&o));
     }
     assert!(!a.step_dt(&m, &r, 0.0021).status.dt_rejected);
+}
+
+/// Each law reports its attitude command in its own form (ξ_c for the Euler law, R_c for the
+/// quaternion law); the ZYX angles and the rotation matrix derived from either agree with each
+/// other, and under the quaternion law R_c tilts −b_z onto the commanded thrust direction.
+#[test]
+fn each_law_reports_its_attitude_command_in_its_own_form() {
+    use indi_core::kinematics::{euler_from_rotation, rotation_from_euler};
+    use indi_core::{AttitudeCommand, AttitudeLaw};
+    for law in [AttitudeLaw::Euler, AttitudeLaw::Quaternion] {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.attitude = law;
+        let mut c =
+            Controller::new(Quadrotor::paper_default(), Gains::paper_default(), cfg).unwrap();
+        let m = hover_measurement(c.quad());
+        // A reference 0.4 m away and accelerating sideways: a tilted, yawed command.
+        let mut r = FlatOutput::hover(m.position_m + Vector3::new(0.4, -0.3, 0.0), 0.7);
+        r.acceleration_m_s2 = Vector3::new(3.0, -2.0, 0.0);
+        let out = c.step(&m, &r);
+        let (xi, rot) = (out.attitude_cmd_rad(), out.attitude_cmd.rotation());
+        assert!(xi[0].abs() > 0.05 && xi[1].abs() > 0.05, "{xi}");
+        assert!((rot.transpose() * rot - Matrix3::identity()).abs().max() < 1e-12);
+        assert!(
+            (rotation_from_euler(&xi) - rot).abs().max() < 1e-12,
+            "{law:?}"
+        );
+        assert!(
+            (euler_from_rotation(&rot) - xi).abs().max() < 1e-12,
+            "{law:?}"
+        );
+        match (law, out.attitude_cmd) {
+            (AttitudeLaw::Euler, AttitudeCommand::Euler(_)) => {}
+            (AttitudeLaw::Quaternion, AttitudeCommand::Rotation(_)) => {
+                let t = out.thrust_vector_cmd_m_s2;
+                assert!((rot.column(2) + t / t.norm()).norm() < 1e-9);
+            }
+            other => panic!("{law:?} reported {other:?}"),
+        }
+    }
 }

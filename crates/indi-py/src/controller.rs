@@ -285,7 +285,7 @@ impl ControlOutput {
     /// ξ_c = [φ_c, θ_c, ψ_ref] [rad], eqs. (22), (23).
     #[getter]
     fn attitude_cmd<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
-        v3(py, &self.inner.attitude_cmd_rad)
+        v3(py, &self.inner.attitude_cmd_rad())
     }
     /// ξ̇_ref [rad/s], eq. (10).
     #[getter]

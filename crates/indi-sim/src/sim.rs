@@ -552,7 +552,7 @@ impl Recorder for Flight {
         log.cmd_thrust_n.push(out.thrust_cmd_n);
         log.cmd_moment_nm.push(v3(&out.moment_cmd_nm));
         log.cmd_accel_m_s2.push(v3(&out.accel_cmd_m_s2));
-        log.cmd_attitude_rad.push(v3(&out.attitude_cmd_rad));
+        log.cmd_attitude_rad.push(v3(&out.attitude_cmd_rad()));
         log.cmd_angular_accel_rad_s2
             .push(v3(&out.angular_accel_cmd_rad_s2));
         log.f_ext_est_n.push(v3(&out.f_ext_est_n));

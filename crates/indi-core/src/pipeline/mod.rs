@@ -238,10 +238,9 @@ pub struct ControlOutput<T> {
     pub accel_cmd_m_s2: Vector3<T>,
     /// (τ b_z)_c [m/s²] (eq. 20).
     pub thrust_vector_cmd_m_s2: Vector3<T>,
-    /// Commanded attitude as ZYX angles \[rad\]: ξ_c = [φ_c, θ_c, ψ_ref] of eqs. (22), (23) under
-    /// the Euler law; the ZYX angles of R_c under the quaternion law (at θ = ±90° the split
-    /// between φ and ψ is arbitrary; the law itself does not use them).
-    pub attitude_cmd_rad: Vector3<T>,
+    /// Commanded attitude, in the form its law computes it: ξ_c of eqs. (22), (23) (Euler law)
+    /// or R_c (quaternion law). [`ControlOutput::attitude_cmd_rad`] gives ZYX angles for both.
+    pub attitude_cmd: AttitudeCommand<T>,
     /// Attitude error the PD law of eq. (28) acts on \[rad\]: ξ_c − ξ wrapped (Euler law); the
     /// tilt-prioritised error angles in the body frame (quaternion law, [`crate::quaternion`]).
     pub attitude_error_rad: Vector3<T>,
@@ -267,6 +266,44 @@ pub struct ControlOutput<T> {
     pub velocity_est_m_s: Vector3<T>,
     /// Status flags.
     pub status: Status<T>,
+}
+
+/// The commanded attitude as its law computes it, so that neither law pays for the other's
+/// representation in the step (the ZYX angles of R_c cost two atan2 and an asin per step,
+/// ≈ 4 % of the quaternion law's step on the Cortex-M4F).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum AttitudeCommand<T> {
+    /// ξ_c = [φ_c, θ_c, ψ_ref] \[rad\], ZYX, of eqs. (22), (23) (Euler law).
+    Euler(Vector3<T>),
+    /// R_c, body to inertial, orthonormal (quaternion law: TCST's R_c on the Hopf chart).
+    Rotation(Matrix3<T>),
+}
+
+impl<T: Real> AttitudeCommand<T> {
+    /// ZYX angles [φ, θ, ψ] \[rad\] (of R_c under the quaternion law: at θ = ±90° the split
+    /// between φ and ψ is arbitrary; the law itself does not use them).
+    pub fn euler_zyx_rad(&self) -> Vector3<T> {
+        match self {
+            AttitudeCommand::Euler(xi) => *xi,
+            AttitudeCommand::Rotation(r) => crate::kinematics::euler_from_rotation(r),
+        }
+    }
+
+    /// The commanded rotation matrix, body to inertial.
+    pub fn rotation(&self) -> Matrix3<T> {
+        match self {
+            AttitudeCommand::Euler(xi) => crate::kinematics::rotation_from_euler(xi),
+            AttitudeCommand::Rotation(r) => *r,
+        }
+    }
+}
+
+impl<T: Real> ControlOutput<T> {
+    /// The commanded attitude as ZYX angles \[rad\]: ξ_c = [φ_c, θ_c, ψ_ref] under the Euler
+    /// law, the ZYX angles of R_c under the quaternion law ([`AttitudeCommand::euler_zyx_rad`]).
+    pub fn attitude_cmd_rad(&self) -> Vector3<T> {
+        self.attitude_cmd.euler_zyx_rad()
+    }
 }
 
 /// Last valid value of every input channel.
@@ -471,13 +508,20 @@ impl<T: Real> Controller<T> {
             self.invalid_count.saturating_add(1)
         };
         let failsafe = self.invalid_count >= self.config.max_invalid_steps;
-        let r = self.held.reference;
+        // The reference the rows use: this step's when valid (no copy), else the held one.
+        let held_ref;
+        let r = if invalid & channel::REFERENCE == 0 {
+            reference
+        } else {
+            held_ref = self.held.reference;
+            &held_ref
+        };
 
         let (m, latency_uncompensated) = self.latency_row(measurement.mocap_age_s, dt_step);
         let lpf = self.lpf_row(&m);
-        let pos = self.position_row(&m, &r, &lpf);
+        let pos = self.position_row(&m, r, &lpf);
         let lin = self.linear_accel_row(&m, &lpf, &pos);
-        let att = self.attitude_row(&m, &r, &lpf, &lin, dt_step);
+        let att = self.attitude_row(&m, r, &lpf, &lin, dt_step);
         let ang = self.angular_accel_row(&lpf, &lin, &att);
         let inv = self.allocation_row(&ang, &lin, &lpf, failsafe);
         let pwm = self.motor_row(&inv, &m, dt_step, !failsafe);
@@ -493,7 +537,18 @@ impl<T: Real> Controller<T> {
             moment_cmd_nm: sanitize3(ang.mu_c),
             accel_cmd_m_s2: sanitize3(pos.a_c),
             thrust_vector_cmd_m_s2: sanitize3(lin.t_c),
-            attitude_cmd_rad: sanitize3(att.attitude_cmd_rad),
+            attitude_cmd: match att.attitude_cmd {
+                AttitudeCommand::Euler(xi) => AttitudeCommand::Euler(sanitize3(xi)),
+                // R_c is built from unit vectors and sin/cos; a non-finite one (never seen)
+                // reads as the identity, so that every output stays finite.
+                AttitudeCommand::Rotation(r) => {
+                    AttitudeCommand::Rotation(if crate::all_finite(&r) {
+                        r
+                    } else {
+                        Matrix3::identity()
+                    })
+                }
+            },
             attitude_error_rad: sanitize3(att.attitude_error_rad),
             xi_ref_dot_rad_s: sanitize3(att.xi_ref_dot),
             xi_ref_ddot_rad_s2: sanitize3(att.xi_ref_ddot),

@@ -2,7 +2,7 @@
 //! ([`Controller::step_dt`] calls them in this order).
 use nalgebra::{SVector, Vector3, Vector4};
 
-use super::{AttitudeLaw, Controller, Measurement};
+use super::{AttitudeCommand, AttitudeLaw, Controller, Measurement};
 use crate::allocation::{self, Inversion, NewtonSettings};
 use crate::flatness::FlatOutput;
 use crate::kinematics::euler_from_rotation;
@@ -53,7 +53,7 @@ pub(super) struct LinearRow<T> {
 pub(super) struct AttitudeRow<T> {
     /// Ω̇_c [rad/s²], body frame.
     pub omega_dot_c: Vector3<T>,
-    pub attitude_cmd_rad: Vector3<T>,
+    pub attitude_cmd: AttitudeCommand<T>,
     pub attitude_error_rad: Vector3<T>,
     pub xi_ref_dot: Vector3<T>,
     pub xi_ref_ddot: Vector3<T>,
@@ -76,7 +76,8 @@ impl<T: Real> Controller<T> {
     /// flagged (second value).
     pub(super) fn latency_row(&mut self, age: T, dt_step: T) -> (Measurement<T>, bool) {
         let mut m = self.held.meas;
-        let h = if age.is_finite() && age >= T::zero() {
+        // NaN and −∞ fail the comparison; +∞ reaches the history, which refuses it (h > span).
+        let h = if age >= T::zero() {
             self.config.mocap_latency_s + age
         } else {
             -T::one()
@@ -250,7 +251,7 @@ impl<T: Real> Controller<T> {
         );
         AttitudeRow {
             omega_dot_c: att.omega_dot_c,
-            attitude_cmd_rad: xi_c,
+            attitude_cmd: AttitudeCommand::Euler(xi_c),
             attitude_error_rad: att.error,
             xi_ref_dot: ff.xi_ref_dot,
             xi_ref_ddot: ff.xi_ref_ddot,
@@ -320,7 +321,7 @@ impl<T: Real> Controller<T> {
         );
         AttitudeRow {
             omega_dot_c,
-            attitude_cmd_rad: euler_from_rotation(&r_c),
+            attitude_cmd: AttitudeCommand::Rotation(r_c),
             attitude_error_rad: e,
             xi_ref_dot: Vector3::zeros(),
             xi_ref_ddot: Vector3::zeros(),
