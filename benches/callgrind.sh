@@ -9,14 +9,17 @@
 # a realistic flight and then steps a fresh controller N times through it. Each precision is
 # run with N1 and N2 steps; (Ir(N2) − Ir(N1)) / (N2 − N1) is the cost of one step with the
 # recording, start-up and exit cancelled exactly. Exits 1 if a figure is over the budget
-# (BUDGET_F32 / BUDGET_F64 instructions per step, see benches/README.md).
+# (instructions per step, see benches/README.md): BUDGET_F32 / BUDGET_F64 for the quaternion
+# law (the default), BUDGET_F32_EULER / BUDGET_F64_EULER for the CDC paper's Euler law.
 set -euo pipefail
 
 cd "$(dirname "$0")/.."
 N1=${N1:-1000}
 N2=${N2:-6000}
-BUDGET_F32=${BUDGET_F32:-5800}
-BUDGET_F64=${BUDGET_F64:-6900}
+BUDGET_F32=${BUDGET_F32:-4500}
+BUDGET_F64=${BUDGET_F64:-5080}
+BUDGET_F32_EULER=${BUDGET_F32_EULER:-5100}
+BUDGET_F64_EULER=${BUDGET_F64_EULER:-6200}
 
 if ! command -v valgrind >/dev/null; then
     # A fresh CI machine may lack it: install it from Debian (as embedded/run.sh does for QEMU).
@@ -47,8 +50,12 @@ for p in f32 f64; do
         a=$(count "$p" "$N1" "$law")
         b=$(count "$p" "$N2" "$law")
         per=$(( (b - a) / (N2 - N1) ))
-        budget=$BUDGET_F32
-        [ "$p" = f64 ] && budget=$BUDGET_F64
+        case "$p/$law" in
+        f32/quaternion) budget=$BUDGET_F32 ;;
+        f64/quaternion) budget=$BUDGET_F64 ;;
+        f32/euler) budget=$BUDGET_F32_EULER ;;
+        *) budget=$BUDGET_F64_EULER ;;
+        esac
         verdict=ok
         if [ "$per" -gt "$budget" ]; then verdict="OVER BUDGET"; status=1; fi
         if [ "$law" = quaternion ]; then

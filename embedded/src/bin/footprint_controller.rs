@@ -11,9 +11,12 @@ use indi_core::{Controller, FlatOutput, Measurement};
 use indi_firmware::exit;
 use nalgebra::{Matrix3, Vector3, Vector4};
 
+/// Every output is black-boxed, so that no part of the step is dropped as unused (a flight
+/// computer logs them).
 #[inline(never)]
 fn step(ctrl: &mut Controller<f32>, m: &Measurement<f32>, r: &FlatOutput<f32>, dt_s: f32) -> f32 {
-    ctrl.step_dt(m, r, dt_s).pwm.sum()
+    let out = black_box(ctrl.step_dt(m, r, dt_s));
+    out.pwm.sum()
 }
 
 #[entry]
