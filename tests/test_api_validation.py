@@ -91,7 +91,7 @@ def test_rotation_must_be_orthonormal() -> None:
 def test_quaternion_constructor_matches_rotation() -> None:
     ang = 0.7
     qwxyz = [np.cos(ang / 2), 0.0, 0.0, np.sin(ang / 2)]  # yaw by ang
-    m = iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), qwxyz, np.zeros(3), [0, 0, -G], [1000.0] * 4)
+    m = iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), qwxyz, np.zeros(3), [0, 0, -G], [1000.0] * 4, order="wxyz")
     expected = np.array([[np.cos(ang), -np.sin(ang), 0], [np.sin(ang), np.cos(ang), 0], [0, 0, 1]])
     np.testing.assert_allclose(m.rotation, expected, atol=1e-15)
 

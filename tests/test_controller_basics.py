@@ -273,7 +273,7 @@ def test_quaternion_shape_error():
     iq = _indiquad()
     with pytest.raises(iq.ShapeError) as ei:
         iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), np.array([1.0, 0.0, 0.0]),
-                                       np.zeros(3), np.array([0.0, 0.0, -G]), np.full(4, 1000.0))
+                                       np.zeros(3), np.array([0.0, 0.0, -G]), np.full(4, 1000.0), order="wxyz")
     assert "quaternion" in str(ei.value)
 
 
@@ -285,8 +285,19 @@ def test_from_quaternion_matches_rotation():
     K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     R = np.eye(3) + math.sin(2 * half) * K + (1 - math.cos(2 * half)) * K @ K
     m = iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), qwxyz, np.zeros(3),
-                                       np.array([0.0, 0.0, -G]), np.full(4, 1000.0))
+                                       np.array([0.0, 0.0, -G]), np.full(4, 1000.0), order="wxyz")
     np.testing.assert_allclose(np.asarray(m.rotation), R, atol=1e-12)
+    # The same attitude, scalar last (scipy, RotorPy).
+    m2 = iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), np.roll(qwxyz, -1), np.zeros(3),
+                                        np.array([0.0, 0.0, -G]), np.full(4, 1000.0), order="xyzw")
+    np.testing.assert_allclose(np.asarray(m2.rotation), R, atol=1e-12)
+    # No default order: a quaternion is never read silently in the wrong one.
+    with pytest.raises(TypeError, match="order"):
+        iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), qwxyz, np.zeros(3),
+                                       np.array([0.0, 0.0, -G]), np.full(4, 1000.0))
+    with pytest.raises(iq.OutOfRangeError, match="order"):
+        iq.Measurement.from_quaternion(np.zeros(3), np.zeros(3), qwxyz, np.zeros(3),
+                                       np.array([0.0, 0.0, -G]), np.full(4, 1000.0), order="zyx")
 
 
 @pytest.mark.parametrize("field,value", [

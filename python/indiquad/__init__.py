@@ -40,6 +40,7 @@ from .errors import (
 )
 from .inversion import Inversion, invert_wrench
 from .batch import simulate_many
+from .reference import ReferenceState, reference_state
 from .simulation import Disturbance, Flight, Metrics, Plant, nominal_timing, simulate
 
 __version__ = _native_version
@@ -79,6 +80,8 @@ __all__ = [
     "simulate",
     "nominal_timing",
     "simulate_many",
+    "ReferenceState",
+    "reference_state",
     "trajectories",
     "DiscontinuousTrajectoryError",
     "FlightDivergedError",

@@ -16,7 +16,7 @@ import numpy as np
 
 from . import _core
 from ._arrays import as_array, as_float, error
-from .errors import NotOrthonormalError, ParameterError
+from .errors import NonPositiveParameterError, NotOrthonormalError, OutOfRangeError, ParameterError
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 
@@ -109,6 +109,24 @@ class Quadrotor:
         c0, c1, c2 = self.pwm_poly
         w = np.asarray(omega_rad_s, dtype=np.float64)
         return c0 + w * (c1 + w * c2)
+
+    def speed_of_pwm(self, pwm: Any, voltage_ratio: float = 1.0) -> Any:
+        """p⁻¹(ζ) · V/V_nom: the steady-state motor speed [rad/s] of an ESC that follows
+        eq. (35)'s p, for duty ``pwm`` (a float or an array of any shape) at battery voltage
+        ``voltage_ratio`` = V/V_nom times the voltage p was measured at.
+
+        This is the ESC contract the controller assumes: ζ = p(ω) holds in steady state at
+        V_nom, and a BLDC motor's speed scales with the applied voltage ζ·V. Below the dead band
+        (ζ ≤ c0) the speed is 0; the controller's speed bounds are not applied (they are its
+        own, not the motor's). A plant built around :class:`Controller` should give the motors
+        this target and its first-order lag τ_m (``motor_time_constant_s``).
+        """
+        ratio = as_float("voltage_ratio", voltage_ratio, finite=True)
+        if ratio <= 0.0:
+            raise error(NonPositiveParameterError, "voltage_ratio", f"must be > 0, got {ratio}", ratio)
+        z = np.asarray(pwm, dtype=np.float64)
+        w = np.asarray(_core.speed_of_pwm(self, np.atleast_1d(z))).reshape(z.shape) * ratio
+        return float(w) if w.ndim == 0 else w
 
     def to_dict(self) -> dict[str, Any]:
         """Fields as a dict (arrays copied)."""
@@ -319,13 +337,20 @@ class Measurement:
                 raise error(NotOrthonormalError, "measurement.rotation", msg, err)
 
     @classmethod
-    def from_quaternion(cls, position: Any, velocity: Any, quaternion_wxyz: Any, gyro: Any, accel: Any, motor_speeds: Any) -> Measurement:
-        """Builds the rotation from a unit quaternion [w, x, y, z] (body→inertial, Hamilton).
+    def from_quaternion(cls, position: Any, velocity: Any, quaternion: Any, gyro: Any, accel: Any, motor_speeds: Any, *, order: str) -> Measurement:
+        """Builds the rotation from a unit quaternion (body→inertial, Hamilton).
 
-        The quaternion is normalised; a zero or non-finite quaternion gives a NaN rotation
-        (treated by the controller as an invalid attitude sample).
+        ``order`` (required, so that a scipy/RotorPy quaternion is never read the wrong way):
+        ``"wxyz"`` (scalar first, as indiquad's :func:`reference_state`) or ``"xyzw"`` (scalar
+        last, as ``scipy.spatial.transform.Rotation.as_quat`` and RotorPy). The quaternion is
+        normalised; a zero or non-finite quaternion gives a NaN rotation (treated by the
+        controller as an invalid attitude sample).
         """
-        q = as_array("quaternion_wxyz", quaternion_wxyz, (4,))
+        if order not in ("wxyz", "xyzw"):
+            raise error(OutOfRangeError, "order", f"must be 'wxyz' or 'xyzw', got {order!r}", order)
+        q = as_array("quaternion", quaternion, (4,))
+        if order == "xyzw":
+            q = np.roll(q, 1)
         n = float(np.linalg.norm(q))
         if not np.isfinite(n) or n < 1e-12:
             rot = np.full((3, 3), np.nan)

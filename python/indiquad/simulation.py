@@ -157,7 +157,10 @@ class Plant:
 
     @classmethod
     def ideal(cls) -> Plant:
-        """Every effect off and the true vehicle equal to the model."""
+        """Every effect off and the true vehicle equal to the model. The sensors keep their
+        hardware rates (IMU 100 Hz, mocap 360 Hz, encoders 400 Hz; ``.replace(imu_rate_hz=…,
+        mocap_rate_hz=…, encoder_rate_hz=…)`` changes them): on eq. (36) at k = 0.9 that costs
+        0.4 % of the RMS error against sensors at the 500 Hz control rate (0.1118 vs 0.1114 cm)."""
         return cls(**_core.ideal_plant())
 
     def replace(self, **changes: Any) -> Plant:

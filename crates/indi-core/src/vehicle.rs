@@ -330,6 +330,32 @@ impl<T: Real> Quadrotor<T> {
         let [c0, c1, c2] = self.params.pwm_poly;
         c0 + omega_rad_s * (c1 + omega_rad_s * c2)
     }
+
+    /// p⁻¹(ζ): the steady-state speed \[rad/s\] an ESC that follows eq. (35)'s p exactly gives
+    /// for duty ζ at the voltage p was measured at ([`speed_of_pwm_poly`]; no speed bounds
+    /// applied). At battery voltage V the speed of such an ESC scales as V/V_nom (speed ∝ applied
+    /// voltage, ζ·V, for a BLDC motor with small winding resistance), so a plant written
+    /// around the controller should map ζ to `speed_of_pwm(ζ) · V/V_nom`.
+    pub fn speed_of_pwm(&self, pwm: T) -> T {
+        speed_of_pwm_poly(self.params.pwm_poly, pwm)
+    }
+}
+
+/// The speed ω ≥ 0 with `c0 + c1 ω + c2 ω² = ζ` on the increasing branch of the polynomial
+/// \[rad/s\]: 0 at or below the dead band ζ ≤ c0, the vertex `−c1/(2 c2)` beyond a downward
+/// parabola's top, else `2 (ζ − c0) / (c1 + √(c1² + 4 c2 (ζ − c0)))` (the root without
+/// cancellation, valid for c2 = 0 too). NaN for a NaN ζ.
+pub fn speed_of_pwm_poly<T: Real>(poly: [T; 3], pwm: T) -> T {
+    let [c0, c1, c2] = poly;
+    let dz = pwm - c0;
+    if dz <= T::zero() {
+        return if dz.is_nan_value() { dz } else { T::zero() };
+    }
+    let disc = c1 * c1 + c::<T>(4.0) * c2 * dz;
+    if disc <= T::zero() {
+        return -c1 / (c::<T>(2.0) * c2);
+    }
+    c::<T>(2.0) * dz / (c1 + disc.fsqrt())
 }
 
 impl Quadrotor<f64> {

@@ -10,6 +10,7 @@ mod errors;
 mod maneuver;
 mod model;
 mod plant;
+mod reference;
 mod sim;
 mod trajectory;
 
@@ -25,6 +26,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
     plant::register(m)?;
     m.add_function(wrap_pyfunction!(sim::simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(reference::reference_state, m)?)?;
+    m.add_function(wrap_pyfunction!(model::speed_of_pwm, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_many, m)?)?;
     m.add_function(wrap_pyfunction!(model::default_quadrotor, m)?)?;
     m.add_function(wrap_pyfunction!(model::racer_quadrotor, m)?)?;

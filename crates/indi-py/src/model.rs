@@ -234,6 +234,18 @@ pub fn effectiveness<'py>(
     ))
 }
 
+/// `Quadrotor::speed_of_pwm` over a float64 array of duties (any shape) [rad/s].
+#[pyfunction]
+pub fn speed_of_pwm<'py>(
+    py: Python<'py>,
+    quad: &Bound<'py, PyAny>,
+    pwm: numpy::PyReadonlyArrayDyn<'py, f64>,
+) -> PyResult<Bound<'py, numpy::PyArrayDyn<f64>>> {
+    use numpy::IntoPyArray;
+    let q = quad_from_py(py, quad)?;
+    Ok(pwm.as_array().mapv(|z| q.speed_of_pwm(z)).into_pyarray(py))
+}
+
 /// Eq. (34) by Newton's method: returns `(omega_c, iterations, residual, converged,
 /// saturated_mask, priority_mask)`.
 #[pyfunction]

@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 
 use crate::controller::flat_output_from_py;
 use crate::convert::to_py1;
-use crate::errors::sim_error;
+use crate::errors::{raise, sim_error};
 
 /// Eq. (36): the paper's 3-D Lissajous-like reference with constant yaw rate, evaluated
 /// natively with analytic derivatives up to snap.
@@ -207,8 +207,10 @@ impl Polynomial {
 }
 
 /// A Python object with `flat_output(t) -> FlatOutput`, called under the GIL. The first error
-/// it raises is kept (and re-raised after the flight); meanwhile it returns NaN, which the
-/// simulator's checks turn into a clean stop.
+/// is kept (and re-raised after the flight); meanwhile it returns NaN, which the simulator's
+/// checks turn into a clean stop. An exception the method raises keeps its class and gets a
+/// note naming the call and its time (Python ≥ 3.11); a return value that is not a
+/// `FlatOutput` raises `indiquad.ArgumentTypeError` naming the time and the type returned.
 pub struct PyTrajectory<'py> {
     pub obj: Bound<'py, PyAny>,
     pub lap_time_s: Option<f64>,
@@ -222,7 +224,30 @@ impl Trajectory for PyTrajectory<'_> {
             let r = self
                 .obj
                 .call_method1("flat_output", (t_s,))
-                .and_then(|f| flat_output_from_py(py, &f));
+                .inspect_err(|e| {
+                    let note = format!("raised by trajectory.flat_output(t) at t = {t_s} s");
+                    let v = e.value(py);
+                    if v.hasattr("add_note").unwrap_or(false) {
+                        let _ = v.call_method1("add_note", (note,));
+                    }
+                })
+                .and_then(|f| {
+                    let cls = py.import("indiquad")?.getattr("FlatOutput")?;
+                    if f.is_instance(&cls)? {
+                        flat_output_from_py(py, &f)
+                    } else {
+                        let got = f.get_type().name()?.to_string();
+                        Err(raise(
+                            py,
+                            "ArgumentTypeError",
+                            format!("trajectory.flat_output(t): expected an indiquad.FlatOutput at t = {t_s} s, got {got}"),
+                            &[
+                                ("param", "trajectory.flat_output".into_pyobject(py)?.into_any().unbind()),
+                                ("value", f.unbind()),
+                            ],
+                        ))
+                    }
+                });
             match r {
                 Ok(f) => return f,
                 Err(e) => *self.error.borrow_mut() = Some(e),

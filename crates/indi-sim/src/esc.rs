@@ -87,18 +87,7 @@ impl Esc {
 
     /// p_true⁻¹(ζ) at the nominal voltage \[rad/s\] (0 below the dead band ζ < c0).
     pub fn speed_at_nominal_rad_s(&self, zeta: f64) -> f64 {
-        let [c0, c1, c2] = self.poly;
-        let dz = zeta.clamp(self.zeta_min, self.zeta_max) - c0;
-        if dz <= 0.0 {
-            return 0.0;
-        }
-        let disc = c1 * c1 + 4.0 * c2 * dz;
-        if disc <= 0.0 {
-            // c2 < 0 and ζ beyond the parabola's top: the speed of the vertex.
-            return -c1 / (2.0 * c2);
-        }
-        // Root of c2 ω² + c1 ω − dz = 0 written without cancellation (valid for c2 = 0 too).
-        2.0 * dz / (c1 + disc.sqrt())
+        indi_core::vehicle::speed_of_pwm_poly(self.poly, zeta.clamp(self.zeta_min, self.zeta_max))
     }
 
     /// Steady-state motor speed for duty ζ at battery voltage `voltage_v` \[rad/s\].

@@ -77,7 +77,7 @@ pub use plant::Plant;
 pub use polynomial::Polynomial;
 pub use reference::{reference_state, thrust_axis, ReferenceState, ThrustAxis};
 pub use sensors::{EncoderOptions, ImuOptions, MocapOptions, SensorSuite};
-pub use sim::{initial_state, simulate, simulate_metrics, Scenario};
+pub use sim::{initial_state, simulate, simulate_metrics, state_on_reference, Scenario};
 pub use timing::{nominal_timing, nominal_timing_at, SensorTiming};
 pub use trajectory::{Hover, Trajectory};
 pub use wind::WindOptions;

@@ -47,7 +47,11 @@ pub fn rotation_of_quaternion(q: &Quaternion<f64>) -> Matrix3<f64> {
 
 /// Unit quaternion of a rotation matrix (body → inertial), `w ≥ 0`.
 pub fn quaternion_of_rotation(r: &Matrix3<f64>) -> Quaternion<f64> {
-    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(r)).into_inner();
+    // `Rotation3::from_matrix` iterates until it converges, which a non-finite matrix never
+    // does (a hang); bounded here at 100 iterations with the same tolerance (f64::EPSILON), so
+    // a converging input gives the same bits as before.
+    let rot = Rotation3::from_matrix_eps(r, f64::EPSILON, 100, Rotation3::identity());
+    let q = UnitQuaternion::from_rotation_matrix(&rot).into_inner();
     if q.w < 0.0 {
         -q
     } else {
@@ -113,6 +117,20 @@ pub fn all_finite(v: &[f64]) -> bool {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A non-finite matrix returns (a NaN or identity quaternion) instead of hanging in the
+    /// rotation fit; a rotation comes back as itself.
+    #[test]
+    fn quaternion_of_rotation_terminates_on_non_finite_input() {
+        let q = quaternion_of_rotation(&Matrix3::repeat(f64::NAN));
+        assert!(
+            q.coords.iter().all(|x| x.is_nan()) || (q.w - 1.0).abs() < 1e-12,
+            "{q:?}"
+        );
+        let r = rotation_zyx(0.3, -0.4, 2.5);
+        let back = UnitQuaternion::from_quaternion(quaternion_of_rotation(&r)).to_rotation_matrix();
+        assert!((back.matrix() - r).norm() < 1e-12);
+    }
 
     #[test]
     fn wrap_is_half_open() {

@@ -158,11 +158,7 @@ impl Scenario {
     }
 }
 
-/// The initial plant state on the reference at t = 0 (see the module documentation), with the
-/// rotor angles `rotor_angle_rad`, in the attitude law's own definition of the reference
-/// attitude: ZYX flatness (Euler law, Ω̇ by one-sided differences), or the Hopf chart's attitude
-/// with ψ_ref and the TCST eqs. (14), (15) (quaternion law, `indi_core::hopf`; the north chart
-/// unless the start is within 2.6° of upside down).
+/// The initial plant state on the reference at t = 0: [`state_on_reference`] at 0.
 pub fn initial_state<Tr: Trajectory + ?Sized>(
     traj: &Tr,
     params: &PlantParams,
@@ -170,13 +166,33 @@ pub fn initial_state<Tr: Trajectory + ?Sized>(
     rotor_angle_rad: nalgebra::Vector4<f64>,
     attitude: AttitudeLaw,
 ) -> PlantState {
-    let f0 = traj.flat_output(0.0);
+    state_on_reference(traj, 0.0, params, gravity_m_s2, rotor_angle_rad, attitude).0
+}
+
+/// The plant state on the reference at `t_s` (position, velocity, attitude, body rates and the
+/// motor speeds that give the reference thrust and the moment J Ω̇ + Ω × J Ω of the reference
+/// angular acceleration), with the rotor angles `rotor_angle_rad`, and that angular
+/// acceleration Ω̇_ref \[rad/s²\]. The attitude is the law's own definition of the reference
+/// attitude: ZYX flatness (Euler law, Ω̇ by one-sided differences of step 1e-4 s), or the Hopf
+/// chart's attitude with ψ_ref and the TCST eqs. (14), (15) (quaternion law, `indi_core::hopf`;
+/// the north chart unless the reference is within 2.6° of upside down). The motor speeds are
+/// the true vehicle's (`params`), bounded to [0, ω_max].
+pub fn state_on_reference<Tr: Trajectory + ?Sized>(
+    traj: &Tr,
+    t_s: f64,
+    params: &PlantParams,
+    gravity_m_s2: f64,
+    rotor_angle_rad: nalgebra::Vector4<f64>,
+    attitude: AttitudeLaw,
+) -> (PlantState, Vector3<f64>) {
+    let f0 = traj.flat_output(t_s);
     let r0 = reference_state(&f0, gravity_m_s2);
     let (rotation, om, mut w_dot) = match attitude {
         AttitudeLaw::Euler => {
             let h = 1e-4;
-            let w1 = reference_state(&traj.flat_output(h), gravity_m_s2).body_rate_rad_s;
-            let w2 = reference_state(&traj.flat_output(2.0 * h), gravity_m_s2).body_rate_rad_s;
+            let w1 = reference_state(&traj.flat_output(t_s + h), gravity_m_s2).body_rate_rad_s;
+            let w2 =
+                reference_state(&traj.flat_output(t_s + 2.0 * h), gravity_m_s2).body_rate_rad_s;
             let w_dot = (w1 * 4.0 - r0.body_rate_rad_s * 3.0 - w2) / (2.0 * h);
             (r0.rotation, r0.body_rate_rad_s, w_dot)
         }
@@ -202,14 +218,15 @@ pub fn initial_state<Tr: Trajectory + ?Sized>(
     let j = &params.inertia_kg_m2;
     let moment = j * w_dot + om.cross(&(j * om));
     let thrust = params.mass_kg * r0.specific_thrust_m_s2;
-    PlantState {
+    let state = PlantState {
         position_m: f0.position_m,
         velocity_m_s: f0.velocity_m_s,
         attitude: quaternion_of_rotation(&rotation),
         body_rate_rad_s: om,
         motor_speed_rad_s: params.speeds_for_wrench(&moment, thrust),
         rotor_angle_rad,
-    }
+    };
+    (state, w_dot)
 }
 
 /// Moves the start away from the reference: position by `initial_position_offset_m`, heading by
