@@ -12,7 +12,9 @@ Rows:
       default realistic plant (1 kHz plant, 500 Hz controller, all sensors) flying eq. (36)
       with k = 0.9 as the native ``Lissajous``, as a Python-defined trajectory, and RotorPy 3's
       simulator flying the same trajectory (z-up) with its own SE3 controller at 1 kHz;
-  (c) ``indiquad.simulate_many`` on 2 workers vs 1.
+  (c) ``indiquad.simulate_many`` on 2 workers vs 1;
+  (d) a user-written loop over arrays: building ``Measurement`` + ``FlatOutput`` and calling
+      ``step``, vs ``Controller.step_arrays`` on the same arrays (target ≤ 10 µs per step).
 
 Timings are the best of several repetitions (the machine may be shared). RotorPy is a
 benchmark-only dependency (``pip install rotorpy``); without it its row says why it is
@@ -103,6 +105,37 @@ def bench_controller(n_steps, reps):
     )
     n = len(seq)
     return t_py / n, t_raw / n, t_ref / n, dev
+
+
+def bench_user_loop(n_steps, reps):
+    """A user-written loop over arrays (what a plant hands over each step): building the
+    Measurement and FlatOutput dataclasses and calling step, against step_arrays on the same
+    arrays. Returns (dataclass loop, step_arrays loop) seconds per step and their largest PWM
+    disagreement."""
+    quad = indiquad.Quadrotor.default()
+    seq = recorded_inputs(n_steps)
+    arrays = [
+        (m.position, m.velocity, m.rotation, m.gyro, m.accel, m.motor_speeds,
+         r.position, r.velocity, r.acceleration, r.jerk, r.snap, r.yaw, r.yaw_rate, r.yaw_acc)
+        for m, r in seq
+    ]
+    a, b = indiquad.Controller(quad), indiquad.Controller(quad)
+
+    def dataclasses():
+        a.reset()
+        return [
+            a.step(indiquad.Measurement(*x[:6]), indiquad.FlatOutput(*x[6:]))
+            for x in arrays
+        ]
+
+    def fast():
+        b.reset()
+        return [b.step_arrays(*x) for x in arrays]
+
+    t_dc, o1 = best_of(reps, dataclasses)
+    t_fast, o2 = best_of(reps, fast)
+    dev = max(float(np.max(np.abs(np.asarray(p.pwm) - np.asarray(q.pwm)))) for p, q in zip(o1, o2))
+    return t_dc / len(arrays), t_fast / len(arrays), dev
 
 
 # --------------------------------------------------------------------------------------------
@@ -263,6 +296,7 @@ def main():
     speedup_p = bench_processes(*many, reps)
     f1, f2, speedup_f = bench_many(*many, reps, False)
     step_py, step_raw, step_ref, dev = bench_controller(n_steps, reps)
+    loop_dc, loop_fast, loop_dev = bench_user_loop(n_steps, reps)
     native, native_err = bench_native(sim_s, 3 * reps)
     native_m = bench_native_metrics_only(sim_s, 3 * reps)
     python, python_err, python_share, python_calls = bench_python_traj(sim_s, max(1, reps // 2))
@@ -290,6 +324,15 @@ def main():
         step_ref / step_raw >= 50,
     )
     add("  max |Rust - numpy| (pwm, omega_c / omega_max)", f"{dev:.1e}", "", "", "~1e-9", dev < 1e-8)
+    add(
+        "user loop: arrays -> Controller.step_arrays",
+        f"{loop_fast * 1e6:.2f} us",
+        f"Measurement + FlatOutput + step {loop_dc * 1e6:.1f} us",
+        f"{loop_dc / loop_fast:.0f}x",
+        "<= 10 us",
+        loop_fast <= 10e-6,
+    )
+    add("  max |step_arrays - step| (pwm)", f"{loop_dev:.1e}", "", "", "0 (same inputs)", loop_dev == 0.0)
     add(
         f"simulate, native Lissajous({K}), realistic plant, {sim_s:.1f} s",
         f"{native:.0f}x real time",

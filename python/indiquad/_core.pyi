@@ -103,6 +103,25 @@ class ControlOutput:
 class Controller:
     def __new__(cls, quad: Any, gains: Any, rate_hz: float = 500.0, options: dict[str, Any] | None = None) -> Controller: ...
     def step(self, measurement: Any, reference: Any, dt_s: float | None = None) -> ControlOutput: ...
+    def step_arrays(
+        self,
+        position: Any,
+        velocity: Any,
+        rotation: Any,
+        gyro: Any,
+        accel: Any,
+        motor_speeds: Any,
+        ref_position: Any,
+        ref_velocity: Any = None,
+        ref_acceleration: Any = None,
+        ref_jerk: Any = None,
+        ref_snap: Any = None,
+        ref_yaw: float = 0.0,
+        ref_yaw_rate: float = 0.0,
+        ref_yaw_acc: float = 0.0,
+        mocap_age_s: float = 0.0,
+        dt_s: float | None = None,
+    ) -> ControlOutput: ...
     def reset(self) -> None: ...
     @property
     def dt_s(self) -> float: ...

@@ -146,6 +146,44 @@ class Controller:
             return self._native.step(measurement, reference)
         return self._native.step(measurement, reference, as_float("dt_s", dt_s))
 
+    def step_arrays(
+        self,
+        position: Any,
+        velocity: Any,
+        rotation: Any,
+        gyro: Any,
+        accel: Any,
+        motor_speeds: Any,
+        ref_position: Any,
+        ref_velocity: Any = None,
+        ref_acceleration: Any = None,
+        ref_jerk: Any = None,
+        ref_snap: Any = None,
+        ref_yaw: float = 0.0,
+        ref_yaw_rate: float = 0.0,
+        ref_yaw_acc: float = 0.0,
+        *,
+        mocap_age_s: float = 0.0,
+        dt_s: float | None = None,
+    ) -> ControlOutput:
+        """:meth:`step` from arrays, without building a :class:`Measurement` and a
+        :class:`FlatOutput` (the fast path of a user loop: about 4 µs against 45 µs).
+
+        The arguments are the fields of :class:`Measurement` (``position``, ``velocity``: (3,);
+        ``rotation``: (3, 3); ``gyro``, ``accel``: (3,); ``motor_speeds``: (4,)) and of
+        :class:`FlatOutput` prefixed ``ref_`` (omitted derivatives are zero). Shapes are
+        checked (:class:`ShapeError` naming the argument). Values are screened by the core
+        exactly as in :meth:`step`: a non-finite or far-out-of-range channel, a rotation off by
+        more than 1e-2 from orthonormal, or a non-finite reference, holds its last valid value
+        and is flagged in ``invalid_inputs``; the output stays finite. (The dataclasses refuse
+        such values instead, and check the rotation to 1e-5.)
+        """
+        return self._native.step_arrays(
+            position, velocity, rotation, gyro, accel, motor_speeds,
+            ref_position, ref_velocity, ref_acceleration, ref_jerk, ref_snap,
+            ref_yaw, ref_yaw_rate, ref_yaw_acc, mocap_age_s, dt_s,
+        )
+
     def reset(self) -> None:
         """Back to the freshly constructed state (filters, integrators, held inputs)."""
         self._native.reset()

@@ -4,7 +4,7 @@ use nalgebra::{Vector3, Vector4};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::convert::{attr_f64, attr_vector, matrix3, to_py1};
+use crate::convert::{attr_f64, attr_vector, matrix3, to_py1, vector};
 use crate::errors::{config_error, shape_error};
 use crate::model::{features_from_py, gains_from_py, quad_from_py};
 
@@ -164,6 +164,61 @@ impl Controller {
     ) -> PyResult<ControlOutput> {
         let m = measurement_from_py(py, measurement)?;
         let r = flat_output_from_py(py, reference)?;
+        let out = match dt_s {
+            Some(dt) => self.inner.step_dt(&m, &r, dt),
+            None => self.inner.step(&m, &r),
+        };
+        Ok(ControlOutput::from(out))
+    }
+
+    /// One control step from arrays (see `indiquad.Controller.step_arrays`): shapes checked
+    /// here, values screened by the core (hold last valid, flags), no Python dataclasses.
+    #[pyo3(signature = (position, velocity, rotation, gyro, accel, motor_speeds, ref_position, ref_velocity = None, ref_acceleration = None, ref_jerk = None, ref_snap = None, ref_yaw = 0.0, ref_yaw_rate = 0.0, ref_yaw_acc = 0.0, mocap_age_s = 0.0, dt_s = None))]
+    #[allow(clippy::too_many_arguments)]
+    fn step_arrays(
+        &mut self,
+        py: Python<'_>,
+        position: &Bound<'_, PyAny>,
+        velocity: &Bound<'_, PyAny>,
+        rotation: &Bound<'_, PyAny>,
+        gyro: &Bound<'_, PyAny>,
+        accel: &Bound<'_, PyAny>,
+        motor_speeds: &Bound<'_, PyAny>,
+        ref_position: &Bound<'_, PyAny>,
+        ref_velocity: Option<&Bound<'_, PyAny>>,
+        ref_acceleration: Option<&Bound<'_, PyAny>>,
+        ref_jerk: Option<&Bound<'_, PyAny>>,
+        ref_snap: Option<&Bound<'_, PyAny>>,
+        ref_yaw: f64,
+        ref_yaw_rate: f64,
+        ref_yaw_acc: f64,
+        mocap_age_s: f64,
+        dt_s: Option<f64>,
+    ) -> PyResult<ControlOutput> {
+        let v3 = |name: &str, o: &Bound<'_, PyAny>| vector::<3>(py, name, o);
+        let opt3 = |name: &str, o: Option<&Bound<'_, PyAny>>| match o {
+            Some(o) if !o.is_none() => v3(name, o),
+            _ => Ok(Vector3::zeros()),
+        };
+        let m = Measurement {
+            position_m: v3("position", position)?,
+            velocity_m_s: v3("velocity", velocity)?,
+            rotation: matrix3(py, "rotation", rotation)?,
+            gyro_rad_s: v3("gyro", gyro)?,
+            accel_m_s2: v3("accel", accel)?,
+            motor_speeds_rad_s: vector::<4>(py, "motor_speeds", motor_speeds)?,
+            mocap_age_s,
+        };
+        let r = FlatOutput {
+            position_m: v3("ref_position", ref_position)?,
+            velocity_m_s: opt3("ref_velocity", ref_velocity)?,
+            acceleration_m_s2: opt3("ref_acceleration", ref_acceleration)?,
+            jerk_m_s3: opt3("ref_jerk", ref_jerk)?,
+            snap_m_s4: opt3("ref_snap", ref_snap)?,
+            yaw_rad: ref_yaw,
+            yaw_rate_rad_s: ref_yaw_rate,
+            yaw_acc_rad_s2: ref_yaw_acc,
+        };
         let out = match dt_s {
             Some(dt) => self.inner.step_dt(&m, &r, dt),
             None => self.inner.step(&m, &r),
