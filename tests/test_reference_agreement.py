@@ -215,7 +215,8 @@ def assert_no_problems(problems):
 def make_pair(quad, gains, features=None, **kw):
     if features is None:
         features = indiquad.Features()
-    ctrl = indiquad.Controller(quad, gains, kw.get("rate_hz", 500.0),
+    # Random input sequences, not flights: the convention checks would (rightly) warn.
+    ctrl = indiquad.Controller(quad, gains, kw.get("rate_hz", 500.0), convention_checks=False,
                                filter_cutoff_rad_s=kw.get("filter_cutoff_rad_s", 188.5),
                                features=features,
                                gravity_m_s2=kw.get("gravity_m_s2", 9.80665),
@@ -277,7 +278,7 @@ def test_agreement_with_latency_compensation_and_alignment(timing):
     # The compensation is active (not a pass-through) on most steps and flagged on the bad ones.
     flags = []
     moved = 0
-    c2 = indiquad.Controller(quad, gains, **timing)
+    c2 = indiquad.Controller(quad, gains, convention_checks=False, **timing)
     for m, r in seq:
         mm, rr = to_indiquad(m, r)
         o = c2.step(mm, rr)
@@ -304,7 +305,7 @@ def test_agreement_with_latency_compensation_at_2_khz():
     seq = [({**m, "mocap_age_s": float(a)}, r) for (m, r), a in zip(seq, ages)]
     problems, _ = compare_runs(ctrl, refc, seq, label="[2 kHz]")
     assert_no_problems(problems)
-    c2 = indiquad.Controller(quad, gains, 2000.0, **timing)
+    c2 = indiquad.Controller(quad, gains, 2000.0, convention_checks=False, **timing)
     flags = [c2.step(*to_indiquad(m, r)).latency_uncompensated for m, r in seq]
     assert flags[300] and not any(flags[100:300]) and not any(flags[301:])
     assert sum(a + 0.027 > 64 * 0.0005 for a in ages[100:300]) > 50  # beyond an unmerged history

@@ -12,6 +12,8 @@ import subprocess
 import sys
 from typing import Any
 
+import warnings
+
 import numpy as np
 import pytest
 
@@ -378,7 +380,10 @@ def test_hummingbird_flies_the_maneuvers_through_inverted_flight(make: Any) -> N
     The px4 vehicle (T/W 2.04) cannot give the 2.2 g these need; the hummingbird has T/W 10."""
     qp = params("hummingbird")
     m = make()
-    res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), irp.as_rotorpy_trajectory(m), m.lap_time_s + 1.0)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", iq.ConventionWarning)
+        res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), irp.as_rotorpy_trajectory(m), m.lap_time_s + 1.0)
+    assert [str(w.message) for w in caught if issubclass(w.category, iq.ConventionWarning)] == []  # no false alarm
     assert rms_pos_err_m(res) < 0.015
     assert not res["control"]["failsafe"].any()
     # It really went upside down: body z (RotorPy FLU, up) pointed down at some point.
@@ -484,3 +489,31 @@ def test_default_gains_settle_every_bundled_vehicle_from_a_20_cm_offset(name: st
     err = np.linalg.norm(r["state"]["x"] - r["flat"]["x"], axis=1)
     assert err[0] == pytest.approx(0.2, abs=1e-9)
     assert err[-1] < 0.02, f"{name}: {err[-1]:.4f} m after 5 s"
+
+
+def test_imu_noise_is_reproducible_by_seed_and_leaves_the_global_state_alone() -> None:
+    """Two identical default runs give the same flight (RotorPy's Imu draws from numpy's global
+    state; the controller swaps its own seeded state in around each draw)."""
+    qp = params("hummingbird")
+    traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=K, r_xy=R_XY, r_z=R_Z))
+
+    def run(**kw: Any) -> np.ndarray:
+        x0 = irp.reference_initial_state(qp, traj.update(0.0))
+        vehicle = Multirotor(qp, initial_state=x0, control_abstraction="cmd_motor_speeds", aero=False)
+        env = Environment(vehicle=vehicle, controller=irp.IndiController(qp, rate_hz=RATE_HZ, **kw), trajectory=traj, sim_rate=RATE_HZ)
+        return np.asarray(env.run(t_final=0.5, terminate=False)["state"]["x"])
+
+    np.random.seed(123)
+    a = run()
+    np.random.seed(456)  # another global state (RotorPy's Environment draws from it): no matter
+    b = run()
+    np.testing.assert_array_equal(a, b)
+    assert not np.array_equal(a, run(seed=1))
+    # The controller's own draws leave the global stream where it was.
+    ctrl = irp.IndiController(qp, rate_hz=RATE_HZ)
+    state = irp.reference_initial_state(qp, traj.update(0.0))
+    np.random.seed(7)
+    before = np.random.get_state()[1].copy()
+    for k in range(3):
+        ctrl.measurement(k / RATE_HZ, state)
+    np.testing.assert_array_equal(np.random.get_state()[1], before)

@@ -15,6 +15,7 @@ from ._core import Butterworth2, ControlOutput
 from ._core import __version__ as _native_version
 from ._model import STANDARD_GRAVITY_M_S2, Features, FlatOutput, Gains, Measurement, Quadrotor
 from .controller import Controller, ControllerOptions
+from .conventions import ConventionWarning
 from .errors import (
     AboveNyquistError,
     ArgumentTypeError,
@@ -54,6 +55,7 @@ __all__ = [
     "ControlOutput",
     "Controller",
     "ControllerOptions",
+    "ConventionWarning",
     "Features",
     "FlatOutput",
     "Gains",

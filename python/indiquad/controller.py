@@ -8,6 +8,7 @@ from typing import Any
 from . import _core
 from ._arrays import as_float, as_int, error, require_type
 from ._model import STANDARD_GRAVITY_M_S2, Features, FlatOutput, Gains, Measurement, Quadrotor
+from .conventions import ConventionChecker
 from .errors import ArgumentTypeError, OutOfRangeError
 
 ControlOutput = _core.ControlOutput
@@ -103,6 +104,10 @@ class Controller:
         rate_hz: control rate [Hz] (the controller period, also the filter's sample rate).
         options: a :class:`ControllerOptions`; keyword arguments with its field names
             (``features=...``, ``inversion_dt_s=...``) change single fields.
+        convention_checks: warn (:class:`indiquad.ConventionWarning`, once per kind) when the
+            inputs look like a convention mistake: kinematic acceleration or a flipped
+            accelerometer, a transposed rotation, RPM, another motor order
+            (:mod:`indiquad.conventions`; checked at about 100 Hz, never changes a command).
 
     Bad input: a sensor channel with NaN/inf (or far out of range) is replaced by its last
     valid value and reported in ``ControlOutput.invalid_inputs``; after ``max_invalid_steps``
@@ -117,6 +122,7 @@ class Controller:
         rate_hz: float = 500.0,
         *,
         options: ControllerOptions | None = None,
+        convention_checks: bool = True,
         **option_changes: Any,
     ) -> None:
         require_type("quad", quad, Quadrotor)
@@ -131,6 +137,16 @@ class Controller:
         self.rate_hz = as_float("rate_hz", rate_hz)
         self.options = options.with_changes(**option_changes)
         self._native = _core.Controller(quad, gains, self.rate_hz, self.options.to_native())
+        if not isinstance(convention_checks, bool):
+            raise error(ArgumentTypeError, "convention_checks", f"expected a bool, got {convention_checks!r}", convention_checks)
+        self.checker = ConventionChecker(quad, self.options.gravity_m_s2) if convention_checks else None
+        self._check_stride = max(1, round(self.rate_hz / 100.0))
+        self._steps = 0
+
+    def _check(self, rotation: Any, gyro: Any, accel: Any, motor_speeds: Any, out: ControlOutput) -> None:
+        self._steps += 1
+        if self.checker is not None and self._steps % self._check_stride == 0:
+            self.checker.update(self._check_stride / self.rate_hz, rotation, gyro, accel, motor_speeds, out)
 
     def step(self, measurement: Measurement, reference: FlatOutput, dt_s: float | None = None) -> ControlOutput:
         """Runs Table I once: eqs. (16)–(35). Returns the commands and status.
@@ -143,8 +159,12 @@ class Controller:
         require_type("measurement", measurement, Measurement)
         require_type("reference", reference, FlatOutput)
         if dt_s is None:
-            return self._native.step(measurement, reference)
-        return self._native.step(measurement, reference, as_float("dt_s", dt_s))
+            out = self._native.step(measurement, reference)
+        else:
+            out = self._native.step(measurement, reference, as_float("dt_s", dt_s))
+        m = measurement
+        self._check(m.rotation, m.gyro, m.accel, m.motor_speeds, out)
+        return out
 
     def step_arrays(
         self,
@@ -178,15 +198,21 @@ class Controller:
         and is flagged in ``invalid_inputs``; the output stays finite. (The dataclasses refuse
         such values instead, and check the rotation to 1e-5.)
         """
-        return self._native.step_arrays(
+        out = self._native.step_arrays(
             position, velocity, rotation, gyro, accel, motor_speeds,
             ref_position, ref_velocity, ref_acceleration, ref_jerk, ref_snap,
             ref_yaw, ref_yaw_rate, ref_yaw_acc, mocap_age_s, dt_s,
         )
+        self._check(rotation, gyro, accel, motor_speeds, out)
+        return out
 
     def reset(self) -> None:
-        """Back to the freshly constructed state (filters, integrators, held inputs)."""
+        """Back to the freshly constructed state (filters, integrators, held inputs, convention
+        checks)."""
         self._native.reset()
+        self._steps = 0
+        if self.checker is not None:
+            self.checker = ConventionChecker(self.quad, self.options.gravity_m_s2)
 
     @property
     def dt_s(self) -> float:

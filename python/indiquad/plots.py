@@ -1,4 +1,5 @@
-"""The figures a reader of the paper expects (Figs. 3–6), written as PNG files."""
+"""The figures a reader of the paper expects (Figs. 3–6): matplotlib figures from a
+:class:`~indiquad.Flight` (:func:`figures`, ``Flight.plot()``), or files (:func:`write_all`)."""
 
 from __future__ import annotations
 
@@ -17,13 +18,6 @@ from matplotlib.figure import Figure  # noqa: E402
 import numpy as np  # noqa: E402
 
 from .simulation import Flight  # noqa: E402
-
-
-def _save(fig: Figure, path: pathlib.Path) -> pathlib.Path:
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
 
 
 #: Colours of the body axes b_x, b_y, b_z in :func:`path3d_figure`.
@@ -81,15 +75,9 @@ def path3d_figure(flight: Flight, title: str, body_axes: int = 12, axis_length_m
     return fig
 
 
-def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Path]:
-    """Writes path3d.png (Fig. 3, with body axes: :func:`path3d_figure`), position_error.png
-    (Fig. 4), speed.png (Fig. 5) and yaw_error.png (Fig. 6) to ``out``; returns their paths."""
-    out.mkdir(parents=True, exist_ok=True)
-    t = flight.time_s
-    paths = [_save(path3d_figure(flight, title), out / "path3d.png")]
-
-    # Fig. 4: error components and norm.
-    e = flight.position_error_m * 100.0
+def position_error_figure(flight: Flight, title: str) -> Figure:
+    """Fig. 4: the position error's components and its norm [cm] against time."""
+    t, e = flight.time_s, flight.position_error_m * 100.0
     fig, axs = plt.subplots(2, 1, figsize=(7.0, 5.0), sharex=True)
     for i, lab in enumerate("xyz"):
         axs[0].plot(t, e[:, i], lw=0.8, label=f"{lab} − {lab}_ref")
@@ -99,9 +87,12 @@ def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Pat
     axs[1].plot(t, np.linalg.norm(e, axis=1), "k-", lw=0.8)
     axs[1].set_ylabel("‖x − x_ref‖ [cm]")
     axs[1].set_xlabel("t [s]")
-    paths.append(_save(fig, out / "position_error.png"))
+    return fig
 
-    # Fig. 5: speed.
+
+def speed_figure(flight: Flight, title: str) -> Figure:
+    """Fig. 5: reference and flown speed [m/s] against time."""
+    t = flight.time_s
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
     ax.plot(t, np.linalg.norm(flight.ref_velocity_m_s, axis=1), "g-", lw=1.0, label="reference")
     ax.plot(t, np.linalg.norm(flight.velocity_m_s, axis=1), "b-", lw=0.8, label="flown")
@@ -109,16 +100,50 @@ def write_all(flight: Flight, out: pathlib.Path, title: str) -> list[pathlib.Pat
     ax.set_ylabel("‖v‖ [m/s]")
     ax.set_title(f"Speed, {title}")
     ax.legend()
-    paths.append(_save(fig, out / "speed.png"))
+    return fig
 
-    # Fig. 6: yaw error, as the attitude law defines yaw (Flight.heading_rad).
+
+def yaw_error_figure(flight: Flight, title: str) -> Figure:
+    """Fig. 6: the yaw error [deg] as the attitude law defines yaw (``Flight.heading_rad``)."""
     fig, ax = plt.subplots(figsize=(7.0, 3.2))
-    ax.plot(t, np.degrees(flight.yaw_error_rad), "m-", lw=0.8, label="heading − reference heading")
+    ax.plot(flight.time_s, np.degrees(flight.yaw_error_rad), "m-", lw=0.8, label="heading − reference heading")
     ax.set_xlabel("t [s]")
     ax.set_ylabel("error [deg]")
     ax.set_title(f"Yaw error, {title}")
     ax.legend(fontsize=7)
-    paths.append(_save(fig, out / "yaw_error.png"))
+    return fig
+
+
+#: The figures of :func:`figures`, by file stem.
+FIGURES = {
+    "path3d": path3d_figure,
+    "position_error": position_error_figure,
+    "speed": speed_figure,
+    "yaw_error": yaw_error_figure,
+}
+
+
+def figures(flight: Flight, title: str = "") -> dict[str, Figure]:
+    """Figs. 3–6 of the paper for ``flight`` as matplotlib figures, by name (:data:`FIGURES`):
+    ``path3d`` (with body axes, equal axis scales), ``position_error``, ``speed``,
+    ``yaw_error``. The caller owns them (``plt.close(fig)`` when done)."""
+    return {name: make(flight, title) for name, make in FIGURES.items()}
+
+
+def write_all(flight: Flight, out: str | pathlib.Path, title: str = "", formats: Sequence[str] = ("png",)) -> list[pathlib.Path]:
+    """Writes :func:`figures` to the directory ``out`` (a ``str`` or ``Path``, created if
+    missing) as ``<name>.<format>`` for each of ``formats`` (any matplotlib format: ``png``,
+    ``pdf``, ``svg``, ...); returns the paths written."""
+    out = pathlib.Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, fig in figures(flight, title).items():
+        fig.tight_layout()
+        for fmt in formats:
+            path = out / f"{name}.{fmt}"
+            fig.savefig(path, dpi=110)
+            paths.append(path)
+        plt.close(fig)
     return paths
 
 

@@ -278,6 +278,14 @@ class Flight:
         e: np.ndarray = self.heading_rad - self.ref_heading_rad
         return -((-e + np.pi) % (2 * np.pi) - np.pi)
 
+    def plot(self, title: str = "") -> dict[str, Any]:
+        """Figs. 3–6 of the paper for this flight as matplotlib figures, by name
+        (:func:`indiquad.plots.figures`: ``path3d``, ``position_error``, ``speed``,
+        ``yaw_error``)."""
+        from .plots import figures
+
+        return dict(figures(self, title))
+
     def arrays(self) -> dict[str, np.ndarray]:
         """Every logged array by name."""
         return {k: np.asarray(getattr(self, k)) for k in self._fields if isinstance(getattr(self, k), np.ndarray)}

@@ -82,7 +82,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from .._arrays import as_float, error
+from .._arrays import as_float, as_int, error
 from .._model import FlatOutput, Gains, Measurement, Quadrotor
 from ..controller import Controller, ControlOutput
 from ..errors import ArgumentTypeError, IndiquadError, ParameterError, RateMismatchError
@@ -462,6 +462,11 @@ class IndiController:
             fresh ``Imu(sampling_rate=rate_hz)`` with RotorPy's default noise). Its readings
             are rotated from the sensor frame back to the body frame with its ``R_BS``.
         imu_noise: add the Imu's white noise (its bias is always added; zero by default).
+        seed: seed of the Imu's noise (default 0, so that two identical runs give the same
+            flight). RotorPy's ``Imu`` draws from numpy's global random state; the controller
+            swaps its own state in around each draw and restores the global one, so other
+            users of ``np.random`` are not disturbed. ``None``: draw from the global state, as
+            RotorPy does.
         rotor_inertia_kg_m2: J_rz for G2 (default 0: RotorPy's plant has no rotor inertia).
         filter_cutoff_rad_s: Butterworth-2 cutoff (default min(188.5, ½·π·rate_hz)).
         gravity_m_s2: g (default 9.81 as in RotorPy).
@@ -491,6 +496,7 @@ class IndiController:
         gains: Gains | None = None,
         imu: Any = None,
         imu_noise: bool = True,
+        seed: int | None = 0,
         rotor_inertia_kg_m2: float = 0.0,
         filter_cutoff_rad_s: float | None = None,
         gravity_m_s2: float = ROTORPY_GRAVITY_M_S2,
@@ -523,6 +529,10 @@ class IndiController:
             )
         self.imu: Any = imu
         self.imu_noise = bool(imu_noise)
+        if seed is not None:
+            seed = as_int("seed", seed, 0, 2**32 - 1)
+        self.seed = seed
+        self._rng_state = None if seed is None else np.random.RandomState(seed).get_state()
         self.rate_rtol = as_float("rate_rtol", rate_rtol, finite=True)
         if first_accel not in ("reference", "rest"):
             raise error(ParameterError, "first_accel", f"expected 'reference' or 'rest', got {first_accel!r}", first_accel)
@@ -539,8 +549,10 @@ class IndiController:
 
     def reset(self) -> None:
         """Forget the previous sample and reset the indiquad controller (done automatically
-        when t does not increase, i.e. a new run starts)."""
+        when t does not increase, i.e. a new run starts), the Imu noise back to its seed."""
         self.controller.reset()
+        if self.seed is not None:
+            self._rng_state = np.random.RandomState(self.seed).get_state()
         self._t_prev = None
         self.last_measurement = None
         self.last_output = None
@@ -581,7 +593,16 @@ class IndiController:
             wdot = r_b @ ((w - self._w_prev) / dt)  # world frame, as the Imu expects
         self._t_prev, self._v_prev, self._w_prev = t, v, w
         imu_state = {"x": x, "v": v, "q": q / np.linalg.norm(q), "w": w}
-        reading = self.imu.measurement(imu_state, {"vdot": vdot, "wdot": wdot}, with_noise=self.imu_noise)
+        if self._rng_state is None:
+            reading = self.imu.measurement(imu_state, {"vdot": vdot, "wdot": wdot}, with_noise=self.imu_noise)
+        else:
+            outer = np.random.get_state()
+            np.random.set_state(self._rng_state)
+            try:
+                reading = self.imu.measurement(imu_state, {"vdot": vdot, "wdot": wdot}, with_noise=self.imu_noise)
+            finally:
+                self._rng_state = np.random.get_state()
+                np.random.set_state(outer)
         r_bs = np.asarray(self.imu.R_BS, dtype=np.float64)
         accel_b = r_bs @ np.asarray(reading["accel"], dtype=np.float64)
         gyro_b = r_bs @ np.asarray(reading["gyro"], dtype=np.float64)
