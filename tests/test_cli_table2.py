@@ -161,3 +161,16 @@ def test_sweep_refuses_bad_arguments_before_flying_and_reports_failures(tmp_path
     with open(tmp_path / "s.csv") as fh:
         rows = list(csv.DictReader(fh))
     assert len(rows) == 2 and all(r["reason"].startswith("infeasible trajectory") for r in rows)
+
+
+def test_every_flag_of_every_command_has_help_text() -> None:
+    import argparse
+
+    from indiquad.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    missing = {
+        name: [x.option_strings or [x.dest] for x in p._actions if not x.help and not isinstance(x, argparse._HelpAction)]
+        for name, p in sub.choices.items()
+    }
+    assert {k: v for k, v in missing.items() if v} == {}

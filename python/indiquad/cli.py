@@ -30,7 +30,8 @@ from ._model import VEHICLE_PRESETS, Features, FlatOutput, Measurement, Quadroto
 from ._table import render
 from .controller import ATTITUDE_LAWS, Controller, ControllerOptions
 from .errors import FlightDivergedError, IndiquadError
-from .sensitivity import nonnegative_int, positive_float, positive_int, writable_dir
+from ._argtypes import nonnegative_int, positive_float, positive_int
+from .sensitivity import writable_dir
 from .simulation import Flight, Plant, TrajectoryLike, simulate
 from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
 from .trajectories import MANEUVERS, Lissajous, Maneuver, race
@@ -388,7 +389,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--no-plots", action="store_true", help="with --out: only the CSV files")
     t.set_defaults(func=cmd_table2)
     b = sub.add_parser("ablation", help="switch parts of the controller off in turn")
-    b.add_argument("--seeds", type=int, default=3)
+    b.add_argument("--seeds", type=positive_int, default=3, help="seeds per variant and case (default 3: seeds 0–2)")
     b.set_defaults(func=cmd_ablation)
     from .sweep import add_parser as add_sweep
 

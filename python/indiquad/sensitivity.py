@@ -53,6 +53,7 @@ from . import paper
 from .controller import ControllerOptions
 from .errors import FlightDivergedError
 from .simulation import Plant, nominal_timing
+from ._argtypes import int_at_least, nonnegative_int, positive_float, positive_int
 from .sweep import TUNING_SEEDS_TEXT, fly_all, metrics_of, seed_note
 from .trajectories import Lissajous
 
@@ -306,34 +307,6 @@ def write_plots(rows: Sequence[dict[str, Any]], sweeps: Sequence[Sweep], columns
 # Command line
 
 
-def _int_at_least(lo: int) -> Callable[[str], int]:
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected an integer >= {lo}, got {text!r}") from None
-        if v < lo:
-            raise argparse.ArgumentTypeError(f"must be >= {lo}, got {v}")
-        return v
-
-    parse.__name__ = f"integer >= {lo}"
-    return parse
-
-
-positive_int = _int_at_least(1)
-nonnegative_int = _int_at_least(0)
-
-
-def positive_float(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}") from None
-    if not (math.isfinite(v) and v > 0.0):
-        raise argparse.ArgumentTypeError(f"must be a finite number > 0, got {text}")
-    return v
-
-
 def parse_columns(text: str) -> list[paper.Table2Column]:
     """``all``, or a comma-separated list of Table II column numbers 1–4 (1: k = 1.125; 2–4:
     k = 0.9 at ψ̇ = 0, π/2, π)."""
@@ -446,7 +419,7 @@ def _add_arguments(s: argparse.ArgumentParser) -> None:
     s.add_argument("--seed-start", type=nonnegative_int, default=0, help="first seed (default 0)")
     s.add_argument("--range", type=parse_range, action="append", metavar="NAME=LO:HI",
                    help="sweep parameter NAME over LO…HI instead of its default range (repeatable)")
-    s.add_argument("--points", type=_int_at_least(2), default=6, help="values per parameter, evenly spaced over its range (default 6, at least 2)")
+    s.add_argument("--points", type=int_at_least(2), default=6, help="values per parameter, evenly spaced over its range (default 6, at least 2)")
     s.add_argument("--laps", type=positive_float, default=1.0, help="laps of 6π/k s per flight (default 1; a fraction for quick runs)")
     s.add_argument("--workers", type=positive_int, default=None, help="threads (default: one per CPU)")
     s.add_argument("--out", default=os.path.join("indiquad-out", "sensitivity"),

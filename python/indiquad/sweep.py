@@ -22,6 +22,7 @@ from typing import Any, Union
 
 import numpy as np
 
+from ._argtypes import positive_float, positive_int
 from ._table import render
 from .batch import simulate_many
 from .errors import FlightDivergedError
@@ -133,17 +134,6 @@ def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:
     return out
 
 
-def _positive_int(text: str) -> int:
-    """argparse type: an integer ≥ 1."""
-    try:
-        n = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {text!r}") from None
-    if n < 1:
-        raise argparse.ArgumentTypeError(f"expected an integer >= 1, got {n}")
-    return n
-
-
 def cmd_sweep(args: argparse.Namespace) -> int:
     # The CSV must be writable before any flight is flown.
     try:
@@ -237,10 +227,10 @@ def add_parser(sub: Any) -> None:
 
 
 def _add_arguments(s: argparse.ArgumentParser) -> None:
-    s.add_argument("--runs", type=_positive_int, default=64, help="number of flights (default 64)")
+    s.add_argument("--runs", type=positive_int, default=64, help="number of flights (default 64)")
     s.add_argument("--k", type=float, default=0.9, help="eq. (36) speed parameter (default 0.9)")
-    s.add_argument("--yaw-rate", type=float, default=0.0)
-    s.add_argument("--laps", type=float, default=1.0)
+    s.add_argument("--yaw-rate", type=float, default=0.0, help="ψ̇ of eq. (36) [rad/s] (default 0)")
+    s.add_argument("--laps", type=positive_float, default=1.0, help="laps of 6π/k s per flight (default 1)")
     s.add_argument("--mass", type=float, default=0.1, help="± relative mass error (default 0.1)")
     s.add_argument("--inertia", type=float, default=0.2, help="± relative inertia error per axis (default 0.2)")
     s.add_argument("--k-tau", type=float, default=0.05, help="± relative k_τ error per motor (default 0.05)")
