@@ -211,3 +211,16 @@ def test_native_polynomial_trajectories():
     got = indiquad.simulate_many(sc, workers=2)
     for a, s in zip(got, sc):
         assert_same_flight(a, indiquad.simulate(**s))
+
+
+def test_flight_diverged_error_carries_a_flight() -> None:
+    """The tumbling start of the test above: the exception's ``flight`` is a Flight up to the
+    stop, whose last error is the one reported; a metrics-only flight has none to give."""
+    plant = indiquad.Plant.default().replace(initial_position_offset_m=[2.0, 0.0, 0.0], initial_yaw_offset_rad=1.0)
+    opts = indiquad.ControllerOptions(max_feedback_accel_m_s2=np.inf)
+    with pytest.raises(indiquad.FlightDivergedError) as info:
+        indiquad.simulate(Lissajous(k=0.9), plant=plant, seed=0, duration_s=10.0, controller_options=opts)
+    f = info.value.flight
+    assert isinstance(f, indiquad.Flight)
+    assert f.time_s[-1] == pytest.approx(info.value.t_s, abs=0.01)
+    assert np.linalg.norm(f.position_error_m[-1]) == pytest.approx(info.value.position_error_m, rel=0.05)

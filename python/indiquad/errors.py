@@ -8,6 +8,8 @@ has its own class below, carrying ``param`` (the argument or parameter name, e.g
 
 from __future__ import annotations
 
+from typing import Any
+
 __all__ = [
     "IndiquadError",
     "ParameterError",
@@ -124,8 +126,18 @@ class DiscontinuousTrajectoryError(TrajectoryError):
 
 
 class FlightDivergedError(IndiquadError, RuntimeError):
-    """The simulated flight diverged; ``log`` holds the flight up to that point."""
+    """The simulated flight diverged at ``t_s`` with ``position_error_m``; :attr:`flight` is the
+    flight up to that point as a :class:`~indiquad.Flight` (``log``: the same as the raw dict)."""
 
     log: object = None
     position_error_m: float | None = None
     t_s: float | None = None
+
+    @property
+    def flight(self) -> Any:
+        """The flight up to the divergence, a :class:`~indiquad.Flight` (``None`` without a log)."""
+        if not isinstance(self.log, dict):
+            return None
+        from .simulation import Flight  # here: simulation imports this module
+
+        return Flight(self.log)
