@@ -129,8 +129,8 @@ def test_errors_are_the_ones_simulate_raises():
     assert isinstance(got[0], indiquad.Flight)
     assert isinstance(got[1], indiquad.errors.InfeasibleTrajectoryError)
     # Unknown keyword and missing trajectory: TypeErrors, before anything flies.
-    with pytest.raises(TypeError):
-        indiquad.simulate_many([dict(trajectory=Lissajous(k=0.9), sed=1)])
+    with pytest.raises(indiquad.ArgumentTypeError, match=r"scenarios\[1\]\.sed: unknown simulate\(\) argument \(known: trajectory, .*seed"):
+        indiquad.simulate_many([dict(trajectory=Lissajous(k=0.9)), dict(trajectory=Lissajous(k=0.9), sed=1)])
     with pytest.raises(TypeError):
         indiquad.simulate_many([dict(seed=1)])
     with pytest.raises(indiquad.ParameterError):

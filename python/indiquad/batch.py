@@ -23,12 +23,16 @@ _NATIVE: tuple[type, ...] = tuple(getattr(_core, n) for n in ("Lissajous", "Poly
 
 
 def _bind(index: int, scenario: Any) -> dict[str, Any]:
-    """The scenario's arguments of :func:`simulate`, defaults filled in (TypeError for unknown
-    or missing ones, exactly as calling ``simulate(**scenario)`` would raise)."""
+    """The scenario's arguments of :func:`simulate`, defaults filled in. An unknown key raises
+    :class:`ArgumentTypeError` naming ``scenarios[index]``, the key and the known ones."""
     if not isinstance(scenario, Mapping):
         raise error(ArgumentTypeError, f"scenarios[{index}]", f"expected a dict of simulate() arguments, got {type(scenario).__name__}", scenario)
     if "trajectory" not in scenario:
         raise error(ArgumentTypeError, f"scenarios[{index}]", "needs a 'trajectory'", scenario)
+    known = list(_SIMULATE.parameters)
+    for key in scenario:
+        if key not in known:
+            raise error(ArgumentTypeError, f"scenarios[{index}].{key}", f"unknown simulate() argument (known: {', '.join(known)})", key)
     bound = _SIMULATE.bind(**scenario)
     bound.apply_defaults()
     return dict(bound.arguments)
