@@ -5,34 +5,24 @@ replayed through a checking controller."""
 
 from __future__ import annotations
 
-import importlib.util
-import pathlib
 import warnings
 
 import numpy as np
 import pytest
 
 import indiquad as iq
+from conftest import load_example
 from indiquad.controller import TIMING_OPTIONS
 from indiquad.conventions import MESSAGES
 
-EXAMPLE = pathlib.Path(__file__).resolve().parent.parent / "examples" / "own_plant.py"
 G = iq.STANDARD_GRAVITY_M_S2
 PX4 = [1, 2, 0, 3]  # PX4 quad-x: 1 front-right, 2 rear-left, 3 front-left, 4 rear-right
-
-
-def _example():
-    spec = importlib.util.spec_from_file_location("own_plant", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    spec.loader.exec_module(mod)
-    return mod
 
 
 def _fly_with(mistake: str | None, seconds: float = 0.5):
     """Flies eq. (36) at k = 0.9 around the numpy plant with `mistake` in the sensor data or
     the motor wiring; returns the warnings' messages and the step at which each first fired."""
-    mod = _example()
+    mod = load_example("own_plant")
     quad = iq.Quadrotor.default()
     traj = iq.trajectories.Lissajous(k=0.9)
     ctrl = iq.Controller(quad)

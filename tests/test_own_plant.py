@@ -4,28 +4,18 @@ polynomial, indiquad's own simulator as a second rigid-body implementation)."""
 
 from __future__ import annotations
 
-import importlib.util
-import pathlib
 
 import numpy as np
 import pytest
 
 import indiquad as iq
+from conftest import load_example
 
-EXAMPLE = pathlib.Path(__file__).resolve().parent.parent / "examples" / "own_plant.py"
 G = iq.STANDARD_GRAVITY_M_S2
 
 
 def _vee(m: np.ndarray) -> np.ndarray:
     return np.array([m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]]) / 2.0
-
-
-def _load_example():
-    spec = importlib.util.spec_from_file_location("own_plant", EXAMPLE)
-    mod = importlib.util.module_from_spec(spec)
-    assert spec.loader is not None
-    spec.loader.exec_module(mod)
-    return mod
 
 
 @pytest.mark.parametrize(
@@ -109,7 +99,7 @@ def test_own_numpy_plant_tracks_like_the_ideal_simulator() -> None:
     8 kHz, ideal sensors at 500 Hz) against indiquad's simulator with every effect off (RK4 at
     1 kHz, sensors at their hardware rates, which cost 0.4 % here): half a lap of eq. (36) at
     k = 0.9, RMS within 5 % (measured 2.6 % apart, the first-order integration's error)."""
-    mod = _load_example()
+    mod = load_example("own_plant")
     traj = iq.trajectories.Lissajous(k=0.9)
     half = traj.lap_time_s / 2
     rms_own, _ = mod.fly(0.9, substeps=16, duration_s=half)
