@@ -15,14 +15,14 @@
 #   6. fails on a budget overrun and prints the table (also written to target/results.md).
 #
 # Budgets (override by environment): BUDGET_M4F_INSTR = mean instructions per step on the M4F
-# over the realistic part of the scenario (hover + eq. (36) segments), default 4350;
+# over the realistic part of the scenario (hover + eq. (36) segments), default 4320;
 # BUDGET_FLASH_BYTES (controller flash, hard-float targets) 31000; BUDGET_STACK_BYTES (stack
 # of one step, hard-float cores) 1000. FUZZ_STEPS default 1000000.
 # The issue's targets are 4000 instructions, 20 KB and 1 KiB of stack. Before the latency
 # compensation, the INDI alignment and the quaternion law existed the step met them (3458,
 # 19.3 KB, the flash then counted with the unused outputs dropped by the linker); with them
-# it measured 4861 instructions; after the profile-guided pass 4168 instructions, 29.8 KB
-# (every output kept) and 948 B (M4F). The stack target is met, the other two are not, and
+# it measured 4861 instructions; after the profile-guided pass 4122 instructions, 29.8 KB
+# (every output kept) and 952 B (M4F). The stack target is met, the other two are not, and
 # these budgets (measured + < 5 %) guard against regressions from there.
 #
 # Toolchain routes (INDI_EMBEDDED_ROUTE=auto|rustup|debian, default auto): `rustup target add`
@@ -32,7 +32,7 @@ set -euo pipefail
 cd "$(dirname "$0")"
 export CARGO_TERM_COLOR=never
 
-BUDGET_M4F_INSTR=${BUDGET_M4F_INSTR:-4350}
+BUDGET_M4F_INSTR=${BUDGET_M4F_INSTR:-4320}
 BUDGET_FLASH_BYTES=${BUDGET_FLASH_BYTES:-31000}
 BUDGET_STACK_BYTES=${BUDGET_STACK_BYTES:-1000}
 FUZZ_STEPS=${FUZZ_STEPS:-1000000}

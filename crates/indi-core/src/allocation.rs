@@ -268,8 +268,13 @@ fn newton<T: Real>(
     };
     let mut iterations = 0u8;
     while iterations < max_iter && (!settings.full_newton || !done(&f)) {
-        // w is finite here (clamped), so a plain comparison equals `max`.
-        let two_w = w.map(|x| (if x > w_floor { x } else { w_floor }) * c::<T>(2.0));
+        // w is finite and ≥ ω_min here (clamped): the floor only matters if ω_min is below
+        // it (a plain comparison then equals `max`).
+        let two_w = if w_min >= w_floor {
+            w * c::<T>(2.0)
+        } else {
+            w.map(|x| (if x > w_floor { x } else { w_floor }) * c::<T>(2.0))
+        };
         let Some(step) = newton_step(g1_inv, &g2_yaw_dt, &two_w, &f) else {
             break;
         };

@@ -348,6 +348,23 @@ fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
     })
 }
 
+/// `max |RᵀR − I|` from the six distinct entries of the symmetric RᵀR (column dot products).
+#[inline(always)]
+fn orthonormality_error<T: Real>(r: &Matrix3<T>) -> T {
+    let (c0, c1, c2) = (r.column(0), r.column(1), r.column(2));
+    let one = T::one();
+    let e = [
+        c0.dot(&c0) - one,
+        c1.dot(&c1) - one,
+        c2.dot(&c2) - one,
+        c0.dot(&c1),
+        c0.dot(&c2),
+        c1.dot(&c2),
+    ];
+    e.iter()
+        .fold(T::zero(), |acc, &x| crate::max_nn(x.abs(), acc))
+}
+
 impl<T: Real> Controller<T> {
     /// Validates gains and configuration (the vehicle is validated by [`Quadrotor::new`]),
     /// designs the filter (cutoff below Nyquist) and starts in the reset state.
@@ -440,9 +457,7 @@ impl<T: Real> Controller<T> {
         let w_lim = self.quad.omega_bounds().1 * c::<T>(10.0);
         let ok_pos = all_finite(&m.position_m);
         let ok_vel = all_finite(&m.velocity_m_s);
-        let ok_rot = all_finite(&m.rotation)
-            && max_abs(&(m.rotation.transpose() * m.rotation - Matrix3::identity()))
-                <= c::<T>(1e-2);
+        let ok_rot = all_finite(&m.rotation) && orthonormality_error(&m.rotation) <= c::<T>(1e-2);
         let ok_gyro = all_finite(&m.gyro_rad_s) && max_abs(&m.gyro_rad_s) <= c::<T>(100.0);
         let ok_acc = all_finite(&m.accel_m_s2) && max_abs(&m.accel_m_s2) <= c::<T>(1000.0);
         let ok_mot = all_finite(&m.motor_speeds_rad_s) && max_abs(&m.motor_speeds_rad_s) <= w_lim;
