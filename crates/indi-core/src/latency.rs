@@ -553,4 +553,41 @@ mod tests {
         assert!(!z.is_active());
         assert_eq!(z.step(&SVector::<f64, 1>::new(7.0))[0], 7.0);
     }
+
+    /// `span_s` is the sum of the interval lengths held, recomputed here from the entries
+    /// themselves, while the history fills, once it is full (the oldest entry evicted), and with
+    /// uneven intervals (cargo-mutants: the eviction's condition was unguarded).
+    #[test]
+    fn span_is_the_sum_of_the_held_intervals() {
+        let mut h = ImuHistory::<f64>::new();
+        let z = Vector3::zeros();
+        for k in 0..3 * HISTORY_LEN {
+            let dt = 0.002 + 1e-4 * (k % 7) as f64;
+            h.step(dt, &z, &z, G, &z, &z, &Matrix3::identity(), 0.0, 0.0);
+            let held: f64 = (0..h.len).map(|i| h.back(i).dt_s).sum();
+            assert!(
+                (h.span_s - held).abs() < 1e-12,
+                "step {k}: {} vs {held}",
+                h.span_s
+            );
+        }
+        assert_eq!(h.len, HISTORY_LEN);
+    }
+
+    /// A zero-length interval (the pipeline never passes one; `ImuHistory` is public) gets an
+    /// entry of its own, with its own acceleration, instead of being merged into the newest.
+    #[test]
+    fn a_zero_length_interval_is_not_merged() {
+        let mut h = ImuHistory::<f64>::new();
+        let z = Vector3::zeros();
+        for _ in 0..3 {
+            h.step(0.0005, &z, &z, G, &z, &z, &Matrix3::identity(), 0.0, 0.0);
+        }
+        let len = h.len;
+        let a = Vector3::new(1.0, 2.0, -G + 3.0);
+        h.step(0.0, &z, &a, G, &z, &z, &Matrix3::identity(), 0.0, 0.0);
+        assert_eq!(h.len, len + 1);
+        assert_eq!(h.back(0).dt_s, 0.0);
+        assert!((h.back(0).accel_m_s2 - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
+    }
 }

@@ -1,0 +1,63 @@
+//! Configuration refusals that the pipeline's own tests do not reach: a NaN feedback limit
+//! (caught only through `Real::is_nan_value`, since `NaN <= 0` is false).
+use indi_core::{ConfigError, Controller, ControllerConfig, Gains, Quadrotor};
+
+fn try_new(cfg: ControllerConfig<f64>) -> Result<Controller<f64>, ConfigError> {
+    Controller::new(Quadrotor::paper_default(), Gains::paper_default(), cfg)
+}
+
+#[test]
+fn the_feedback_limit_must_be_a_positive_number() {
+    for bad in [f64::NAN, 0.0, -1.0] {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.max_feedback_accel_m_s2 = bad;
+        let e = try_new(cfg)
+            .err()
+            .unwrap_or_else(|| panic!("{bad} accepted"));
+        assert!(
+            matches!(
+                e,
+                ConfigError::NonPositive {
+                    param: "max_feedback_accel_m_s2",
+                    ..
+                }
+            ),
+            "{e:?}"
+        );
+    }
+    let mut cfg = ControllerConfig::default_for_rate(500.0);
+    cfg.max_feedback_accel_m_s2 = f64::INFINITY; // no limit: allowed
+    assert!(try_new(cfg).is_ok());
+    cfg.max_feedback_accel_m_s2 = 1e-6;
+    assert!(try_new(cfg).is_ok());
+}
+
+/// The latency history must hold the mocap latency plus the tracker's velocity lag: their sum,
+/// not either alone, is refused beyond `history_span_s`.
+#[test]
+fn latency_plus_velocity_lag_must_fit_the_history() {
+    let span = indi_core::latency::history_span_s(500.0f64);
+    assert!(span > 0.05 && span < 0.2, "{span}");
+    let with = |lat: f64, lag: f64| {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.mocap_latency_s = lat;
+        cfg.mocap_velocity_lag_s = lag;
+        try_new(cfg)
+    };
+    assert!(with(0.6 * span, 0.39 * span).is_ok());
+    assert!(with(span, 0.0).is_ok());
+    let Err(e) = with(0.6 * span, 0.6 * span) else {
+        panic!("sum beyond the span accepted")
+    };
+    assert!(
+        matches!(
+            e,
+            ConfigError::OutOfRange {
+                param: "mocap_latency_s",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(with(1.01 * span, 0.0).is_err() && with(0.0, 1.01 * span).is_err());
+}

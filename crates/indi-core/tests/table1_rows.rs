@@ -1,0 +1,114 @@
+//! Closed-form facts of single Table I rows, for the public functions whose mutants the
+//! pipeline tests let through (cargo-mutants, issue 16). Each expected value comes from the
+//! rigid-body equations, not from the implementation.
+use indi_core::angular_accel::moment_model;
+use nalgebra::{Matrix3, Vector3};
+
+/// Eq. (4) with μ_ext = 0: the moment of `moment_model` makes the rigid body accelerate at the
+/// commanded Ω̇_c (the gyroscopic term Ω × JΩ included, with its sign).
+#[test]
+fn model_moment_gives_the_commanded_angular_acceleration() {
+    let j = Matrix3::new(6e-3, 1e-4, 0.0, 1e-4, 6.5e-3, 2e-4, 0.0, 2e-4, 11e-3);
+    let om = Vector3::new(3.0, -2.0, 4.5);
+    let om_dot_c = Vector3::new(5.0, -3.0, 1.0);
+    let mu = moment_model(&j, &om, &om_dot_c);
+    // Euler's equation J Ω̇ = μ − Ω × JΩ.
+    let om_dot = j.try_inverse().unwrap() * (mu - om.cross(&(j * om)));
+    assert!((om_dot - om_dot_c).norm() < 1e-9, "{om_dot} vs {om_dot_c}");
+    // The gyroscopic term is not negligible here (the test would not see its sign otherwise).
+    assert!(om.cross(&(j * om)).norm() > 0.1 * (j * om_dot_c).norm());
+}
+
+/// The tilt/twist error takes a slightly non-orthonormal R (the pipeline accepts 1e-2): its
+/// inputs are normalised, so a uniformly scaled R gives the error of the rotation itself.
+#[test]
+fn tilt_twist_error_ignores_a_uniform_scale_of_the_rotation() {
+    use indi_core::quaternion::tilt_twist_error;
+    use nalgebra::Rotation3;
+    let rot = Rotation3::from_euler_angles(0.4, -0.3, 1.1).into_inner();
+    let b_c = Vector3::new(0.3, -0.2, 0.9).normalize();
+    let x_c = Vector3::new(1.0, 0.4, 0.0)
+        .cross(&b_c)
+        .cross(&b_c)
+        .normalize()
+        * -1.0;
+    let e = tilt_twist_error(&rot, &b_c, &x_c, true);
+    assert!(e.norm() > 0.3, "{e}"); // a real error in all three components
+    for scale in [0.992, 1.008] {
+        let es = tilt_twist_error(&(rot * scale), &b_c, &x_c, true);
+        assert!((es - e).norm() < 1e-12, "scale {scale}: {es} vs {e}");
+    }
+}
+
+/// Pole placement (`Gains::from_poles`): each loop's characteristic polynomial has the requested
+/// frequency and damping, checked on the polynomial's coefficients with values that differ per
+/// loop (so that a swapped or inverted factor shows), and K_Iω against a finite difference of
+/// the PWM polynomial at hover.
+#[test]
+fn from_poles_places_every_loop_where_asked() {
+    use indi_core::gains::PoleDesign;
+    use indi_core::{Gains, Quadrotor};
+    let q = Quadrotor::<f64>::paper_default();
+    let d = PoleDesign {
+        position_omega_rad_s: 5.0,
+        position_zeta: 0.8,
+        k_a: 0.3,
+        tilt_omega_rad_s: 12.0,
+        tilt_zeta: 0.9,
+        yaw_omega_rad_s: 4.0,
+        yaw_zeta: 1.3,
+        motor_integral_omega_rad_s: 6.0,
+    };
+    let g = 9.80665;
+    let k = Gains::from_poles(&d, &q, g).unwrap();
+    let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1.0);
+    for i in 0..3 {
+        // (1 + K_a) s² + K_v s + K_x = (1 + K_a)(s² + 2ζω s + ω²).
+        assert!(close(k.k_a[i], 0.3));
+        assert!(close(k.k_x[i] / (1.0 + k.k_a[i]), 25.0), "{:?}", k.k_x);
+        assert!(
+            close(k.k_v[i] / (1.0 + k.k_a[i]), 2.0 * 0.8 * 5.0),
+            "{:?}",
+            k.k_v
+        );
+    }
+    // s² + K_ξ̇ s + K_ξ: tilt on roll and pitch, yaw on the third axis.
+    for (i, (w, z)) in [(12.0, 0.9), (12.0, 0.9), (4.0, 1.3)]
+        .into_iter()
+        .enumerate()
+    {
+        assert!(close(k.k_xi[i], w * w), "{:?}", k.k_xi);
+        assert!(close(k.k_xi_dot[i], 2.0 * z * w), "{:?}", k.k_xi_dot);
+    }
+    let w_h = q.hover_speed_rad_s(g);
+    let p = q.params().pwm_poly;
+    let pwm = |w: f64| p[0] + p[1] * w + p[2] * w * w;
+    let h = 1e-3;
+    let dp = (pwm(w_h + h) - pwm(w_h - h)) / (2.0 * h);
+    assert!(
+        (k.k_i_omega - 6.0 * dp).abs() < 1e-9 * dp,
+        "{} vs {}",
+        k.k_i_omega,
+        6.0 * dp
+    );
+}
+
+/// TCST eq. (28): the rate-error term vanishes on the reference rate and acts with gain K_Ω
+/// against a rate error (values differ per axis).
+#[test]
+fn quaternion_rate_command_is_eq28() {
+    use indi_core::quaternion::angular_accel_command;
+    let (k_xi, k_om) = (
+        Vector3::new(196.0, 150.0, 49.0),
+        Vector3::new(28.0, 24.0, 14.0),
+    );
+    let xi_e = Vector3::new(0.01, -0.02, 0.03);
+    let (om_ref, om_ref_dot) = (Vector3::new(1.0, -2.0, 0.5), Vector3::new(3.0, 0.5, -1.0));
+    let on_ref = angular_accel_command(&k_xi, &k_om, &xi_e, &om_ref, &om_ref_dot, &om_ref);
+    let want = k_xi.component_mul(&xi_e) + om_ref_dot;
+    assert!((on_ref - want).norm() < 1e-12, "{on_ref} vs {want}");
+    let om = om_ref + Vector3::new(0.1, 0.2, -0.3);
+    let off = angular_accel_command(&k_xi, &k_om, &xi_e, &om_ref, &om_ref_dot, &om);
+    let want = want - k_om.component_mul(&Vector3::new(0.1, 0.2, -0.3));
+    assert!((off - want).norm() < 1e-12, "{off} vs {want}");
+}
