@@ -188,6 +188,9 @@ fn feasible_interval_edge_cases() {
     assert!(a < -1e300);
     let (a, _) = feasible_interval(&Vector4::new(0.5, 0.5, 0.5, 0.5), &d, 0.0, 1.0).unwrap();
     assert!((a + 0.5e15).abs() < 1e3, "{a}");
+    // ... and is ε, not 0, at base 0.
+    let (a, b) = feasible_interval(&Vector4::new(0.0, 0.5, 0.5, 0.5), &tiny, 0.0, 1.0).unwrap();
+    assert!(a < -1e300 && b > 1e300, "{a} {b}");
     // f32 as well: a finite `big`.
     let (a, b) =
         feasible_interval(&Vector4::<f32>::repeat(0.5), &Vector4::zeros(), 0.0, 1.0).unwrap();

@@ -61,3 +61,32 @@ fn latency_plus_velocity_lag_must_fit_the_history() {
     );
     assert!(with(1.01 * span, 0.0).is_err() && with(0.0, 1.01 * span).is_err());
 }
+
+/// The INDI alignment delays by the difference of the IMU and encoder delays, at most
+/// DELAY_LEN − 2 = 14 periods (28 ms at 500 Hz): the difference, not the ratio, is bounded.
+#[test]
+fn the_alignment_delay_must_fit_its_delay_line() {
+    let with = |imu: f64, enc: f64| {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.imu_delay_s = imu;
+        cfg.encoder_delay_s = enc;
+        try_new(cfg)
+    };
+    assert!(with(0.030, 0.010).is_ok()); // 10 periods
+    assert!(with(0.010, 0.030).is_ok());
+    assert!(with(0.0279, 0.0).is_ok());
+    let Err(e) = with(0.040, 0.010) else {
+        panic!("15 periods accepted")
+    };
+    assert!(
+        matches!(
+            e,
+            ConfigError::OutOfRange {
+                param: "imu_delay_s",
+                ..
+            }
+        ),
+        "{e:?}"
+    );
+    assert!(with(0.001, 0.031).is_err());
+}

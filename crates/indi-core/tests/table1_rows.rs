@@ -112,3 +112,111 @@ fn quaternion_rate_command_is_eq28() {
     let want = want - k_om.component_mul(&Vector3::new(0.1, 0.2, -0.3));
     assert!((off - want).norm() < 1e-12, "{off} vs {want}");
 }
+
+/// Eq. (35)'s static map p(ω) is the vehicle's PWM polynomial.
+#[test]
+fn pwm_of_speed_is_the_pwm_polynomial() {
+    let q = indi_core::Quadrotor::<f64>::paper_default();
+    let p = q.params().pwm_poly;
+    for w in [0.0, 200.0, 1371.0, 2400.0] {
+        let want = p[0] + p[1] * w + p[2] * w * w;
+        assert!((q.pwm_of_speed(w) - want).abs() < 1e-15, "{w}");
+    }
+}
+
+/// The chart switches with hysteresis (README, "Inverted flight"): north → south beyond 120° of
+/// tilt, south → north below 60°, and not in between.
+#[test]
+fn heading_chart_switches_at_120_and_60_degrees_of_tilt() {
+    use indi_core::hopf::{Chart, HeadingChart};
+    let mut h = HeadingChart::<f64>::default();
+    let dt = 0.002;
+    let rate = 1.0; // rad/s of tilt about body x
+    let mut fly = |deg: f64, sign: f64| {
+        let th = deg.to_radians();
+        let b = Vector3::new(0.0, -th.sin(), th.cos());
+        let b_dot = Vector3::new(0.0, -th.cos(), -th.sin()) * (rate * sign);
+        h.step(&b, &b_dot, 0.0, 0.0, 0.0, dt).chart
+    };
+    let mut up = None;
+    for i in 0..=1800 {
+        let deg = i as f64 * 0.1;
+        if fly(deg, 1.0) == Chart::South && up.is_none() {
+            up = Some(deg);
+        }
+    }
+    let mut down = None;
+    for i in (0..=1800).rev() {
+        let deg = i as f64 * 0.1;
+        if fly(deg, -1.0) == Chart::North && down.is_none() {
+            down = Some(deg);
+        }
+    }
+    let (up, down) = (up.unwrap(), down.unwrap());
+    // At the first 0.1° sample past the threshold (cos 60° rounds to 0.5 + 1 ulp).
+    assert!(up > 119.95 && up < 120.15, "north -> south at {up}°");
+    assert!(down > 59.85 && down < 60.05, "south -> north at {down}°");
+}
+
+/// ḃ of b = −t/‖t‖ is 0 below the norm threshold and for a non-finite t, and matches a finite
+/// difference of b elsewhere.
+#[test]
+fn body_z_rate_is_the_derivative_of_the_thrust_axis() {
+    use indi_core::hopf::body_z_rate;
+    let (t, j) = (Vector3::new(1.0, -2.0, -9.0), Vector3::new(3.0, 1.0, -2.0));
+    let b = |s: f64| -(t + j * s) / (t + j * s).norm();
+    let h = 1e-6;
+    let fd = (b(h) - b(-h)) / (2.0 * h);
+    assert!((body_z_rate(&t, &j, 1.0) - fd).norm() < 1e-8);
+    assert_eq!(body_z_rate(&(t * 0.05), &j, 1.0), Vector3::zeros()); // ‖t‖ = 0.46 < 1
+    assert_eq!(
+        body_z_rate(&Vector3::new(f64::INFINITY, 0.0, -9.0), &j, 1.0),
+        Vector3::zeros()
+    );
+    assert_eq!(
+        body_z_rate(&Vector3::new(f64::NAN, 0.0, -9.0), &j, 1.0),
+        Vector3::zeros()
+    );
+}
+
+/// The tilt frequency of `design_poles` is capped at 60 rad/s, however loose the margins.
+#[test]
+fn designed_tilt_frequency_is_capped_at_60_rad_s() {
+    use indi_core::design::{design_poles, LoopTiming};
+    let q = indi_core::Quadrotor::<f64>::paper_default();
+    let t = LoopTiming {
+        ms_nominal: 1e9,
+        ms_robust: 1e9,
+        ..LoopTiming::typical(500.0)
+    };
+    let d = design_poles(&q, 9.80665, &t);
+    assert_eq!(d.tilt_omega_rad_s, 60.0);
+    let tuned = design_poles(&q, 9.80665, &LoopTiming::typical(500.0));
+    assert_eq!(tuned.tilt_omega_rad_s, 14.0); // the tuned default (README, "Default gains")
+}
+
+/// `thrust_axis`: b, ḃ and b̈ of b = −t/‖t‖ along t(s) = t + j s + ½ s_ s², against central
+/// differences (b̈ in full, its component along b included).
+#[test]
+fn thrust_axis_derivatives_match_finite_differences() {
+    use indi_core::hopf::thrust_axis;
+    let (t, j, s) = (
+        Vector3::new(1.0, -2.0, -9.0),
+        Vector3::new(3.0, 1.0, -2.0),
+        Vector3::new(-4.0, 6.0, 5.0),
+    );
+    let at = |u: f64| thrust_axis(&(t + j * u + s * (0.5 * u * u)), &(j + s * u), &s, 1.0);
+    let h = 1e-5;
+    let (lo, mid, hi) = (at(-h), at(0.0), at(h));
+    assert!((mid.b + t / t.norm()).norm() < 1e-15 && (mid.norm - t.norm()).abs() < 1e-12);
+    assert!(
+        (mid.b_dot - (hi.b - lo.b) / (2.0 * h)).norm() < 1e-8,
+        "{}",
+        mid.b_dot
+    );
+    assert!(
+        (mid.b_ddot - (hi.b_dot - lo.b_dot) / (2.0 * h)).norm() < 1e-7,
+        "{}",
+        mid.b_ddot
+    );
+}
