@@ -88,3 +88,32 @@ fn a_negative_mocap_age_is_flagged_not_propagated() {
     assert_eq!(out.position_est_m, m.position_m);
     assert_eq!(out.velocity_est_m_s, m.velocity_m_s);
 }
+
+/// The tilt part of Ω_ref against the thrust vector's kinematics, in closed form: the body z
+/// axis of the reference is b = −t/‖t‖ with t = a_ref − f̂_ext/m − g i_z, and since ḃ = R(Ω × e₃),
+/// ‖(Ω_x, Ω_y)‖ = ‖ḃ‖ = ‖j − n(n·j)‖/‖t‖ whatever the heading (n = t/‖t‖, j the jerk).
+#[test]
+fn reference_tilt_rate_matches_the_thrust_vector() {
+    let q = Quadrotor::paper_default();
+    let m = measurement(&q);
+    for f_ext_on in [true, false] {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.features.flatness_with_f_ext = f_ext_on;
+        let r = reference(Vector3::new(2.0, 1.0, -0.5));
+        let out = controller(cfg).step(&m, &r);
+        let mut t = r.acceleration_m_s2 - Vector3::new(0.0, 0.0, G);
+        if f_ext_on {
+            t -= out.f_ext_est_n / q.mass_kg();
+        }
+        let n = t / t.norm();
+        let j = r.jerk_m_s3;
+        let b_dot = (j - n * n.dot(&j)).norm() / t.norm();
+        let om = out.omega_ref_rad_s;
+        let tilt_rate = (om[0] * om[0] + om[1] * om[1]).sqrt();
+        assert!(
+            (tilt_rate - b_dot).abs() < 1e-9 * b_dot.max(1.0),
+            "f_ext {f_ext_on}: {tilt_rate} vs {b_dot}"
+        );
+        assert!(b_dot > 0.1);
+    }
+}

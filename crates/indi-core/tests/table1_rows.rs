@@ -220,3 +220,133 @@ fn thrust_axis_derivatives_match_finite_differences() {
         mid.b_ddot
     );
 }
+
+/// A purely fractional delay is a delay: `is_active`, and the output lags by it (linear
+/// interpolation of a ramp).
+#[test]
+fn a_fractional_delay_line_is_active() {
+    use indi_core::latency::DelayLine;
+    use nalgebra::SVector;
+    assert!(!DelayLine::<f64, 1>::new(0.0).is_active());
+    assert!(DelayLine::<f64, 1>::new(2.0).is_active());
+    let mut d = DelayLine::<f64, 1>::new(0.5);
+    assert!(d.is_active());
+    let mut out = 0.0;
+    for k in 0..10 {
+        out = d.step(&SVector::<f64, 1>::new(k as f64))[0];
+    }
+    assert!((out - 8.5).abs() < 1e-12, "{out}");
+}
+
+/// Eq. (17) with K_a ≠ 0 (the default K_a is 0, so the flights never see its sign):
+/// a_c = K_x e_x + K_v e_v + K_a (a_ref − a_f) + a_ref, below the feedback limit.
+#[test]
+fn eq17_acceleration_term_has_its_sign() {
+    use indi_core::position::accel_command;
+    let (kx, kv, ka) = (
+        Vector3::new(36.0, 30.0, 20.0),
+        Vector3::new(13.2, 11.0, 9.0),
+        Vector3::new(0.5, 0.3, 0.2),
+    );
+    let (xr, vr, ar) = (
+        Vector3::new(1.0, 2.0, -1.0),
+        Vector3::new(0.5, 0.0, 0.1),
+        Vector3::new(2.0, -1.0, 0.5),
+    );
+    let (x, v, af) = (
+        xr + Vector3::new(0.01, -0.02, 0.005),
+        vr + Vector3::new(-0.03, 0.01, 0.0),
+        Vector3::new(1.0, 0.5, -0.5),
+    );
+    let got = accel_command(&kx, &kv, &ka, &xr, &vr, &ar, &x, &v, &af, f64::INFINITY);
+    let want = Vector3::new(
+        kx[0] * (xr[0] - x[0]) + kv[0] * (vr[0] - v[0]) + ka[0] * (ar[0] - af[0]) + ar[0],
+        kx[1] * (xr[1] - x[1]) + kv[1] * (vr[1] - v[1]) + ka[1] * (ar[1] - af[1]) + ar[1],
+        kx[2] * (xr[2] - x[2]) + kv[2] * (vr[2] - v[2]) + ka[2] * (ar[2] - af[2]) + ar[2],
+    );
+    assert!((got - want).norm() < 1e-12, "{got} vs {want}");
+}
+
+/// `design_poles` on vehicles other than the default (where the rule reproduces the tuned
+/// 14 / 6 / 7 rad/s and so cannot show its parts): yaw at YAW_RATIO · tilt, position at
+/// tilt / POSITION_RATIO, capped by the authority √(min(½ spare, 8) / 0.2) of a heavy vehicle.
+#[test]
+fn design_poles_ratios_and_authority_cap() {
+    use indi_core::design::{design_poles, LoopTiming, POSITION_RATIO, YAW_RATIO};
+    use indi_core::{Quadrotor, QuadrotorParams};
+    let g = 9.80665;
+    let vehicle = |mass: f64, tau_m: f64| {
+        let mut p = QuadrotorParams::<f64>::paper_default();
+        p.mass_kg = mass;
+        p.motor_time_constant_s = tau_m;
+        Quadrotor::new(p).unwrap()
+    };
+    let t = LoopTiming::typical(500.0);
+    // Slower motors: a lower tilt frequency; position and yaw follow by their ratios.
+    let slow = design_poles(&vehicle(0.98, 0.045), g, &t);
+    assert!(slow.tilt_omega_rad_s < 13.0, "{slow:?}");
+    assert!((slow.yaw_omega_rad_s - YAW_RATIO * slow.tilt_omega_rad_s).abs() < 1e-12);
+    assert!((slow.position_omega_rad_s - slow.tilt_omega_rad_s / POSITION_RATIO).abs() < 1e-12);
+    // 2.45 kg on the same rotors: 11.8 m/s² of specific thrust, 1.95 spare; the cap binds.
+    let q = vehicle(2.45, 0.030);
+    let heavy = design_poles(&q, g, &t);
+    let p = q.params();
+    let tau_max = 4.0 * p.k_tau_n_s2_rad2 * p.omega_max_rad_s * p.omega_max_rad_s / p.mass_kg;
+    let cap = ((0.5 * (tau_max - g)).min(8.0) / 0.2).sqrt();
+    assert!(cap < heavy.tilt_omega_rad_s / POSITION_RATIO, "{heavy:?}");
+    assert!(
+        (heavy.position_omega_rad_s - cap).abs() < 1e-12,
+        "{} vs {cap}",
+        heavy.position_omega_rad_s
+    );
+}
+
+/// The tilt frequency must pass both sensitivity bounds (at the model's τ_m and at τ_m × 1.6):
+/// the design with both is the lower of the designs with one each, and the robust check is the
+/// nominal check of a vehicle with 1.6 τ_m (a second route to the same numbers).
+#[test]
+fn design_tilt_frequency_meets_both_sensitivity_bounds() {
+    use indi_core::design::{design_poles, LoopTiming};
+    use indi_core::{Quadrotor, QuadrotorParams};
+    let g = 9.80665;
+    let with_tau = |tau: f64| {
+        let mut p = QuadrotorParams::<f64>::paper_default();
+        p.motor_time_constant_s = tau;
+        Quadrotor::new(p).unwrap()
+    };
+    let q = with_tau(0.030);
+    // The typical bounds both bind at 14 rad/s for this vehicle (by construction); a tighter
+    // robust bound separates them.
+    let t = LoopTiming {
+        ms_robust: 3.3,
+        ..LoopTiming::typical(500.0)
+    };
+    let nominal_only = LoopTiming {
+        ms_robust: 1e9,
+        ..t
+    };
+    let robust_only = LoopTiming {
+        ms_nominal: 1e9,
+        ..t
+    };
+    let (both, a, b) = (
+        design_poles(&q, g, &t).tilt_omega_rad_s,
+        design_poles(&q, g, &nominal_only).tilt_omega_rad_s,
+        design_poles(&q, g, &robust_only).tilt_omega_rad_s,
+    );
+    assert_eq!(both, a.min(b), "{both} {a} {b}");
+    // The robust bound as the nominal bound of the slower vehicle.
+    let slow = LoopTiming {
+        ms_nominal: t.ms_robust,
+        ms_robust: 1e9,
+        ..t
+    };
+    assert_eq!(
+        b,
+        design_poles(&with_tau(1.6 * 0.030), g, &slow).tilt_omega_rad_s
+    );
+    assert!(
+        a != b,
+        "{a} {b}: the two bounds must differ here for the min to mean anything"
+    );
+}
