@@ -1,15 +1,18 @@
 """Fault flights (``indiquad.faults``, ``indiquad faults``): a fast subset.
 
-Six faults flown for 10 s (``quick=True``) on two seeds, with the full controller and the
-INDI-off baseline. Asserted only what was measured to hold (seed 0, 10 s; INDI / baseline
-RMS and max position error in cm):
+Seven faults flown for 10 s (``quick=True``) on two seeds, with the full controller and the
+INDI-off baseline. Measured (seed 0, 10 s; INDI / baseline RMS and max position error in cm):
 
-    none                        1.31 / 2.77     3.03 / 5.99
-    steady wind 5 m/s           1.31 / 2.69     7.16 / 12.15
-    rope pull 5 N in flight     1.94 / 7.38     7.05 / 15.64
-    rope pull 5 N in hover      1.34 / 6.50     6.62 / 15.26
-    inertia −30 %               1.31 / 2.75     3.04 / 6.03
-    far start, 1.25 s blend     1.66 / 4.48     3.10 / 5.99
+    none                        0.99 / 1.71     4.06 / 8.35
+    steady wind 5 m/s           1.12 / 2.44     7.67 / 14.25
+    rope pull 5 N in flight     1.89 / 8.66     7.99 / 19.02
+    rope pull 5 N in hover      1.45 / 6.51     7.46 / 21.51
+    inertia −30 %               0.99 / 1.68     4.09 / 8.44
+    start 2 m + 60° off         0.94 / 1.71     3.68 / 7.50     (after 5 s)
+    far start, 1.25 s blend     1.31 / 3.87     4.09 / 8.47
+
+Each full-controller flight is held to 2× its measured max error (the larger of the two seeds),
+well inside the README's 50 cm safety bound, which is asserted too (``Result.safe``).
 
 Not asserted, because it does not hold everywhere: mass −20 % diverges with the full controller
 on some seeds (1 and 4 of 0–5 over a full lap).
@@ -27,6 +30,16 @@ from indiquad import faults as F
 
 SEEDS = (0, 1)
 QUICK = {f.name: f for f in F.FAULTS if f.quick}
+# Max ‖x − x_ref‖ [cm] measured with the full controller, the larger of seeds 0 and 1 (10 s).
+MEASURED_MAX_CM = {
+    "none (realistic plant)": 1.71,
+    "steady wind 5 m/s (+x)": 2.44,
+    "rope pull 5 N, 2 s, in flight": 8.66,
+    "rope pull 5 N, 2 s, in hover": 7.21,
+    "inertia −30 %": 1.86,
+    "start 2 m + 60° yaw off the reference (metrics after 5 s)": 1.71,
+    "far start (2 m, 60° yaw), 1.25 s blend": 3.87,
+}
 
 
 @pytest.fixture(scope="module")
@@ -40,7 +53,7 @@ def flights() -> dict[tuple[str, str, int], F.Result]:
 
 
 def test_quick_subset_is_the_documented_one() -> None:
-    assert len(QUICK) == 7
+    assert len(QUICK) == 7 and set(MEASURED_MAX_CM) == set(QUICK)
     assert {f.trajectory for f in QUICK.values()} == {"lissajous", "hover", "far_start"}
 
 
@@ -51,8 +64,9 @@ def test_full_controller_stays_within_the_safety_bound(flights: dict, name: str,
     assert r.completed and r.finite and not r.failsafe, r
     assert r.max_pos_err_m < F.SAFE_MAX_POS_ERR_M, r
     assert r.safe
-    # Converged: the last 2 s are back at the no-fault level (max ≈ 2.6–2.9 cm there).
-    assert r.end_max_pos_err_m < 0.05, r
+    assert r.max_pos_err_m < 2 * MEASURED_MAX_CM[name] / 100.0, r
+    # Converged: the last 2 s are back at the no-fault level (max 1.41–1.71 cm there).
+    assert r.end_max_pos_err_m < 0.034, r
 
 
 @pytest.mark.parametrize("name", ["steady wind 5 m/s (+x)", "rope pull 5 N, 2 s, in flight", "rope pull 5 N, 2 s, in hover"])
@@ -60,8 +74,8 @@ def test_full_controller_stays_within_the_safety_bound(flights: dict, name: str,
 def test_indi_beats_the_baseline_under_wind_and_rope_pull(flights: dict, name: str, seed: int) -> None:
     full, base = flights[(name, "full", seed)], flights[(name, "base", seed)]
     assert base.completed
-    # Measured: RMS ratio 0.18–0.28, max ratio 0.22–0.48.
-    assert full.rms_pos_err_m < 0.5 * base.rms_pos_err_m, (full, base)
+    # Measured: RMS ratio 0.14–0.24, max ratio 0.13–0.46.
+    assert full.rms_pos_err_m < 0.47 * base.rms_pos_err_m, (full, base)
     assert full.max_pos_err_m < 0.75 * base.max_pos_err_m, (full, base)
 
 

@@ -9,6 +9,7 @@ Sources: README "Results: Table II reproduced" (both attitude laws), "Inverted f
 from __future__ import annotations
 
 import math
+import pathlib
 
 import numpy as np
 import pytest
@@ -56,3 +57,112 @@ def test_race_figure() -> None:
     tr = race(15.5, 2, quad=q)
     got = _mean_rms_cm([dict(trajectory=tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
     assert got == pytest.approx(RACE_CM, rel=REL), f"race: {got:.3f} cm"
+
+
+# --- The ablation, faults and sensitivity tables, read from the README itself ----------------
+# Each test re-flies the README's table and compares every figure with the README's own cell, so
+# the README and its pins cannot drift apart (regenerate the table, e.g. `indiquad ablation
+# --seeds 2`, and paste it). A cell marked † (a flight with max error ≥ 25 cm: the vehicle lost the
+# reference) is chaotic, not a figure of merit: it is pinned by its † and divergence count only.
+
+README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+
+
+def _readme_rows(header_start: str) -> list[list[str]]:
+    """The body rows of the README table whose header line starts with ``header_start``."""
+    lines = README.read_text(encoding="utf-8").split("\n")
+    i = next(k for k, line in enumerate(lines) if line.startswith(header_start))
+    rows = []
+    for line in lines[i + 2:]:
+        if not line.startswith("|"):
+            break
+        rows.append([c.strip() for c in line.strip().strip("|").split("|")])
+    assert rows, header_start
+    return rows
+
+
+def _num(cell: str) -> float:
+    return float(cell.replace("*", "").split()[0])
+
+
+def test_ablation_figures() -> None:
+    """README "Ablation": 10 variants × 3 flights × seeds 0–1, RMS position [cm] and yaw [deg]."""
+    from indiquad.cli import ABLATIONS
+
+    rows = _readme_rows("| variant | k=1.125 | k=0.9, ψ̇=π |")
+    assert len(rows) == len(ABLATIONS)
+    base = iq.Plant.default()
+    windy = base.replace(wind_mean_m_s=[3.0, -2.0, 0.0], gust_sigma_m_s=[1.0, 1.0, 0.5])
+    cases = [(1.125, 0.0, base), (0.9, math.pi, base), (0.9, 0.0, windy)]
+    scen = [dict(trajectory=Lissajous(k, yr), plant=p, seed=s, duration_s=6 * math.pi / k, features=feat)
+            for _, feat in ABLATIONS for k, yr, p in cases for s in range(2)]
+    res = iq.simulate_many(scen, metrics_only=True)
+    bad = []
+    for v, ((name, _), row) in enumerate(zip(ABLATIONS, rows)):
+        got = [float(np.mean([r.rms_pos_err_m for r in res[6 * v + 2 * c:6 * v + 2 * c + 2]])) * 100.0 for c in range(3)]
+        got.append(float(np.mean([r.rms_yaw_err_deg for r in res[6 * v:6 * v + 2]])))
+        for col, (g, cell) in enumerate(zip(got, row[1:])):
+            want = _num(cell)
+            if name.startswith("rate feedback on the filtered gyro") and col == 1:
+                # This flight loses the reference (max error 1.2-1.3 m on both seeds): held to
+                # "lost", i.e. more than 10x the full controller's figure, not to 5 %.
+                if not g > 10 * _num(rows[0][2]):
+                    bad.append(f"{name} [{col}]: {g:.2f}, expected the flight to be lost")
+            elif g != pytest.approx(want, rel=REL):
+                bad.append(f"{name} [{col}]: {g:.3f}, README {want}")
+    assert not bad, bad
+
+
+def test_fault_figures() -> None:
+    """README "Faults": every fault, seeds 0–2, INDI and baseline RMS and max [cm], in bound."""
+    from indiquad import faults as F
+
+    rows = _readme_rows("| fault | INDI RMS [cm] |")
+    assert [r[0] for r in rows] == [f.name for f in F.FAULTS]
+    bad = []
+    for row, res in zip(rows, F.run(seeds=3)):
+        cells = F._cells(res.full) + F._cells(res.base)
+        # README columns: RMS, max, in bound (the CLI's sat column is not in the README).
+        got = [cells[0], cells[1], cells[3], cells[4], cells[5], cells[7]]
+        for g, want in zip(got, row[1:]):
+            if isinstance(g, float):
+                if g != pytest.approx(_num(want), rel=REL):
+                    bad.append(f"{row[0]}: {g:.3f}, README {want}")
+            elif g != want:
+                bad.append(f"{row[0]}: {g!r}, README {want!r}")
+    assert not bad, bad
+
+
+def test_sensitivity_figures() -> None:
+    """README "Hardware timing": the table's 24 rows × 4 columns × on/off, seeds 0–2."""
+    from indiquad import sensitivity as S
+
+    labels = {"mocap latency [ms]": "mocap_latency_ms", "IMU delay [ms]": "imu_delay_ms", "actuator delay [ms]": "actuator_delay_ms",
+              "vibration [× default]": "vibration_factor", "true τ_m / model": "motor_time_constant_factor",
+              "true mass / model": "mass_factor"}
+    rows = _readme_rows("| parameter | value | k=1.125 on |")
+    sweeps = {s.name: s for s in S.SWEEPS}
+    cfgs = []
+    for row in rows:
+        sw = sweeps[labels[row[0]]]
+        plant = sw.apply(iq.Plant.default(), float(row[1]))
+        for var in ("on", "off"):
+            for c in paper.TABLE_II:
+                sc = dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, duration_s=6.0 * math.pi / c.k_rad_s,
+                          controller_options=S.controller_options(var, plant))
+                cfgs += [S.Config(sw.name, float(row[1]), var, c, s, dict(sc, seed=s)) for s in range(3)]
+    flights = S.run(cfgs)
+    assert len(rows) == 24 and len(flights) == 24 * 8 * 3
+    bad = []
+    for i, row in enumerate(rows):
+        # README cells: per column, on then off.
+        for j, want in enumerate(row[2:]):
+            c, var = paper.TABLE_II[j // 2], ("on", "off")[j % 2]
+            got = S.cell(flights[24 * i + 3 * (4 * (j % 2) + j // 2):][:3]).markdown()
+            if "†" in want or "div" in want or "diverged" in want:
+                # Chaotic: the same flags (†, divergence count), not the number.
+                if got.split(" ", 1)[-1] != want.split(" ", 1)[-1] or ("†" in got) != ("†" in want):
+                    bad.append(f"{row[0]} = {row[1]}, {c.label} {var}: {got}, README {want}")
+            elif "†" in got or "div" in got or _num(got) != pytest.approx(_num(want), rel=REL):
+                bad.append(f"{row[0]} = {row[1]}, {c.label} {var}: {got}, README {want}")
+    assert not bad, bad

@@ -358,16 +358,19 @@ def test_px4_indi_beats_se3_with_aero_and_wind(px4_flights: dict[str, dict[str, 
         assert r["exit"].name == "TIMEOUT"
     assert indi < 0.006
     assert se3 / indi > 15.0
+    # Pinned (README "RotorPy", the 6 s run): 5 % both ways, like tests/test_readme_figures.py.
+    assert indi * 100 == pytest.approx(0.41, rel=0.05)
+    assert se3 / indi == pytest.approx(20.3, rel=0.05)
     control = px4_flights["indi"]["control"]
     assert not control["failsafe"].any() and not control["saturated"].any()
 
 
 def test_hummingbird_smoke() -> None:
-    """Rotor drag, translational lift and 5 ms motors (measured: 0.45 cm RMS over 2 s; 0.67 cm over 6 s)."""
+    """Rotor drag, translational lift and 5 ms motors (measured: 0.18 cm RMS over 2 s)."""
     qp = params("hummingbird")
     traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=K, r_xy=R_XY, r_z=R_Z))
     res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), traj, 2.0, wind=windy())
-    assert rms_pos_err_m(res) < 0.02
+    assert rms_pos_err_m(res) < 0.0036  # 2x the measured 0.18 cm
     assert not res["control"]["failsafe"].any()
 
 
@@ -380,6 +383,9 @@ def test_hummingbird_flies_the_maneuvers_through_inverted_flight(make: Any) -> N
     m = make()
     res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), irp.as_rotorpy_trajectory(m), m.lap_time_s + 1.0)
     assert rms_pos_err_m(res) < 0.015
+    # Pinned to the README's figures (5 % both ways): loop 0.97 cm, barrel roll 1.01 cm.
+    want = {iq.trajectories.vertical_loop: 0.97, iq.trajectories.barrel_roll: 1.01}[make]
+    assert rms_pos_err_m(res) * 100 == pytest.approx(want, rel=0.05)
     assert not res["control"]["failsafe"].any()
     # It really went upside down: body z (RotorPy FLU, up) pointed down at some point.
     up_z = Rotation.from_quat(res["state"]["q"]).as_matrix()[:, 2, 2]
@@ -392,17 +398,18 @@ def px4_frame() -> dict[str, Any]:
 
 @pytest.mark.parametrize("make", [px4_frame, plus_frame, reversed_x_frame])
 def test_controller_frames_fly_track_yaw_and_report_commands(make: Any) -> None:
-    """Measured over 1.5 s: 0.023 cm RMS, yaw 0.05° RMS (rotated frames); cmd_q within 0.3° of
-    the attitude; cmd_thrust / cmd_moment equal to RotorPy's wrench of cmd_motor_speeds."""
+    """Measured over 1.5 s, all three frames: 0.040 cm RMS, yaw 0.017° RMS; cmd_q within 0.18° of
+    the attitude; cmd_thrust / cmd_moment equal to RotorPy's wrench of cmd_motor_speeds. The
+    bounds are 2x the measured values."""
     qp = make()
     traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=0.5, yaw_rate=0.5, r_xy=1.0, r_z=0.3))
     res = fly(qp, irp.IndiController(qp, rate_hz=RATE_HZ), traj, 1.5)
-    assert rms_pos_err_m(res) < 0.005
+    assert rms_pos_err_m(res) < 0.0008
     yaw_err = [math.remainder(heading_up(q) - y, 2 * math.pi) for q, y in zip(res["state"]["q"], res["flat"]["yaw"])]
-    assert math.degrees(float(np.sqrt(np.mean(np.square(yaw_err))))) < 2.0
+    assert math.degrees(float(np.sqrt(np.mean(np.square(yaw_err))))) < 0.035
     control = res["control"]
     angles = [(Rotation.from_quat(a).inv() * Rotation.from_quat(c)).magnitude() for a, c in zip(res["state"]["q"], control["cmd_q"])]
-    assert math.degrees(max(angles)) < 2.0
+    assert math.degrees(max(angles)) < 0.36
     force_b, moment_b = Multirotor(qp, aero=False).compute_body_wrench(np.zeros(3), control["cmd_motor_speeds"][-1], np.zeros(3))
     assert control["cmd_thrust"][-1] == pytest.approx(force_b[2], rel=1e-6)
     np.testing.assert_allclose(control["cmd_moment"][-1], moment_b, rtol=1e-5, atol=1e-7)

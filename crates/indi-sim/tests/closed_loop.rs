@@ -46,23 +46,25 @@ fn hover_in_the_realistic_plant_stays_close() {
 #[test]
 fn hover_yaw_holds_with_the_default_vehicle() {
     // Regression test for eq. (34): with Δt = the 2 ms control period the G2 term dominated
-    // the yaw allocation and the yaw wandered by ~20° in hover; with Δt = τ_m it holds.
+    // the yaw allocation and the yaw wandered by ~20° in hover; with Δt = τ_m it holds
+    // (measured 0.136° max; bound 2x).
     let s = Scenario::default();
     let f = s
         .simulate(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.5), Some(5.0), 3)
         .unwrap();
-    assert!(f.metrics.max_yaw_err_deg < 1.0, "{:?}", f.metrics);
+    assert!(f.metrics.max_yaw_err_deg < 0.27, "{:?}", f.metrics);
 }
 
 #[test]
-fn short_lissajous_in_the_realistic_plant_stays_within_10_cm() {
+fn short_lissajous_in_the_realistic_plant_stays_within_2x_its_measured_error() {
     let s = Scenario::default();
     let l = Lissajous::paper(0.9, 0.0).unwrap();
     let f = s.simulate(&l, Some(3.0), 0).unwrap();
     let m = f.metrics;
     eprintln!("3 s of k = 0.9: {m:?}");
-    assert!(m.rms_pos_err_m < 0.10, "{m:?}");
-    assert!(m.max_yaw_err_deg < 5.0, "{m:?}");
+    // Measured: 0.875 cm RMS, 0.26° max yaw error; bounds 2x.
+    assert!(m.rms_pos_err_m < 0.0175, "{m:?}");
+    assert!(m.max_yaw_err_deg < 0.52, "{m:?}");
 }
 
 #[test]
