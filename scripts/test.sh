@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# The whole test suite (README command 2): Rust formatting and lints, Rust tests, the API
+# The whole test suite (README command 2): Rust formatting and lints, Rust tests, mutation
+# testing of the Rust code changed by the last commit (installs cargo-mutants if missing), the API
 # docs, the no_std/no-alloc and no-panic build checks, the callgrind instruction budget, pytest
 # against the installed wheel, then
 # the Cortex-M firmware under QEMU (embedded/run.sh, which installs its targets and QEMU).
@@ -18,6 +19,9 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 
 step "cargo test"
 cargo test --workspace --locked
+
+step "mutation testing of the Rust lines changed by the last commit (scripts/mutants-diff.sh: cargo-mutants --in-diff, fails on a missed mutant)"
+bash scripts/mutants-diff.sh
 
 step "cargo doc (broken intra-doc links are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
