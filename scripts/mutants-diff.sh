@@ -31,15 +31,19 @@ if [ "$(cargo mutants --version 2>/dev/null || true)" != "cargo-mutants $VERSION
   cargo install --locked --quiet cargo-mutants --version "$VERSION"
 fi
 
-# Bounded cost: at most MUTANTS_MAX (default 60) mutants; a larger diff tests the shard 1/k of
-# them that fits (k = ceil(n / MUTANTS_MAX), cargo-mutants' deterministic sharding), and says so.
+# Bounded cost: at most MUTANTS_MAX (default 60) mutants; a larger diff tests the shard 0/k of
+# them that fits (k = ceil(n / MUTANTS_MAX), every k-th mutant: round-robin sharding), and says so.
 max=${MUTANTS_MAX:-60}
 n=$(cargo mutants --list --in-diff "$diff" -p indi-core -p indi-sim | grep -c . || true)
+if [ "$n" -eq 0 ]; then
+  echo "mutants: the changed lines hold no mutable code (tests, comments, declarations); nothing to mutate"
+  exit 0
+fi
 shard=()
 if [ "$n" -gt "$max" ]; then
   k=$(( (n + max - 1) / max ))
-  echo "mutants: $n mutants in the diff; testing shard 1/$k of them (MUTANTS_MAX=$max)"
-  shard=(--shard "1/$k")
+  echo "mutants: $n mutants in the diff; testing the round-robin shard 0/$k of them (MUTANTS_MAX=$max)"
+  shard=(--sharding round-robin --shard "0/$k")
 fi
 
 # -j 1: one mutant at a time (each build already uses every core). The mutated package's own

@@ -10,6 +10,8 @@ fn same_seed_same_log_different_seed_different_log() {
     let b = s.simulate(&l, Some(1.0), 11).unwrap();
     let c = s.simulate(&l, Some(1.0), 12).unwrap();
     assert_eq!(a.len(), 500);
+    // A logged flight (metrics-only flights are empty, tested below).
+    assert!(!a.is_empty());
     // Bitwise: compare the bit patterns (PartialEq on f64 would also pass for -0.0 == 0.0).
     let bits = |f: &indi_sim::Flight| -> Vec<u64> {
         let mut v: Vec<u64> = Vec::new();
