@@ -31,9 +31,9 @@ if [ "$(cargo mutants --version 2>/dev/null || true)" != "cargo-mutants $VERSION
   cargo install --locked --quiet cargo-mutants --version "$VERSION"
 fi
 
-# Bounded cost: at most MUTANTS_MAX (default 60) mutants; a larger diff tests the shard 0/k of
+# Bounded cost: at most MUTANTS_MAX (default 20, about 5 min on a 2-core CI machine) mutants; a larger diff tests the shard 0/k of
 # them that fits (k = ceil(n / MUTANTS_MAX), every k-th mutant: round-robin sharding), and says so.
-max=${MUTANTS_MAX:-60}
+max=${MUTANTS_MAX:-20}
 n=$(cargo mutants --list --in-diff "$diff" -p indi-core -p indi-sim | grep -c . || true)
 if [ "$n" -eq 0 ]; then
   echo "mutants: the changed lines hold no mutable code (tests, comments, declarations); nothing to mutate"
