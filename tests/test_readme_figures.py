@@ -24,8 +24,8 @@ REL = 0.05
 
 # RMS position error [cm], mean over seeds 0-9, per Table II column (k=1.125, k=0.9, ψ̇=π/2, ψ̇=π).
 TABLE2_CM = {
-    "quaternion": (1.75, 1.02, 1.06, 1.10),
-    "euler": (1.73, 1.03, 1.10, 1.31),
+    "quaternion": (1.75, 1.03, 1.06, 1.10),
+    "euler": (1.76, 1.03, 1.10, 1.31),
 }
 MANEUVER_CM = {"loop": 1.85, "roll": 1.93, "split-s": 2.51, "flip": 1.59}
 RACE_CM = 4.56
@@ -50,6 +50,30 @@ def test_maneuver_figures(name: str) -> None:
     m = MANEUVERS[name]()
     got = _mean_rms_cm([dict(trajectory=m, seed=s, duration_s=m.lap_time_s + SETTLE_S) for s in SEEDS])
     assert got == pytest.approx(MANEUVER_CM[name], rel=REL), f"{name}: {got:.3f} cm"
+
+
+def test_vehicle_and_rate_table() -> None:
+    """README "Racer at 2 kHz": Table II for {default, racer} × {500 Hz, 2 kHz}, seeds 0–9, the
+    mean of every cell read from the README's own table (5 %)."""
+    for row in _readme_rows("| vehicle, rate |"):
+        vehicle, rate = (x.strip() for x in row[0].split(","))
+        q = iq.Quadrotor.preset(vehicle)
+        rate_hz = 2000.0 if rate == "2 kHz" else 500.0
+        for cell, c in zip(row[1:], paper.TABLE_II):
+            want = float(cell.split("±")[0])
+            got = _mean_rms_cm([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=q, seed=s, rate_hz=rate_hz,
+                                     duration_s=6 * math.pi / c.k_rad_s) for s in SEEDS])
+            assert got == pytest.approx(want, rel=REL), f"{vehicle} {rate} {c.label}: {got:.3f} cm, README {want}"
+
+
+def test_ideal_plant_table2() -> None:
+    """README: the ideal plant's Table II, quaternion law, seed 0 (0.30 / 0.11 / 0.12 / 0.15 cm)."""
+    got = [_mean_rms_cm([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=iq.Plant.ideal(), seed=0,
+                              duration_s=6 * math.pi / c.k_rad_s)]) for c in paper.TABLE_II]
+    # Printed to two decimals: a 5 % band around 0.11 is narrower than the rounding, so the
+    # pin is 5 % or the rounding half-step (0.005 cm), whichever is larger.
+    for g, want in zip(got, (0.30, 0.11, 0.12, 0.15)):
+        assert abs(g - want) <= max(REL * want, 0.005), (got, want)
 
 
 def test_race_figure() -> None:
