@@ -33,7 +33,7 @@ from .errors import (
 )
 from .inversion import Inversion, invert_wrench
 from .batch import simulate_many
-from .simulation import Disturbance, Flight, Metrics, Plant, nominal_timing, simulate
+from .simulation import Disturbance, Flight, Metrics, Plant, RotorFault, nominal_timing, simulate
 
 __version__ = _native_version
 
@@ -66,6 +66,7 @@ __all__ = [
     "invert_wrench",
     "Inversion",
     "Disturbance",
+    "RotorFault",
     "Flight",
     "Metrics",
     "Plant",

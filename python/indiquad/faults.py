@@ -35,7 +35,7 @@ import numpy as np
 from ._model import Features, FlatOutput
 from ._table import render
 from .errors import FlightDivergedError, IndiquadError, InfeasibleTrajectoryError
-from .simulation import Disturbance, Flight, Plant, simulate
+from .simulation import Disturbance, Flight, Plant, RotorFault, simulate
 from .trajectories import Lissajous
 
 #: The speed parameter of eq. (36) flown by every fault flight [rad/s].
@@ -56,6 +56,9 @@ FAR_START_BLEND_S = 1.25
 ROPE_FORCE_N = (5.0, 0.0, 0.0)
 ROPE_T0_S = 5.0
 ROPE_T1_S = 7.0
+#: Propeller damage: onset [s] and the damaged motor (eq. (6) order).
+DAMAGE_T0_S = 5.0
+DAMAGE_MOTOR = 1
 #: The hover flight of the rope pull lasts this long [s].
 HOVER_DURATION_S = 10.0
 
@@ -158,6 +161,11 @@ def _k_tau_motor1(p: Plant) -> Plant:
     return p.replace(k_tau_factors=k)
 
 
+def _damage(loss: float) -> Callable[[Plant], Plant]:
+    """Propeller damage: ``loss`` of thrust and torque of motor 1 from ``DAMAGE_T0_S`` on."""
+    return lambda p: p.replace(rotor_faults=(RotorFault(DAMAGE_MOTOR, DAMAGE_T0_S, 1.0 - loss),))
+
+
 FAULTS: tuple[Fault, ...] = (
     Fault("none (realistic plant)", lambda p: p, quick=True),
     Fault("steady wind 5 m/s (+x)", lambda p: p.replace(wind_mean_m_s=[5.0, 0.0, 0.0]), quick=True),
@@ -172,6 +180,10 @@ FAULTS: tuple[Fault, ...] = (
     Fault("k_τ −15 % on motor 1", _k_tau_motor1),
     Fault("rotor inertia J_rz ×2", lambda p: p.replace(j_rz_factor=2.0)),
     Fault("rotor inertia J_rz ×0.5", lambda p: p.replace(j_rz_factor=0.5)),
+    Fault("rotor inertia J_rz ×3", lambda p: p.replace(j_rz_factor=3.0)),
+    Fault("motor time constant τ_m ×1.5", lambda p: p.replace(motor_time_constant_factor=1.5)),
+    Fault("propeller damage 30 % on motor 1 at t = 5 s", _damage(0.30)),
+    Fault("propeller damage 50 % on motor 1 at t = 5 s", _damage(0.50)),
     Fault(
         "IMU noise ×3",
         lambda p: p.replace(

@@ -12,7 +12,7 @@ from . import _core
 from ._arrays import as_array, as_float, as_int, error, require_type
 from ._model import Features, FlatOutput, Gains, Quadrotor
 from .controller import TIMING_OPTIONS, ControllerOptions
-from .errors import ArgumentTypeError, NonPositiveParameterError
+from .errors import ArgumentTypeError, NonPositiveParameterError, OutOfRangeError
 
 
 @dataclass(frozen=True, eq=False)
@@ -30,6 +30,26 @@ class Disturbance:
         object.__setattr__(self, "t_end_s", as_float("disturbance.t_end_s", self.t_end_s, finite=True))
         object.__setattr__(self, "force_n", as_array("disturbance.force_n", self.force_n, (3,), finite=True))
         object.__setattr__(self, "moment_nm", as_array("disturbance.moment_nm", self.moment_nm, (3,), finite=True))
+
+
+@dataclass(frozen=True, eq=False)
+class RotorFault:
+    """Propeller damage: from ``t_start_s`` [s] on, rotor ``motor`` (1–4, the motor order of
+    eq. (6)) produces ``effectiveness`` times its thrust k_τ,i ω_i² and drag torque
+    k_μz,i ω_i² (column i of the true G1 scaled; rotor inertia and motor dynamics kept).
+    ``0 < effectiveness <= 1``; bad fields raise typed errors naming the argument."""
+
+    motor: int
+    t_start_s: float
+    effectiveness: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "motor", as_int("rotor_fault.motor", self.motor, 1, 4))
+        object.__setattr__(self, "t_start_s", as_float("rotor_fault.t_start_s", self.t_start_s, finite=True))
+        eta = as_float("rotor_fault.effectiveness", self.effectiveness, finite=True)
+        if not 0.0 < eta <= 1.0:
+            raise error(OutOfRangeError, "rotor_fault.effectiveness", f"must be in (0, 1], got {eta}", eta)
+        object.__setattr__(self, "effectiveness", eta)
 
 
 _VECTOR_FIELDS = {
@@ -133,6 +153,7 @@ class Plant:
     com_offset_m: np.ndarray
     feasibility_limit_tilt: bool = True
     disturbances: tuple[Disturbance, ...] = ()
+    rotor_faults: tuple[RotorFault, ...] = ()
 
     def __post_init__(self) -> None:
         for f in dataclasses.fields(self):
@@ -142,6 +163,8 @@ class Plant:
                 v = as_array(name, v, _VECTOR_FIELDS[f.name], finite=True)
             elif f.name == "disturbances":
                 v = tuple(d if isinstance(d, Disturbance) else Disturbance(*d) for d in v)
+            elif f.name == "rotor_faults":
+                v = tuple(r if isinstance(r, RotorFault) else RotorFault(*r) for r in v)
             elif f.type == "bool":
                 if not isinstance(v, (bool, np.bool_)):
                     raise error(ArgumentTypeError, name, f"expected a bool, got {v!r}", v)

@@ -1,6 +1,6 @@
 //! `indiquad.Plant` ↔ `indi_sim::{PlantOptions, Perturbation}`: one table of fields drives
 //! both directions, so the Python dataclass and the Rust defaults cannot drift apart.
-use indi_sim::{Disturbance, Perturbation, PlantOptions};
+use indi_sim::{Disturbance, Perturbation, PlantOptions, RotorFault};
 use nalgebra::SVector;
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
@@ -135,6 +135,11 @@ fn to_dict<'py>(py: Python<'py>, s: &PlantSpec) -> PyResult<Bound<'py, PyDict>> 
         )?)?;
     }
     d.set_item("disturbances", dist)?;
+    let faults = PyList::empty(py);
+    for f in &s.options.rotor_faults {
+        faults.append((f.motor, f.t_start_s, f.effectiveness))?;
+    }
+    d.set_item("rotor_faults", faults)?;
     Ok(d)
 }
 
@@ -205,7 +210,8 @@ pub fn register(m: &Bound<'_, PyModule>) -> PyResult<()> {
 }
 
 /// Reads an `indiquad.Plant` (any object with its attributes). `disturbances` is a sequence
-/// of objects with `t_start_s`, `t_end_s`, `force_n` (3,), `moment_nm` (3,).
+/// of objects with `t_start_s`, `t_end_s`, `force_n` (3,), `moment_nm` (3,); `rotor_faults`
+/// of objects with `motor`, `t_start_s`, `effectiveness`.
 pub fn plant_from_py(py: Python<'_>, o: &Bound<'_, PyAny>) -> PyResult<PlantSpec> {
     let mut s = PlantSpec::realistic();
     plant_fields!(get, s, o, py,);
@@ -225,5 +231,20 @@ pub fn plant_from_py(py: Python<'_>, o: &Bound<'_, PyAny>) -> PyResult<PlantSpec
         });
     }
     s.options.disturbances = dist;
+    let mut faults = Vec::new();
+    for (i, f) in o.getattr("rotor_faults")?.try_iter()?.enumerate() {
+        let f = f?;
+        let owner = format!("plant.rotor_faults[{i}]");
+        let fault = RotorFault {
+            motor: f.getattr("motor")?.extract::<usize>()?,
+            t_start_s: attr_f64(py, &owner, &f, "t_start_s")?,
+            effectiveness: attr_f64(py, &owner, &f, "effectiveness")?,
+        };
+        fault
+            .validate()
+            .map_err(|e| crate::errors::sim_error(py, e))?;
+        faults.push(fault);
+    }
+    s.options.rotor_faults = faults;
     Ok(s)
 }

@@ -25,10 +25,14 @@
 //!   simulators use a constant symmetric τ_m (r = 1, e = 0, [`crate::PlantOptions::ideal`]);
 //!   then this is exactly the earlier first-order model `(ω_ss − ω)/τ_m`, bit for bit.
 //! * rotor angles `θ̇_r,i = ωᵢ` (read by the optical encoders, see `sensors::encoder`).
+//! * propeller damage ([`crate::fault::RotorFault`]): from its onset, ωᵢ² in the thrust of (2)
+//!   and in the G1 moments of (4) is multiplied by the rotor's effectiveness ηᵢ(t), i.e.
+//!   k_τ,i and k_μz,i are scaled by ηᵢ; the J_rz ω̇ᵢ term and the motor dynamics are kept.
 use nalgebra::{Matrix3, Matrix3x4, Quaternion, Vector3, Vector4};
 
 use crate::aero::AeroModel;
 use crate::disturbance::{self, Disturbance};
+use crate::fault::{self, RotorFault};
 use crate::math::{quaternion_rate, rotation_of_quaternion};
 use crate::params::PlantParams;
 
@@ -161,6 +165,8 @@ pub struct Dynamics {
     pub rotor_gyroscopic: bool,
     /// Scheduled disturbances.
     pub disturbances: Vec<Disturbance>,
+    /// Propeller damage (empty: intact rotors).
+    pub rotor_faults: Vec<RotorFault>,
     /// Rows 1–3 of the true G1 (moment per ω°², CoM offset and per-rotor coefficients included).
     moment_per_w2: Matrix3x4<f64>,
     /// Row 3 of the true G2: yaw reaction per ω̇, `−sᵢ J_rz`.
@@ -268,6 +274,7 @@ impl Dynamics {
             gravity_m_s2,
             rotor_gyroscopic,
             disturbances,
+            rotor_faults: Vec::new(),
             moment_per_w2,
             yaw_per_w_dot,
             inv_tau_m: 1.0 / motor_time_constant_s,
@@ -293,6 +300,24 @@ impl Dynamics {
         self
     }
 
+    /// With propeller damage `faults` (module documentation).
+    pub fn with_rotor_faults(mut self, faults: Vec<RotorFault>) -> Self {
+        self.rotor_faults = faults;
+        self
+    }
+
+    /// ηᵢ(t) ωᵢ² \[rad²/s²\]: the squared speeds as the damaged propellers load them (ωᵢ²
+    /// without faults).
+    #[inline]
+    pub fn loaded_speed_sq(&self, t_s: f64, w: &Vector4<f64>) -> Vector4<f64> {
+        let w2 = w.component_mul(w);
+        if self.rotor_faults.is_empty() {
+            w2
+        } else {
+            w2.component_mul(&fault::effectiveness_at(&self.rotor_faults, t_s))
+        }
+    }
+
     /// The motor shape in use (`None`: constant symmetric τ_m).
     pub fn motor_shape(&self) -> Option<&MotorShape> {
         self.motor_shape.as_ref()
@@ -308,7 +333,7 @@ impl Dynamics {
             None => (u.omega_ss_rad_s - w) * self.inv_tau_m,
             Some(m) => Vector4::from_fn(|i, _| m.rate(u.omega_ss_rad_s[i], w[i])),
         };
-        let w2 = w.component_mul(w);
+        let w2 = self.loaded_speed_sq(t_s, w);
 
         // Rotor moments about the true centre of mass: rows 1–3 of G1 ω°² + G2 ω̇ (eqs. (5)–(7))
         // with the true coefficients, r_i × (0, 0, −k_τ,i ω_i²) and −s_i (k_μz,i ω_i² + J_rz ω̇_i).
@@ -374,7 +399,7 @@ impl Dynamics {
         wind_m_s: &Vector3<f64>,
     ) -> Vector3<f64> {
         let r = rotation_of_quaternion(&x.attitude);
-        let w2 = x.motor_speed_rad_s.component_mul(&x.motor_speed_rad_s);
+        let w2 = self.loaded_speed_sq(t_s, &x.motor_speed_rad_s);
         let (f_dist, _) = self.disturbance_at(t_s);
         self.linear_acceleration(&r, x, &w2, wind_m_s, &f_dist)
     }

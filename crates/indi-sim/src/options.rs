@@ -36,6 +36,7 @@ use crate::battery::BatteryOptions;
 use crate::disturbance::Disturbance;
 use crate::error::{non_negative, positive, SimError};
 use crate::esc::EscOptions;
+use crate::fault::RotorFault;
 use crate::feasibility::FeasibilityLimits;
 use crate::sensors::{EncoderOptions, ImuOptions, MocapOptions};
 use crate::wind::WindOptions;
@@ -116,6 +117,8 @@ pub struct PlantOptions {
     pub encoder: EncoderOptions,
     /// Scheduled force/moment steps (rope pulls); empty by default.
     pub disturbances: Vec<Disturbance>,
+    /// Propeller damage ([`crate::RotorFault`]); empty by default.
+    pub rotor_faults: Vec<RotorFault>,
     /// Limits of the feasibility check before flight.
     pub feasibility: FeasibilityLimits,
     /// Stop the flight (as [`SimError::Diverged`]) when the position error exceeds this \[m\] (5 m).
@@ -160,6 +163,7 @@ impl Default for PlantOptions {
             mocap: MocapOptions::default(),
             encoder: EncoderOptions::default(),
             disturbances: Vec::new(),
+            rotor_faults: Vec::new(),
             feasibility: FeasibilityLimits::default(),
             abort_position_error_m: 5.0,
             initial_position_offset_m: Vector3::zeros(),
@@ -213,6 +217,7 @@ impl PlantOptions {
                 ..d.aero
             },
             disturbances: Vec::new(),
+            rotor_faults: Vec::new(),
             ..d
         }
     }
@@ -294,6 +299,9 @@ impl PlantOptions {
         self.encoder.validate()?;
         for d in &self.disturbances {
             d.validate()?;
+        }
+        for f in &self.rotor_faults {
+            f.validate()?;
         }
         self.feasibility.validate()?;
         Ok(())

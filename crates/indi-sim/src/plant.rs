@@ -83,7 +83,8 @@ impl Plant {
             o.motor_spin_down_ratio,
             o.motor_tau_speed_exponent,
             params.hover_speed_rad_s(o.gravity_m_s2),
-        );
+        )
+        .with_rotor_faults(o.rotor_faults.clone());
         let mut battery = Battery::new(o.battery, o.battery_sag, o.esc.nominal_voltage_v)?;
         battery.settle(dynamics.shaft_power_w(&initial));
         let wind = Wind::new(&o.wind, o.constant_wind, o.gusts, dt_s, seed)?;
