@@ -35,6 +35,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+pub mod adaptive;
 pub mod allocation;
 pub mod angular_accel;
 pub mod attitude;

@@ -1,0 +1,486 @@
+//! Online estimation of the control effectiveness (adaptive INDI, issue 14): a per-rotor scale
+//! η_i on the thrust column (k_τ,i: rows μ_x, μ_y, T of column i of G1, eq. (6)), a per-rotor
+//! scale ζ_i on the drag-torque entry (k_μz,i: row μ_z of column i of G1) and a scale j on
+//! J_rz (row μ_z of G2, eq. (7)). Nominal: all 1.
+//!
+//! It works on the increments, over one control step, of the signals INDI already filters
+//! (the same second-order Butterworth for the IMU and the encoders, eqs. (18)–(20), (31)–(33)):
+//!
+//! * thrust:  `m Δa_f,z = Σ η_i G1[3,i] Δ(ω_f,i²)`
+//! * roll, pitch: `(J ΔΩ̇_f + Δ(Ω_f × J Ω_f))_{x,y} = Σ η_i G1[{0,1},i] Δ(ω_f,i²)`
+//! * yaw: `(J ΔΩ̇_f + Δ(Ω_f × J Ω_f))_z = Σ ζ_i G1[2,i] Δ(ω_f,i²) + j Σ G2[2,i] Δω̇_f,i`
+//!
+//! Increments cancel every slowly varying unmodelled force and moment (f_ext, μ_ext): a
+//! constant disturbance does not enter the regression. Each row is one scalar recursive
+//! least-squares update with exponential forgetting λ (two independent problems sharing no
+//! parameter: θ_a = η ∈ ℝ⁴ with the three rows above, θ_b = (ζ, j) ∈ ℝ⁵ with the yaw row):
+//!
+//! `k = P φ / (λ σ² + φᵀ P φ)`, `θ ← Π(θ + k (y − φᵀ θ))`, `P ← (P − k φᵀ P) / λ`
+//!
+//! bounded as follows: the update (and the forgetting) runs only when the regressor is
+//! exciting (`‖φ‖ ≥ excitation · σ`), so P cannot grow in hover; P is scaled down whenever its
+//! trace exceeds `max_covariance_trace`; Π clamps every scale to [`min_scale`, `max_scale`]
+//! (positive, so the signs of G1 and G2 are kept); and the estimator is frozen (no update, the
+//! increment reference re-taken) on motor saturation, failsafe and any non-finite input.
+use nalgebra::{SMatrix, SVector, Vector3, Vector4};
+
+use crate::error::{check, ConfigError};
+use crate::{c, Quadrotor, Real};
+
+/// Settings of [`EffectivenessEstimator`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveConfig<T> {
+    /// Forgetting factor λ per update, 0 < λ ≤ 1 (memory ≈ Δt/(1 − λ)).
+    pub forgetting: T,
+    /// Initial covariance P₀ = p₀ I of the scales (dimensionless²).
+    pub initial_covariance: T,
+    /// Upper bound on trace(P).
+    pub max_covariance_trace: T,
+    /// σ of one thrust increment m Δa_f,z \[N\].
+    pub sigma_thrust_n: T,
+    /// σ of one moment increment (J ΔΩ̇_f + Δ(Ω_f × JΩ_f)) \[N·m\].
+    pub sigma_moment_nm: T,
+    /// Excitation gate: update a row only if ‖φ‖ ≥ this × σ.
+    pub excitation: T,
+    /// Lower bound of every scale (fraction of nominal, > 0: signs kept).
+    pub min_scale: T,
+    /// Upper bound of every scale (fraction of nominal).
+    pub max_scale: T,
+}
+
+impl<T: Real> AdaptiveConfig<T> {
+    /// λ = 0.995, P₀ = 0.1, trace(P) ≤ 1, σ_T = 2·10⁻³ N, σ_μ = 5·10⁻⁵ N·m, gate 1, scales in
+    /// [0.25, 2].
+    pub fn default_settings() -> Self {
+        AdaptiveConfig {
+            forgetting: c::<T>(0.995),
+            initial_covariance: c::<T>(0.1),
+            max_covariance_trace: T::one(),
+            sigma_thrust_n: c::<T>(2e-3),
+            sigma_moment_nm: c::<T>(5e-5),
+            excitation: T::one(),
+            min_scale: c::<T>(0.25),
+            max_scale: c::<T>(2.0),
+        }
+    }
+
+    /// Finite, positive values, λ ∈ (0, 1], min_scale < 1 < max_scale.
+    pub fn validate(&self) -> Result<(), ConfigError> {
+        check::positive("adaptive.forgetting", self.forgetting)?;
+        if self.forgetting > T::one() {
+            return Err(ConfigError::OutOfRange {
+                param: "adaptive.forgetting",
+                value: check::to_f64(self.forgetting),
+            });
+        }
+        check::positive("adaptive.initial_covariance", self.initial_covariance)?;
+        check::positive("adaptive.max_covariance_trace", self.max_covariance_trace)?;
+        check::positive("adaptive.sigma_thrust_n", self.sigma_thrust_n)?;
+        check::positive("adaptive.sigma_moment_nm", self.sigma_moment_nm)?;
+        check::non_negative("adaptive.excitation", self.excitation)?;
+        check::positive("adaptive.min_scale", self.min_scale)?;
+        check::ordered("adaptive.min_scale", self.min_scale, T::one())?;
+        check::ordered("adaptive.max_scale", T::one(), self.max_scale)?;
+        Ok(())
+    }
+}
+
+/// The current estimate: per-rotor thrust scale η (k_τ,i), drag-torque scale ζ (k_μz,i) and
+/// the J_rz scale j (all 1 at nominal).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Effectiveness<T> {
+    /// η_i, column i of G1 rows μ_x, μ_y, T.
+    pub thrust_scale: Vector4<T>,
+    /// ζ_i, G1\[2, i\].
+    pub torque_scale: Vector4<T>,
+    /// j, row 3 of G2.
+    pub j_rz_scale: T,
+}
+
+impl<T: Real> Effectiveness<T> {
+    /// All scales 1.
+    pub fn nominal() -> Self {
+        Effectiveness {
+            thrust_scale: Vector4::repeat(T::one()),
+            torque_scale: Vector4::repeat(T::one()),
+            j_rz_scale: T::one(),
+        }
+    }
+}
+
+/// The signals of one step, as the controller filters them.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FilteredSignals<T> {
+    /// ω_f \[rad/s\].
+    pub omega_f: Vector4<T>,
+    /// ω̇_f \[rad/s²\].
+    pub omega_dot_f: Vector4<T>,
+    /// Ω_f \[rad/s\].
+    pub gyro_f: Vector3<T>,
+    /// Ω̇_f \[rad/s²\].
+    pub gyro_dot_f: Vector3<T>,
+    /// a_f, body specific force \[m/s²\].
+    pub accel_f: Vector3<T>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Sample<T> {
+    w2: Vector4<T>,
+    w_dot: Vector4<T>,
+    /// [μ_x, μ_y, μ_z, T] as measured: J Ω̇_f + Ω_f × J Ω_f and m a_f,z.
+    wrench: Vector4<T>,
+}
+
+/// Recursive least squares with forgetting on the effectiveness (module documentation).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EffectivenessEstimator<T: Real> {
+    config: AdaptiveConfig<T>,
+    theta_a: Vector4<T>,
+    p_a: SMatrix<T, 4, 4>,
+    theta_b: SVector<T, 5>,
+    p_b: SMatrix<T, 5, 5>,
+    last: Option<Sample<T>>,
+}
+
+impl<T: Real> EffectivenessEstimator<T> {
+    /// A nominal estimate (all scales 1) with covariance P₀.
+    pub fn new(config: AdaptiveConfig<T>) -> Result<Self, ConfigError> {
+        config.validate()?;
+        let p0 = config.initial_covariance;
+        Ok(EffectivenessEstimator {
+            config,
+            theta_a: Vector4::repeat(T::one()),
+            p_a: SMatrix::<T, 4, 4>::identity() * p0,
+            theta_b: SVector::<T, 5>::repeat(T::one()),
+            p_b: SMatrix::<T, 5, 5>::identity() * p0,
+            last: None,
+        })
+    }
+
+    /// The settings.
+    pub fn config(&self) -> &AdaptiveConfig<T> {
+        &self.config
+    }
+
+    /// The current estimate.
+    pub fn estimate(&self) -> Effectiveness<T> {
+        let b = &self.theta_b;
+        Effectiveness {
+            thrust_scale: self.theta_a,
+            torque_scale: Vector4::new(b[0], b[1], b[2], b[3]),
+            j_rz_scale: b[4],
+        }
+    }
+
+    /// One step on the filtered signals `s` of vehicle model `q`. `freeze`: saturation,
+    /// failsafe or invalid input this step (no update; the next increment starts here).
+    pub fn step(&mut self, q: &Quadrotor<T>, s: &FilteredSignals<T>, freeze: bool) {
+        let finite = crate::all_finite(&s.omega_f)
+            && crate::all_finite(&s.omega_dot_f)
+            && crate::all_finite(&s.gyro_f)
+            && crate::all_finite(&s.gyro_dot_f)
+            && crate::all_finite(&s.accel_f);
+        if !finite {
+            self.last = None;
+            return;
+        }
+        let j = q.inertia();
+        let mu = j * s.gyro_dot_f + s.gyro_f.cross(&(j * s.gyro_f));
+        let now = Sample {
+            w2: s.omega_f.component_mul(&s.omega_f),
+            w_dot: s.omega_dot_f,
+            wrench: Vector4::new(mu.x, mu.y, mu.z, q.mass_kg() * s.accel_f.z),
+        };
+        let prev = self.last.replace(now);
+        let Some(prev) = prev else { return };
+        if freeze {
+            return;
+        }
+        let dw2 = now.w2 - prev.w2;
+        let dwd = now.w_dot - prev.w_dot;
+        let dy = now.wrench - prev.wrench;
+        let g1 = q.g1();
+        let cfg = self.config;
+        for (row, sigma) in [
+            (0usize, cfg.sigma_moment_nm),
+            (1, cfg.sigma_moment_nm),
+            (3, cfg.sigma_thrust_n),
+        ] {
+            let phi = Vector4::from_fn(|i, _| g1[(row, i)] * dw2[i]);
+            rls_update(&mut self.theta_a, &mut self.p_a, &phi, dy[row], sigma, &cfg);
+        }
+        let g2 = q.g2();
+        let yaw_rotor: T = (0..4).fold(T::zero(), |acc, i| acc + g2[(2, i)] * dwd[i]);
+        let phi = SVector::<T, 5>::from_fn(|i, _| {
+            if i < 4 {
+                g1[(2, i)] * dw2[i]
+            } else {
+                yaw_rotor
+            }
+        });
+        rls_update(
+            &mut self.theta_b,
+            &mut self.p_b,
+            &phi,
+            dy[2],
+            cfg.sigma_moment_nm,
+            &cfg,
+        );
+    }
+}
+
+/// One scalar RLS update with forgetting, gating, covariance bound and projection.
+fn rls_update<T: Real, const N: usize>(
+    theta: &mut SVector<T, N>,
+    p: &mut SMatrix<T, N, N>,
+    phi: &SVector<T, N>,
+    y: T,
+    sigma: T,
+    cfg: &AdaptiveConfig<T>,
+) {
+    let gate = cfg.excitation * sigma;
+    if phi.norm_squared() < gate * gate || !y.is_finite() {
+        return;
+    }
+    let lambda = cfg.forgetting;
+    let p_phi = *p * phi;
+    let denom = lambda * sigma * sigma + phi.dot(&p_phi);
+    if !denom.is_finite() || denom <= T::zero() {
+        return;
+    }
+    let k = p_phi / denom;
+    let innovation = y - phi.dot(theta);
+    let next = (*theta + k * innovation).map(|x| clamp(x, cfg.min_scale, cfg.max_scale));
+    let mut p_next = (*p - k * p_phi.transpose()) / lambda;
+    p_next = (p_next + p_next.transpose()) * c::<T>(0.5);
+    let tr = p_next.trace();
+    if tr > cfg.max_covariance_trace {
+        p_next *= cfg.max_covariance_trace / tr;
+    }
+    if crate::all_finite(&next) && crate::all_finite(&p_next) {
+        *theta = next;
+        *p = p_next;
+    }
+}
+
+#[inline]
+fn clamp<T: Real>(x: T, lo: T, hi: T) -> T {
+    if x < lo {
+        lo
+    } else if x > hi {
+        hi
+    } else {
+        x
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::Matrix4;
+
+    /// A deterministic uniform(−1, 1) sequence (xorshift).
+    struct Rng(u64);
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 << 13;
+            self.0 ^= self.0 >> 7;
+            self.0 ^= self.0 << 17;
+            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        }
+    }
+
+    struct Truth {
+        eta: Vector4<f64>,
+        zeta: Vector4<f64>,
+        j: f64,
+        mu_ext: Vector3<f64>,
+        noise: f64,
+    }
+
+    /// Signals of a vehicle whose G1/G2 are the model's scaled by `t`, for `n` steps of random
+    /// motor excitation of amplitude `amp` rad/s about hover; returns the estimator.
+    fn fly(t: &Truth, n: usize, amp: f64, seed: u64) -> EffectivenessEstimator<f64> {
+        let q = Quadrotor::<f64>::paper_default();
+        let mut g1 = *q.g1();
+        let mut g2 = *q.g2();
+        for i in 0..4 {
+            for r in [0, 1, 3] {
+                g1[(r, i)] *= t.eta[i];
+            }
+            g1[(2, i)] *= t.zeta[i];
+            g2[(2, i)] *= t.j;
+        }
+        let mut est = EffectivenessEstimator::new(AdaptiveConfig::default_settings()).unwrap();
+        let w_h = q.hover_speed_rad_s(9.80665);
+        let mut rng = Rng(seed | 1);
+        let mut w = Vector4::repeat(w_h);
+        let gyro = Vector3::new(0.2, -0.1, 0.5);
+        for _ in 0..n {
+            let wd = Vector4::from_fn(|_, _| amp * 50.0 * rng.next());
+            w += wd * 0.002;
+            w = w.map(|x| x.clamp(w_h - 3.0 * amp, w_h + 3.0 * amp));
+            let s = signals(&q, &g1, &g2, &w, &wd, &gyro, t, &mut rng);
+            est.step(&q, &s, false);
+        }
+        est
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn signals(
+        q: &Quadrotor<f64>,
+        g1: &Matrix4<f64>,
+        g2: &Matrix4<f64>,
+        w: &Vector4<f64>,
+        wd: &Vector4<f64>,
+        gyro: &Vector3<f64>,
+        t: &Truth,
+        rng: &mut Rng,
+    ) -> FilteredSignals<f64> {
+        let wr = g1 * w.component_mul(w) + g2 * wd;
+        let j = q.inertia();
+        let mu = Vector3::new(wr[0], wr[1], wr[2]) + t.mu_ext;
+        let gyro_dot = q.inertia_inv() * (mu - gyro.cross(&(j * gyro)))
+            + Vector3::from_fn(|_, _| t.noise * rng.next());
+        FilteredSignals {
+            omega_f: *w,
+            omega_dot_f: *wd,
+            gyro_f: *gyro,
+            gyro_dot_f: gyro_dot,
+            accel_f: Vector3::new(0.0, 0.0, wr[3] / q.mass_kg() + t.noise * rng.next()),
+        }
+    }
+
+    fn intact() -> Truth {
+        Truth {
+            eta: Vector4::repeat(1.0),
+            zeta: Vector4::repeat(1.0),
+            j: 1.0,
+            mu_ext: Vector3::zeros(),
+            noise: 0.0,
+        }
+    }
+
+    #[test]
+    fn converges_to_a_damaged_rotor_under_noise() {
+        let t = Truth {
+            eta: Vector4::new(0.7, 1.0, 1.0, 1.0),
+            zeta: Vector4::new(0.7, 1.0, 1.0, 1.0),
+            j: 1.0,
+            noise: 2e-3,
+            ..intact()
+        };
+        for seed in 1..6 {
+            let e = fly(&t, 2000, 20.0, seed).estimate();
+            assert!((e.thrust_scale - t.eta).abs().max() < 0.05, "{e:?}");
+            assert!((e.torque_scale - t.zeta).abs().max() < 0.10, "{e:?}");
+        }
+    }
+
+    #[test]
+    fn a_constant_external_moment_does_not_bias_the_estimate() {
+        let t = Truth {
+            mu_ext: Vector3::new(0.02, -0.02, 0.01),
+            ..intact()
+        };
+        let e = fly(&t, 2000, 20.0, 7).estimate();
+        assert!((e.thrust_scale - t.eta).abs().max() < 1e-6, "{e:?}");
+        assert!((e.torque_scale - t.zeta).abs().max() < 1e-6, "{e:?}");
+    }
+
+    #[test]
+    fn without_excitation_nothing_moves_and_freeze_holds() {
+        let t = Truth {
+            eta: Vector4::new(0.5, 1.0, 1.0, 1.0),
+            noise: 1e-3,
+            ..intact()
+        };
+        let quiet = fly(&t, 5000, 0.0, 3);
+        assert_eq!(quiet.estimate(), Effectiveness::nominal());
+        assert_eq!(quiet.p_a, SMatrix::<f64, 4, 4>::identity() * 0.1);
+        let q = Quadrotor::<f64>::paper_default();
+        let mut est = fly(&t, 200, 20.0, 3);
+        let before = est.estimate();
+        let mut s = FilteredSignals {
+            omega_f: Vector4::repeat(500.0),
+            omega_dot_f: Vector4::zeros(),
+            gyro_f: Vector3::zeros(),
+            gyro_dot_f: Vector3::new(50.0, 0.0, 0.0),
+            accel_f: Vector3::new(0.0, 0.0, -9.0),
+        };
+        for k in 0..50 {
+            s.omega_f[0] += 10.0 * (k % 3) as f64;
+            est.step(&q, &s, true);
+        }
+        s.gyro_dot_f.x = f64::NAN;
+        est.step(&q, &s, false);
+        assert_eq!(est.estimate(), before);
+    }
+
+    #[test]
+    fn estimates_stay_in_the_bounds_and_covariance_is_bounded() {
+        let t = Truth {
+            eta: Vector4::new(0.05, 5.0, 1.0, 1.0),
+            zeta: Vector4::new(0.05, 5.0, 1.0, 1.0),
+            j: 10.0,
+            ..intact()
+        };
+        let est = fly(&t, 3000, 20.0, 9);
+        let e = est.estimate();
+        let all = [
+            e.thrust_scale.as_slice(),
+            e.torque_scale.as_slice(),
+            &[e.j_rz_scale],
+        ];
+        for x in all.iter().flat_map(|s| s.iter()) {
+            assert!((0.25..=2.0).contains(x), "{e:?}");
+        }
+        assert!(e.thrust_scale[0] < 0.3 && e.thrust_scale[1] > 1.9, "{e:?}");
+        assert!(est.p_a.trace() <= 1.0 + 1e-12 && est.p_b.trace() <= 1.0 + 1e-12);
+    }
+
+    #[test]
+    fn bad_settings_are_refused_by_name() {
+        let d = AdaptiveConfig::<f64>::default_settings();
+        for (cfg, name) in [
+            (
+                AdaptiveConfig {
+                    forgetting: 1.5,
+                    ..d
+                },
+                "adaptive.forgetting",
+            ),
+            (
+                AdaptiveConfig {
+                    forgetting: 0.0,
+                    ..d
+                },
+                "adaptive.forgetting",
+            ),
+            (
+                AdaptiveConfig {
+                    min_scale: 1.2,
+                    ..d
+                },
+                "adaptive.min_scale",
+            ),
+            (
+                AdaptiveConfig {
+                    max_scale: 0.9,
+                    ..d
+                },
+                "adaptive.max_scale",
+            ),
+            (
+                AdaptiveConfig {
+                    sigma_moment_nm: f64::NAN,
+                    ..d
+                },
+                "adaptive.sigma_moment_nm",
+            ),
+        ] {
+            assert_eq!(EffectivenessEstimator::new(cfg).unwrap_err().param(), name);
+        }
+        assert!(EffectivenessEstimator::new(AdaptiveConfig::<f32>::default_settings()).is_ok());
+    }
+}
