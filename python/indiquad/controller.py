@@ -46,6 +46,10 @@ class ControllerOptions:
             compare the same instant. ``None`` (default) means 0 for a bare :class:`Controller`;
             :func:`indiquad.simulate` replaces each ``None`` by the plant's nominal value
             (:func:`indiquad.nominal_timing`), so a given number models a calibration error.
+        adapt_effectiveness: adaptive INDI (issue 14): estimate each rotor's thrust and
+            drag-torque effectiveness and the J_rz scale online (recursive least squares on the
+            filtered increments, ``docs/controller-step.md``) and use the estimated G1, G2 in
+            eq. (34). Default ``False``: the fixed model, bit for bit.
         attitude: the attitude law, ``"quaternion"`` (default: the TCST journal form on a
             two-chart Hopf heading, singularity-free, flies inverted) or ``"euler"`` (the CDC
             paper's ZYX law, exactly as printed; singular at 90° pitch, so the simulator limits
@@ -65,11 +69,15 @@ class ControllerOptions:
     mocap_velocity_lag_s: float | None = None
     imu_delay_s: float | None = None
     encoder_delay_s: float | None = None
+    adapt_effectiveness: bool = False
     attitude: str = "quaternion"
 
     def __post_init__(self) -> None:
         if self.attitude not in ATTITUDE_LAWS:
             raise error(OutOfRangeError, "attitude", f"must be one of {', '.join(map(repr, ATTITUDE_LAWS))}, got {self.attitude!r}", self.attitude)
+        if not isinstance(self.adapt_effectiveness, bool):
+            raise error(ArgumentTypeError, "adapt_effectiveness", f"expected a bool, got {self.adapt_effectiveness!r}", self.adapt_effectiveness)
+        object.__setattr__(self, "adapt_effectiveness", bool(self.adapt_effectiveness))
         if self.features is None:
             object.__setattr__(self, "features", Features())
         require_type("features", self.features, Features)

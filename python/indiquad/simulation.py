@@ -264,6 +264,9 @@ class Flight:
     cmd_attitude_rad: np.ndarray
     cmd_angular_accel_rad_s2: np.ndarray
     f_ext_est_n: np.ndarray
+    effectiveness_est: np.ndarray
+    torque_effectiveness_est: np.ndarray
+    j_rz_scale_est: np.ndarray
     status_saturated_motors: np.ndarray
     status_pwm_saturated: np.ndarray
     status_newton_iterations: np.ndarray

@@ -1,27 +1,29 @@
 //! Online estimation of the control effectiveness (adaptive INDI, issue 14): a per-rotor scale
 //! η_i on the thrust column (k_τ,i: rows μ_x, μ_y, T of column i of G1, eq. (6)), a per-rotor
-//! scale ζ_i on the drag-torque entry (k_μz,i: row μ_z of column i of G1) and a scale j on
-//! J_rz (row μ_z of G2, eq. (7)). Nominal: all 1.
+//! scale ζ_i on the drag-torque entry (k_μz,i: row μ_z of column i of G1). Nominal: all 1.
+//! J_rz (G2, eq. (7)) is taken as nominal (its regressor, Δω̇_f, is too noisy; see below).
 //!
-//! It works on the increments, over one control step, of the signals INDI already filters
+//! It works on the increments, against a running mean over ≈ [`WINDOW`] control steps, of the
+//! signals INDI already filters
 //! (the same second-order Butterworth for the IMU and the encoders, eqs. (18)–(20), (31)–(33)):
 //!
 //! * thrust:  `m Δa_f,z = Σ η_i G1[3,i] Δ(ω_f,i²)`
 //! * roll, pitch: `(J ΔΩ̇_f + Δ(Ω_f × J Ω_f))_{x,y} = Σ η_i G1[{0,1},i] Δ(ω_f,i²)`
-//! * yaw: `(J ΔΩ̇_f + Δ(Ω_f × J Ω_f))_z = Σ ζ_i G1[2,i] Δ(ω_f,i²) + j Σ G2[2,i] Δω̇_f,i`
+//! * yaw: `(J ΔΩ̇_f + Δ(Ω_f × J Ω_f))_z − Σ G2[2,i] Δω̇_f,i = Σ ζ_i G1[2,i] Δ(ω_f,i²)`
 //!
 //! Increments cancel every slowly varying unmodelled force and moment (f_ext, μ_ext): a
 //! constant disturbance does not enter the regression. Each row is one scalar recursive
 //! least-squares update with exponential forgetting λ (two independent problems sharing no
-//! parameter: θ_a = η ∈ ℝ⁴ with the three rows above, θ_b = (ζ, j) ∈ ℝ⁵ with the yaw row):
+//! parameter: θ_a = η ∈ ℝ⁴ with the three rows above, θ_b = ζ ∈ ℝ⁴ with the yaw row):
 //!
 //! `k = P φ / (λ σ² + φᵀ P φ)`, `θ ← Π(θ + k (y − φᵀ θ))`, `P ← (P − k φᵀ P) / λ`
 //!
 //! bounded as follows: the update (and the forgetting) runs only when the regressor is
 //! exciting (`‖φ‖ ≥ excitation · σ`), so P cannot grow in hover; P is scaled down whenever its
-//! trace exceeds `max_covariance_trace`; Π clamps every scale to [`min_scale`, `max_scale`]
-//! (positive, so the signs of G1 and G2 are kept); and the estimator is frozen (no update, the
-//! increment reference re-taken) on motor saturation, failsafe and any non-finite input.
+//! trace exceeds `max_covariance_trace`; Π clamps every scale to \[min_scale, max_scale\]
+//! (positive, so the signs of G1 are kept); and the estimator is frozen (no update, the
+//! increment window restarted) on motor saturation, failsafe, any non-finite input and for
+//! `settle_steps` after construction (filter start-up transient).
 use nalgebra::{SMatrix, SVector, Vector3, Vector4};
 
 use crate::error::{check, ConfigError};
@@ -46,21 +48,25 @@ pub struct AdaptiveConfig<T> {
     pub min_scale: T,
     /// Upper bound of every scale (fraction of nominal).
     pub max_scale: T,
+    /// No update for this many steps after construction or reset (the filters settle from
+    /// their initial state; their transient is not the vehicle's response).
+    pub settle_steps: u32,
 }
 
 impl<T: Real> AdaptiveConfig<T> {
-    /// λ = 0.995, P₀ = 0.1, trace(P) ≤ 1, σ_T = 2·10⁻³ N, σ_μ = 5·10⁻⁵ N·m, gate 1, scales in
-    /// [0.25, 2].
+    /// λ = 0.995, P₀ = 0.1, trace(P) ≤ 1, σ_T = 5·10⁻³ N, σ_μ = 10⁻⁴ N·m, gate 1, scales in
+    /// [0.25, 2], 250 settling steps (0.5 s at 500 Hz).
     pub fn default_settings() -> Self {
         AdaptiveConfig {
             forgetting: c::<T>(0.995),
             initial_covariance: c::<T>(0.1),
             max_covariance_trace: T::one(),
-            sigma_thrust_n: c::<T>(2e-3),
-            sigma_moment_nm: c::<T>(5e-5),
+            sigma_thrust_n: c::<T>(5e-3),
+            sigma_moment_nm: c::<T>(1e-4),
             excitation: T::one(),
             min_scale: c::<T>(0.25),
             max_scale: c::<T>(2.0),
+            settle_steps: 250,
         }
     }
 
@@ -93,7 +99,7 @@ pub struct Effectiveness<T> {
     pub thrust_scale: Vector4<T>,
     /// ζ_i, G1\[2, i\].
     pub torque_scale: Vector4<T>,
-    /// j, row 3 of G2.
+    /// j, row 3 of G2: not estimated (always 1; J_rz enters the yaw row with its nominal value).
     pub j_rz_scale: T,
 }
 
@@ -123,6 +129,12 @@ pub struct FilteredSignals<T> {
     pub accel_f: Vector3<T>,
 }
 
+/// Memory of the increment reference \[control steps\]: Δ(·)_k = (·)_k − r_{k−1} with the running
+/// mean r_k = r_{k−1} + ((·)_k − r_{k−1}) / W (a first-order high-pass; constants cancel). Longer
+/// than one step so that the motion in the increment stands above the encoder and IMU noise in
+/// the regressor (noise in φ biases least squares towards zero); one sample of state, not W.
+pub const WINDOW: usize = 8;
+
 #[derive(Debug, Clone, Copy, PartialEq)]
 struct Sample<T> {
     w2: Vector4<T>,
@@ -137,9 +149,12 @@ pub struct EffectivenessEstimator<T: Real> {
     config: AdaptiveConfig<T>,
     theta_a: Vector4<T>,
     p_a: SMatrix<T, 4, 4>,
-    theta_b: SVector<T, 5>,
-    p_b: SMatrix<T, 5, 5>,
-    last: Option<Sample<T>>,
+    theta_b: Vector4<T>,
+    p_b: SMatrix<T, 4, 4>,
+    /// Running mean r of the samples (the increment reference).
+    reference: Sample<T>,
+    count: usize,
+    settling: u32,
 }
 
 impl<T: Real> EffectivenessEstimator<T> {
@@ -151,9 +166,15 @@ impl<T: Real> EffectivenessEstimator<T> {
             config,
             theta_a: Vector4::repeat(T::one()),
             p_a: SMatrix::<T, 4, 4>::identity() * p0,
-            theta_b: SVector::<T, 5>::repeat(T::one()),
-            p_b: SMatrix::<T, 5, 5>::identity() * p0,
-            last: None,
+            theta_b: Vector4::repeat(T::one()),
+            p_b: SMatrix::<T, 4, 4>::identity() * p0,
+            reference: Sample {
+                w2: Vector4::zeros(),
+                w_dot: Vector4::zeros(),
+                wrench: Vector4::zeros(),
+            },
+            count: 0,
+            settling: config.settle_steps,
         })
     }
 
@@ -164,11 +185,10 @@ impl<T: Real> EffectivenessEstimator<T> {
 
     /// The current estimate.
     pub fn estimate(&self) -> Effectiveness<T> {
-        let b = &self.theta_b;
         Effectiveness {
             thrust_scale: self.theta_a,
-            torque_scale: Vector4::new(b[0], b[1], b[2], b[3]),
-            j_rz_scale: b[4],
+            torque_scale: self.theta_b,
+            j_rz_scale: T::one(),
         }
     }
 
@@ -181,7 +201,7 @@ impl<T: Real> EffectivenessEstimator<T> {
             && crate::all_finite(&s.gyro_dot_f)
             && crate::all_finite(&s.accel_f);
         if !finite {
-            self.last = None;
+            self.count = 0;
             return;
         }
         let j = q.inertia();
@@ -191,38 +211,46 @@ impl<T: Real> EffectivenessEstimator<T> {
             w_dot: s.omega_dot_f,
             wrench: Vector4::new(mu.x, mu.y, mu.z, q.mass_kg() * s.accel_f.z),
         };
-        let prev = self.last.replace(now);
-        let Some(prev) = prev else { return };
-        if freeze {
+        let prev = if self.count == 0 { now } else { self.reference };
+        let a = T::one() / c::<T>(WINDOW as f64);
+        self.reference = Sample {
+            w2: prev.w2 + (now.w2 - prev.w2) * a,
+            w_dot: prev.w_dot + (now.w_dot - prev.w_dot) * a,
+            wrench: prev.wrench + (now.wrench - prev.wrench) * a,
+        };
+        if freeze || self.settling > 0 {
+            self.settling = self.settling.saturating_sub(1);
+            self.count = 0;
+            return;
+        }
+        let ready = self.count >= WINDOW;
+        self.count = (self.count + 1).min(WINDOW);
+        if !ready {
             return;
         }
         let dw2 = now.w2 - prev.w2;
         let dwd = now.w_dot - prev.w_dot;
         let dy = now.wrench - prev.wrench;
-        let g1 = q.g1();
+        // Constant indices only (panic-free without relying on the optimiser).
+        let (g1, g2) = (q.g1(), q.g2());
         let cfg = self.config;
-        for (row, sigma) in [
-            (0usize, cfg.sigma_moment_nm),
-            (1, cfg.sigma_moment_nm),
-            (3, cfg.sigma_thrust_n),
+        let col = |r: nalgebra::RowVector4<T>| r.transpose().component_mul(&dw2);
+        for (phi, y, sigma) in [
+            (col(g1.row(0).into_owned()), dy.x, cfg.sigma_moment_nm),
+            (col(g1.row(1).into_owned()), dy.y, cfg.sigma_moment_nm),
+            (col(g1.row(3).into_owned()), dy.w, cfg.sigma_thrust_n),
         ] {
-            let phi = Vector4::from_fn(|i, _| g1[(row, i)] * dw2[i]);
-            rls_update(&mut self.theta_a, &mut self.p_a, &phi, dy[row], sigma, &cfg);
+            rls_update(&mut self.theta_a, &mut self.p_a, &phi, y, sigma, &cfg);
         }
-        let g2 = q.g2();
-        let yaw_rotor: T = (0..4).fold(T::zero(), |acc, i| acc + g2[(2, i)] * dwd[i]);
-        let phi = SVector::<T, 5>::from_fn(|i, _| {
-            if i < 4 {
-                g1[(2, i)] * dw2[i]
-            } else {
-                yaw_rotor
-            }
-        });
+        // The rotor reaction G2 Δω̇_f (nominal J_rz) moves to the output side: its regressor is
+        // the noisiest signal (a filtered second derivative of the encoders).
+        let phi = col(g1.row(2).into_owned());
+        let y = dy.z - g2.row(2).transpose().dot(&dwd);
         rls_update(
             &mut self.theta_b,
             &mut self.p_b,
             &phi,
-            dy[2],
+            y,
             cfg.sigma_moment_nm,
             &cfg,
         );
@@ -301,6 +329,20 @@ mod tests {
     /// Signals of a vehicle whose G1/G2 are the model's scaled by `t`, for `n` steps of random
     /// motor excitation of amplitude `amp` rad/s about hover; returns the estimator.
     fn fly(t: &Truth, n: usize, amp: f64, seed: u64) -> EffectivenessEstimator<f64> {
+        let cfg = AdaptiveConfig {
+            settle_steps: 0,
+            ..AdaptiveConfig::default_settings()
+        };
+        fly_with(t, n, amp, seed, cfg)
+    }
+
+    fn fly_with(
+        t: &Truth,
+        n: usize,
+        amp: f64,
+        seed: u64,
+        cfg: AdaptiveConfig<f64>,
+    ) -> EffectivenessEstimator<f64> {
         let q = Quadrotor::<f64>::paper_default();
         let mut g1 = *q.g1();
         let mut g2 = *q.g2();
@@ -311,7 +353,7 @@ mod tests {
             g1[(2, i)] *= t.zeta[i];
             g2[(2, i)] *= t.j;
         }
-        let mut est = EffectivenessEstimator::new(AdaptiveConfig::default_settings()).unwrap();
+        let mut est = EffectivenessEstimator::new(cfg).unwrap();
         let w_h = q.hover_speed_rad_s(9.80665);
         let mut rng = Rng(seed | 1);
         let mut w = Vector4::repeat(w_h);
@@ -422,7 +464,6 @@ mod tests {
         let t = Truth {
             eta: Vector4::new(0.05, 5.0, 1.0, 1.0),
             zeta: Vector4::new(0.05, 5.0, 1.0, 1.0),
-            j: 10.0,
             ..intact()
         };
         let est = fly(&t, 3000, 20.0, 9);
@@ -437,6 +478,19 @@ mod tests {
         }
         assert!(e.thrust_scale[0] < 0.3 && e.thrust_scale[1] > 1.9, "{e:?}");
         assert!(est.p_a.trace() <= 1.0 + 1e-12 && est.p_b.trace() <= 1.0 + 1e-12);
+    }
+
+    #[test]
+    fn nothing_is_learnt_while_the_filters_settle() {
+        let t = Truth {
+            eta: Vector4::new(0.5, 1.0, 1.0, 1.0),
+            ..intact()
+        };
+        let d = AdaptiveConfig::default_settings();
+        let settling = fly_with(&t, d.settle_steps as usize, 20.0, 5, d);
+        assert_eq!(settling.estimate(), Effectiveness::nominal());
+        let after = fly_with(&t, d.settle_steps as usize + 500, 20.0, 5, d);
+        assert!((after.estimate().thrust_scale[0] - 0.5).abs() < 0.05);
     }
 
     #[test]

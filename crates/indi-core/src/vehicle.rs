@@ -270,6 +270,39 @@ impl<T: Real> Quadrotor<T> {
         }
     }
 
+    /// The nominal model of these parameters (G1, G2 of eqs. (6), (7) as [`Quadrotor::new`]
+    /// builds them), whatever effectiveness scales this one carries.
+    pub fn nominal(&self) -> Self {
+        Self::build(self.params)
+    }
+
+    /// The model with column i of G1 (eq. (6)) scaled by the estimated thrust scale η_i in the
+    /// rows μ_x, μ_y, T and by the drag-torque scale ζ_i in the row μ_z, and G2 (eq. (7)) by the
+    /// J_rz scale j ([`crate::adaptive`]); G1⁻¹ and the residual scale of eq. (34) recomputed.
+    /// Unchanged if the scaled G1 is not invertible (the estimator keeps every scale > 0).
+    pub fn with_effectiveness(&self, e: &crate::adaptive::Effectiveness<T>) -> Self {
+        let (h, z) = (&e.thrust_scale, &e.torque_scale);
+        #[rustfmt::skip]
+        let scale = Matrix4::new(
+            h.x, h.y, h.z, h.w,
+            h.x, h.y, h.z, h.w,
+            z.x, z.y, z.z, z.w,
+            h.x, h.y, h.z, h.w,
+        );
+        let g1 = self.g1.component_mul(&scale);
+        let Some(g1_inv) = g1.try_inverse() else {
+            return *self;
+        };
+        let w_max2 = self.params.omega_max_rad_s * self.params.omega_max_rad_s;
+        Quadrotor {
+            g1,
+            g1_inv,
+            g2: self.g2 * e.j_rz_scale,
+            residual_scale: Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2),
+            ..*self
+        }
+    }
+
     /// The validated parameters (inertia symmetrised).
     pub fn params(&self) -> &QuadrotorParams<T> {
         &self.params

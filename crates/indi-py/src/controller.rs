@@ -41,7 +41,7 @@ pub fn flat_output_from_py(py: Python<'_>, r: &Bound<'_, PyAny>) -> PyResult<Fla
 /// Builds a core controller configuration: `rate_hz` plus an options mapping with any of
 /// `filter_cutoff_rad_s`, `features`, `gravity_m_s2`, `max_invalid_steps`, `newton_max_iter`,
 /// `newton_tol`, `tau_min_m_s2`, `inversion_dt_s`, `mocap_latency_s`, `mocap_velocity_lag_s`,
-/// `imu_delay_s`, `encoder_delay_s`, `attitude` ("quaternion" or "euler") (missing or `None`: the
+/// `imu_delay_s`, `encoder_delay_s`, `adapt_effectiveness`, `attitude` ("quaternion" or "euler") (missing or `None`: the
 /// default).
 pub fn config_from_py(
     py: Python<'_>,
@@ -108,6 +108,11 @@ pub fn config_from_py(
     if let Some(v) = get("newton_max_iter")? {
         let x = int("newton_max_iter", &v)?;
         c.newton_max_iter = u8::try_from(x).map_err(|_| out_of_range("newton_max_iter", x))?;
+    }
+    if let Some(v) = get("adapt_effectiveness")? {
+        c.adapt_effectiveness = v
+            .extract::<bool>()
+            .map_err(|_| shape_error(py, "adapt_effectiveness", "expected a bool".into()))?;
     }
     if let Some(v) = get("features")? {
         c.features = features_from_py(&v)?;
@@ -234,6 +239,9 @@ const FIELDS: &[&str] = &[
     "angular_accel_cmd",
     "f_ext_est",
     "mu_ext_est",
+    "effectiveness_est",
+    "torque_effectiveness_est",
+    "j_rz_scale_est",
     "position_est",
     "velocity_est",
     "saturated_motors",
@@ -326,6 +334,21 @@ impl ControlOutput {
     #[getter]
     fn mu_ext_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
         v3(py, &self.inner.mu_ext_est_nm)
+    }
+    /// η̂: estimated thrust effectiveness per rotor (scale on k_τ,i; adaptive INDI).
+    #[getter]
+    fn effectiveness_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v4(py, &self.inner.effectiveness_est)
+    }
+    /// ζ̂: estimated drag-torque effectiveness per rotor (scale on k_μz,i).
+    #[getter]
+    fn torque_effectiveness_est<'py>(&self, py: Python<'py>) -> Bound<'py, PyAny> {
+        v4(py, &self.inner.torque_effectiveness_est)
+    }
+    /// ĵ: estimated scale on J_rz.
+    #[getter]
+    fn j_rz_scale_est(&self) -> f64 {
+        self.inner.j_rz_scale_est
     }
     /// x̂ [m]: the motion-capture position propagated over its age (latency compensation).
     #[getter]

@@ -92,6 +92,12 @@ pub fn flight_to_dict(py: Python<'_>, f: Flight) -> PyResult<Bound<'_, PyDict>> 
         rows(py, f.cmd_angular_accel_rad_s2)?,
     )?;
     d.set_item("f_ext_est_n", rows(py, f.f_ext_est_n)?)?;
+    d.set_item("effectiveness_est", rows(py, f.effectiveness_est)?)?;
+    d.set_item(
+        "torque_effectiveness_est",
+        rows(py, f.torque_effectiveness_est)?,
+    )?;
+    d.set_item("j_rz_scale_est", col(py, f.j_rz_scale_est))?;
     d.set_item(
         "status_saturated_motors",
         col_int(py, f.status_saturated_motors),

@@ -87,6 +87,12 @@ pub struct Flight {
     pub cmd_angular_accel_rad_s2: Vec<[f64; 3]>,
     /// Controller's external force estimate f_ext \[N\] (eq. 18).
     pub f_ext_est_n: Vec<[f64; 3]>,
+    /// Estimated thrust effectiveness η_i per rotor (scale on k_τ,i; 1 without adaptation).
+    pub effectiveness_est: Vec<[f64; 4]>,
+    /// Estimated drag-torque effectiveness ζ_i per rotor (scale on k_μz,i).
+    pub torque_effectiveness_est: Vec<[f64; 4]>,
+    /// Estimated scale on J_rz.
+    pub j_rz_scale_est: Vec<f64>,
 
     /// Status: motors at a speed bound in eq. (34) (bit i = motor i+1).
     pub status_saturated_motors: Vec<u8>,
@@ -144,6 +150,9 @@ impl Flight {
             cmd_attitude_rad: Vec::with_capacity(n),
             cmd_angular_accel_rad_s2: Vec::with_capacity(n),
             f_ext_est_n: Vec::with_capacity(n),
+            effectiveness_est: Vec::with_capacity(n),
+            torque_effectiveness_est: Vec::with_capacity(n),
+            j_rz_scale_est: Vec::with_capacity(n),
             status_saturated_motors: Vec::with_capacity(n),
             status_pwm_saturated: Vec::with_capacity(n),
             status_newton_iterations: Vec::with_capacity(n),

@@ -556,6 +556,10 @@ impl Recorder for Flight {
         log.cmd_angular_accel_rad_s2
             .push(v3(&out.angular_accel_cmd_rad_s2));
         log.f_ext_est_n.push(v3(&out.f_ext_est_n));
+        log.effectiveness_est.push(v4(&out.effectiveness_est));
+        log.torque_effectiveness_est
+            .push(v4(&out.torque_effectiveness_est));
+        log.j_rz_scale_est.push(out.j_rz_scale_est);
         let s = &out.status;
         log.status_saturated_motors.push(s.saturated_motors);
         log.status_pwm_saturated.push(s.pwm_saturated);

@@ -3,6 +3,7 @@
 //! [`Controller::step_dt`] calls one method per row; they are in `rows.rs`.
 use nalgebra::{Matrix3, Vector3, Vector4};
 
+use crate::adaptive::{AdaptiveConfig, EffectivenessEstimator};
 use crate::error::check;
 use crate::filter::{Butterworth2Coeffs, FilterBank};
 pub use crate::flatness::FlatOutput;
@@ -93,6 +94,11 @@ pub struct ControllerConfig<T> {
     /// signals is delayed by the difference before the filters, so that the INDI increments
     /// (eqs. 18–20, 31–33) compare signals of the same instant ([`crate::latency`]).
     pub encoder_delay_s: T,
+    /// Adaptive INDI (issue 14): estimate the per-rotor thrust and drag-torque effectiveness
+    /// and the J_rz scale online ([`crate::adaptive`]) and use the estimated G1, G2 in the
+    /// wrench of the filtered motor speeds and in eq. (34). Default `false`: the fixed model,
+    /// bit for bit the controller without it.
+    pub adapt_effectiveness: bool,
 }
 
 impl<T: Real> ControllerConfig<T> {
@@ -121,6 +127,7 @@ impl<T: Real> ControllerConfig<T> {
             mocap_velocity_lag_s: T::zero(),
             imu_delay_s: T::zero(),
             encoder_delay_s: T::zero(),
+            adapt_effectiveness: false,
         }
     }
 
@@ -265,6 +272,13 @@ pub struct ControlOutput<T> {
     pub position_est_m: Vector3<T>,
     /// Velocity v̂ \[m/s\] the step used: the mocap sample propagated over its age.
     pub velocity_est_m_s: Vector3<T>,
+    /// Estimated thrust effectiveness η_i of each rotor (scale on k_τ,i, eq. (6); 1 = nominal;
+    /// constant 1 unless [`ControllerConfig::adapt_effectiveness`]).
+    pub effectiveness_est: Vector4<T>,
+    /// Estimated drag-torque effectiveness ζ_i of each rotor (scale on k_μz,i, eq. (6)).
+    pub torque_effectiveness_est: Vector4<T>,
+    /// Estimated scale j on J_rz (G2, eq. (7)).
+    pub j_rz_scale_est: T,
     /// Status flags.
     pub status: Status<T>,
 }
@@ -294,6 +308,11 @@ pub struct Controller<T: Real> {
     imu_align: DelayLine<T, 6>,
     motor_align: DelayLine<T, 4>,
     heading: HeadingChart<T>,
+    /// Adaptive INDI: the estimator; `quad` then carries its G1 scales (`Quadrotor::nominal`
+    /// recovers the nominal model from the parameters).
+    adaptive: EffectivenessEstimator<T>,
+    /// Motor and PWM saturation bits of the previous step (freezes the estimator).
+    last_saturated: u8,
 }
 
 fn sanitize3<T: Real>(v: Vector3<T>) -> Vector3<T> {
@@ -352,18 +371,20 @@ impl<T: Real> Controller<T> {
                 (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
             ),
             heading: HeadingChart::default(),
+            adaptive: EffectivenessEstimator::new(AdaptiveConfig::default_settings())?,
+            last_saturated: 0,
         })
     }
 
     /// Back to the state right after construction (filters re-initialise on the next sample,
     /// integrators zero, held inputs forgotten).
     pub fn reset(&mut self) {
-        if let Ok(fresh) = Controller::new(self.quad, self.gains, self.config) {
+        if let Ok(fresh) = Controller::new(self.quad.nominal(), self.gains, self.config) {
             *self = fresh;
         }
     }
 
-    /// The vehicle model.
+    /// The vehicle model (with adaptive INDI: carrying the estimated G1 scales).
     pub fn quad(&self) -> &Quadrotor<T> {
         &self.quad
     }
@@ -467,12 +488,19 @@ impl<T: Real> Controller<T> {
 
         let (m, latency_uncompensated) = self.latency_row(measurement.mocap_age_s, dt_step);
         let lpf = self.lpf_row(&m);
+        if self.config.adapt_effectiveness {
+            self.adaptation_row(&lpf, invalid != 0 || failsafe);
+        }
         let pos = self.position_row(&m, &r, &lpf);
         let lin = self.linear_accel_row(&m, &lpf, &pos);
         let att = self.attitude_row(&m, &r, &lpf, &lin, dt_step);
         let ang = self.angular_accel_row(&lpf, &lin, &att);
         let inv = self.allocation_row(&ang, &lin, &lpf, failsafe);
         let pwm = self.motor_row(&inv, &m, dt_step, !failsafe);
+        if self.config.adapt_effectiveness {
+            self.last_saturated = inv.saturated | pwm.saturated;
+        }
+        let est = self.adaptive.estimate();
 
         ControlOutput {
             pwm: pwm.pwm,
@@ -496,6 +524,9 @@ impl<T: Real> Controller<T> {
             mu_ext_est_nm: sanitize3(ang.mu_ext),
             position_est_m: sanitize3(m.position_m),
             velocity_est_m_s: sanitize3(m.velocity_m_s),
+            effectiveness_est: est.thrust_scale,
+            torque_effectiveness_est: est.torque_scale,
+            j_rz_scale_est: est.j_rz_scale,
             status: Status {
                 saturated_motors: inv.saturated,
                 pwm_saturated: pwm.saturated,

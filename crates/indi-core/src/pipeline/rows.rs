@@ -3,6 +3,7 @@
 use nalgebra::{SVector, Vector3, Vector4};
 
 use super::{AttitudeLaw, Controller, Measurement};
+use crate::adaptive::FilteredSignals;
 use crate::allocation::{self, Inversion, NewtonSettings};
 use crate::flatness::FlatOutput;
 use crate::kinematics::euler_from_rotation;
@@ -122,6 +123,22 @@ impl<T: Real> Controller<T> {
     }
 
     /// Position row, eqs. (16), (17).
+    /// Adaptation row (issue 14, [`crate::adaptive`]): one estimator update on the filtered
+    /// signals, frozen on invalid input, failsafe or last step's saturation; then the model.
+    pub(super) fn adaptation_row(&mut self, lpf: &Filtered<T>, freeze: bool) {
+        let s = FilteredSignals {
+            omega_f: lpf.omega_f,
+            omega_dot_f: lpf.omega_dot_f,
+            gyro_f: lpf.gyro_f,
+            gyro_dot_f: lpf.gyro_dot_f,
+            accel_f: lpf.a_f_body,
+        };
+        let nominal = self.quad.nominal();
+        self.adaptive
+            .step(&nominal, &s, freeze || self.last_saturated != 0);
+        self.quad = nominal.with_effectiveness(&self.adaptive.estimate());
+    }
+
     pub(super) fn position_row(
         &self,
         m: &Measurement<T>,
