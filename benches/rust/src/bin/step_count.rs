@@ -1,7 +1,7 @@
 //! Driver for `benches/callgrind.sh`: runs N controller steps over the recorded flight so that
 //! callgrind can count the instructions of one step.
 //!
-//! `step_count <f32|f64> <N> [quaternion|euler]`: records the flight (identical work for every N), then steps a
+//! `step_count <f32|f64> <N> [quaternion|euler]` (`INDIQUAD_ADAPT=1`: adaptive INDI on): records the flight (identical work for every N), then steps a
 //! fresh controller N times through it, cyclically. The script runs two values of N and
 //! divides the difference in instruction count by the difference in N, which cancels the
 //! recording, start-up and exit costs exactly.
@@ -19,6 +19,8 @@ fn run<T: Real>(n: usize, law: AttitudeLaw) -> usize {
     let seq = inputs::<T>(&rec);
     let (q, g, mut cfg) = setup::<T>();
     cfg.attitude = law;
+    // INDIQUAD_ADAPT set: adaptive INDI on (issue 14), to count its cost.
+    cfg.adapt_effectiveness = std::env::var_os("INDIQUAD_ADAPT").is_some();
     let mut ctrl = Controller::new(q, g, cfg).unwrap_or_else(|e| panic!("controller: {e}"));
     let mut iterations = 0usize;
     for k in 0..n {
