@@ -19,6 +19,12 @@ cargo clippy --workspace --all-targets --locked -- -D warnings
 step "cargo test"
 cargo test --workspace --locked
 
+step "indi-core without its adaptive feature (the firmware's configuration): clippy and tests"
+# The workspace build unifies indi-core's feature \`adaptive\` in (indi-sim and indi-py enable
+# it); this checks the default build of indi-core on its own.
+cargo clippy -p indi-core --all-targets --locked -- -D warnings
+cargo test -p indi-core --locked
+
 step "cargo doc (broken intra-doc links are errors)"
 RUSTDOCFLAGS="-D warnings" cargo doc --workspace --no-deps --locked
 
@@ -27,6 +33,10 @@ cargo build --release --locked --manifest-path ci/nostd-check/Cargo.toml
 cargo clippy --release --locked --manifest-path ci/nostd-check/Cargo.toml -- -D warnings
 step "link-time no-panic check (ci/nopanic-check: a reachable panic in Controller::step fails the link)"
 cargo build --release --locked --manifest-path ci/nopanic-check/Cargo.toml
+step "no_std + no-alloc and link-time no-panic checks once more with indi-core's adaptive estimator (feature adaptive, switched on)"
+cargo build --release --locked --manifest-path ci/nostd-check/Cargo.toml --features adaptive
+cargo clippy --release --locked --manifest-path ci/nostd-check/Cargo.toml --features adaptive -- -D warnings
+cargo build --release --locked --manifest-path ci/nopanic-check/Cargo.toml --features adaptive
 
 step "instruction budget per controller step (benches/callgrind.sh: both attitude laws, budgets, quaternion <= euler)"
 bash benches/callgrind.sh

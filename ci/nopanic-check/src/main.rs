@@ -95,11 +95,15 @@ fn run<T: Real>(
     let Ok(quad) = Quadrotor::<T>::new(QuadrotorParams::paper_default().cast()) else {
         return 1;
     };
-    let Ok(ctrl) = Controller::new(
-        quad,
-        Gains::paper_default().cast(),
-        ControllerConfig::default_for_rate(nalgebra::convert(500.0)),
-    ) else {
+    #[allow(unused_mut)]
+    let mut config = ControllerConfig::default_for_rate(nalgebra::convert(500.0));
+    // Feature `adaptive`: the estimator switched on (and the whole controller black-boxed
+    // below, so the option is unknown to the optimiser and both paths are checked).
+    #[cfg(feature = "adaptive")]
+    {
+        config.adapt_effectiveness = true;
+    }
+    let Ok(ctrl) = Controller::new(quad, Gains::paper_default().cast(), config) else {
         return 1;
     };
     let mut ctrl = black_box(ctrl);

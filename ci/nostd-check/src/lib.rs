@@ -31,7 +31,14 @@ pub extern "C" fn indi_hover_step_f32(pwm_out: &mut [f32; 4]) -> i32 {
         Ok(q) => q,
         Err(_) => return 1,
     };
-    let mut ctrl = match Controller::new(quad, Gains::paper_default().cast(), ControllerConfig::default_for_rate(500.0)) {
+    #[allow(unused_mut)]
+    let mut config = ControllerConfig::default_for_rate(500.0);
+    // Feature `adaptive`: the estimator compiled in and switched on.
+    #[cfg(feature = "adaptive")]
+    {
+        config.adapt_effectiveness = true;
+    }
+    let mut ctrl = match Controller::new(quad, Gains::paper_default().cast(), config) {
         Ok(c) => c,
         Err(_) => return 1,
     };

@@ -192,8 +192,9 @@ impl<T: Real> EffectivenessEstimator<T> {
         }
     }
 
-    /// One step on the filtered signals `s` of vehicle model `q`. `freeze`: saturation,
-    /// failsafe or invalid input this step (no update; the next increment starts here).
+    /// One step on the filtered signals `s` of vehicle model `q` (its nominal G1, G2, J and m:
+    /// the scales `q` carries do not enter). `freeze`: saturation, failsafe or invalid input
+    /// this step (no update; the next increment starts here).
     pub fn step(&mut self, q: &Quadrotor<T>, s: &FilteredSignals<T>, freeze: bool) {
         let finite = crate::all_finite(&s.omega_f)
             && crate::all_finite(&s.omega_dot_f)
@@ -232,7 +233,7 @@ impl<T: Real> EffectivenessEstimator<T> {
         let dwd = now.w_dot - prev.w_dot;
         let dy = now.wrench - prev.wrench;
         // Constant indices only (panic-free without relying on the optimiser).
-        let (g1, g2) = (q.g1(), q.g2());
+        let (g1, g2) = q.nominal_g1_g2();
         let cfg = self.config;
         let col = |r: nalgebra::RowVector4<T>| r.transpose().component_mul(&dw2);
         for (phi, y, sigma) in [
@@ -491,6 +492,28 @@ mod tests {
         assert_eq!(settling.estimate(), Effectiveness::nominal());
         let after = fly_with(&t, d.settle_steps as usize + 500, 20.0, 5, d);
         assert!((after.estimate().thrust_scale[0] - 0.5).abs() < 0.05);
+    }
+
+    #[test]
+    fn the_controller_refuses_bad_settings_by_name_and_starts_nominal() {
+        use crate::{Controller, ControllerConfig, Gains};
+        let quad = Quadrotor::<f64>::paper_default();
+        let cfg = ControllerConfig {
+            adapt_effectiveness: true,
+            adaptive: AdaptiveConfig {
+                max_scale: 0.5,
+                ..AdaptiveConfig::default_settings()
+            },
+            ..ControllerConfig::default_for_rate(500.0)
+        };
+        let e = Controller::new(quad, Gains::paper_default(), cfg).unwrap_err();
+        assert_eq!(e.param(), "adaptive.max_scale");
+        let ok = ControllerConfig {
+            adaptive: AdaptiveConfig::default_settings(),
+            ..cfg
+        };
+        let c = Controller::new(quad, Gains::paper_default(), ok).unwrap();
+        assert_eq!(*c.quad(), quad);
     }
 
     #[test]

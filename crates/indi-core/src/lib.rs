@@ -21,6 +21,10 @@
 //! | Moment and thrust control (inversion) | [`allocation`] | (5)–(7), (34) |
 //! | Motor speed control (integrative) | [`motor`] | (35) |
 //!
+//! With the cargo feature `adaptive` (off by default), `adaptive` estimates the rotor
+//! effectiveness of eq. (6) online (adaptive INDI, `ControllerConfig::adapt_effectiveness`);
+//! without it the crate has neither its code nor its state nor its output fields.
+//!
 //! [`pipeline::Controller`] composes them into one step. [`vehicle`] holds the G1/G2 model,
 //! [`kinematics`] the ZYX Euler-angle kinematics (S, S⁻¹, Ṡ) shared by several rows.
 //!
@@ -35,6 +39,7 @@
 #[cfg(feature = "std")]
 extern crate std;
 
+#[cfg(feature = "adaptive")]
 pub mod adaptive;
 pub mod allocation;
 pub mod angular_accel;

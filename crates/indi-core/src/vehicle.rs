@@ -227,13 +227,8 @@ impl<T: Real> Quadrotor<T> {
         Ok(Self::build(params))
     }
 
-    /// Precomputes J⁻¹, G1, G2 from parameters already validated.
-    fn build(params: QuadrotorParams<T>) -> Self {
-        let p = params;
-        let inertia_inv = p
-            .inertia_kg_m2
-            .try_inverse()
-            .unwrap_or_else(Matrix3::identity);
+    /// G1 of eq. (6) and G2 of eq. (7) from the parameters.
+    fn effectiveness_matrices(p: &QuadrotorParams<T>) -> (Matrix4<T>, Matrix4<T>) {
         let (lx, ly, kt, km, jr) = (
             p.l_x_m,
             p.l_y_m,
@@ -256,6 +251,17 @@ impl<T: Real> Quadrotor<T> {
             -jr, jr, -jr, jr,
             z,   z,  z,   z,
         );
+        (g1, g2)
+    }
+
+    /// Precomputes J⁻¹, G1, G2 from parameters already validated.
+    fn build(params: QuadrotorParams<T>) -> Self {
+        let p = params;
+        let inertia_inv = p
+            .inertia_kg_m2
+            .try_inverse()
+            .unwrap_or_else(Matrix3::identity);
+        let (g1, g2) = Self::effectiveness_matrices(&p);
         // G1 is invertible whenever l_x, l_y, k_τ, k_μz > 0 (its rows are orthogonal).
         let g1_inv = g1.try_inverse().unwrap_or_else(Matrix4::zeros);
         let w_max2 = params.omega_max_rad_s * params.omega_max_rad_s;
@@ -267,39 +273,6 @@ impl<T: Real> Quadrotor<T> {
             g1_inv,
             g2,
             residual_scale,
-        }
-    }
-
-    /// The nominal model of these parameters (G1, G2 of eqs. (6), (7) as [`Quadrotor::new`]
-    /// builds them), whatever effectiveness scales this one carries.
-    pub fn nominal(&self) -> Self {
-        Self::build(self.params)
-    }
-
-    /// The model with column i of G1 (eq. (6)) scaled by the estimated thrust scale η_i in the
-    /// rows μ_x, μ_y, T and by the drag-torque scale ζ_i in the row μ_z, and G2 (eq. (7)) by the
-    /// J_rz scale j ([`crate::adaptive`]); G1⁻¹ and the residual scale of eq. (34) recomputed.
-    /// Unchanged if the scaled G1 is not invertible (the estimator keeps every scale > 0).
-    pub fn with_effectiveness(&self, e: &crate::adaptive::Effectiveness<T>) -> Self {
-        let (h, z) = (&e.thrust_scale, &e.torque_scale);
-        #[rustfmt::skip]
-        let scale = Matrix4::new(
-            h.x, h.y, h.z, h.w,
-            h.x, h.y, h.z, h.w,
-            z.x, z.y, z.z, z.w,
-            h.x, h.y, h.z, h.w,
-        );
-        let g1 = self.g1.component_mul(&scale);
-        let Some(g1_inv) = g1.try_inverse() else {
-            return *self;
-        };
-        let w_max2 = self.params.omega_max_rad_s * self.params.omega_max_rad_s;
-        Quadrotor {
-            g1,
-            g1_inv,
-            g2: self.g2 * e.j_rz_scale,
-            residual_scale: Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2),
-            ..*self
         }
     }
 
@@ -371,8 +344,88 @@ impl Quadrotor<f64> {
     }
 }
 
+/// Adaptive INDI ([`crate::adaptive`], cargo feature `adaptive`): the model with estimated
+/// rotor effectiveness.
+#[cfg(feature = "adaptive")]
+impl<T: Real> Quadrotor<T> {
+    /// The nominal model of these parameters (G1, G2 of eqs. (6), (7) as [`Quadrotor::new`]
+    /// builds them), whatever effectiveness scales this one carries.
+    pub fn nominal(&self) -> Self {
+        Self::build(self.params)
+    }
+
+    /// The nominal G1 of eq. (6) and G2 of eq. (7) of these parameters, whatever effectiveness
+    /// scales this model carries (no inverse computed).
+    pub fn nominal_g1_g2(&self) -> (Matrix4<T>, Matrix4<T>) {
+        Self::effectiveness_matrices(&self.params)
+    }
+
+    /// The model with column i of the nominal G1 (eq. (6)) scaled by the estimated thrust scale
+    /// η_i in the rows μ_x, μ_y, T and by the drag-torque scale ζ_i in the row μ_z, and the
+    /// nominal G2 (eq. (7)) by the J_rz scale j ([`crate::adaptive`]); G1⁻¹ and the residual
+    /// scale of eq. (34) recomputed. Idempotent: it always starts from the nominal model.
+    ///
+    /// G1⁻¹ in closed form: the rows r_k of the nominal G1 are orthogonal, so
+    /// `G1ₙ⁻¹ = G1ₙᵀ diag(1/‖r_k‖²)`; the scaled matrix is `(G1ₙ + e₃ dᵀ) diag(η)` with
+    /// `d_i = G1ₙ[μ_z, i] (ζ_i/η_i − 1)`, and Sherman–Morrison inverts the rank-one row update
+    /// (denominator `1 + dᵀG1ₙ⁻¹e₃ = mean(ζ_i/η_i) > 0`). Unchanged (`*self`) unless every
+    /// scale is finite and positive (the estimator keeps them in [0.25, 2]).
+    pub fn with_effectiveness(&self, e: &crate::adaptive::Effectiveness<T>) -> Self {
+        let (h, z) = (&e.thrust_scale, &e.torque_scale);
+        let positive = |v: &Vector4<T>| v.iter().all(|x| x.is_finite() && *x > T::zero());
+        if !(positive(h) && positive(z) && e.j_rz_scale.is_finite() && e.j_rz_scale >= T::zero()) {
+            return *self;
+        }
+        let (g1n, g2n) = Self::effectiveness_matrices(&self.params);
+        let row_norm2 = Vector4::from_fn(|k, _| g1n.row(k).norm_squared());
+        let g1n_inv = Matrix4::from_fn(|i, k| g1n[(k, i)] / row_norm2[k]);
+        let d = Vector4::from_fn(|i, _| g1n[(2, i)] * (z[i] / h[i] - T::one()));
+        let a = g1n_inv.column(2).into_owned();
+        let b = g1n_inv.transpose() * d;
+        let denom = T::one() + d.dot(&a);
+        let m_inv = g1n_inv - a * b.transpose() / denom;
+        let g1_inv = Matrix4::from_fn(|i, k| m_inv[(i, k)] / h[i]);
+        let g1 = Matrix4::from_fn(|k, i| g1n[(k, i)] * if k == 2 { z[i] } else { h[i] });
+        let w_max2 = self.params.omega_max_rad_s * self.params.omega_max_rad_s;
+        Quadrotor {
+            g1,
+            g1_inv,
+            g2: g2n * e.j_rz_scale,
+            residual_scale: Vector4::from_fn(|i, _| g1.row(i).abs().sum() * w_max2),
+            ..*self
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
+    #[cfg(feature = "adaptive")]
+    #[test]
+    fn scaled_effectiveness_inverse_is_exact_and_starts_from_nominal() {
+        use crate::adaptive::Effectiveness;
+        let q = Quadrotor::<f64>::new(QuadrotorParams::paper_default()).unwrap();
+        let e = Effectiveness {
+            thrust_scale: Vector4::new(0.7, 1.3, 0.25, 2.0),
+            torque_scale: Vector4::new(1.9, 0.3, 1.0, 0.6),
+            j_rz_scale: 1.0,
+        };
+        let s = q.with_effectiveness(&e);
+        assert!((s.g1_inv() * s.g1() - Matrix4::identity()).abs().max() < 1e-12);
+        assert!((s.g1()[(0, 0)] - 0.7 * q.g1()[(0, 0)]).abs() < 1e-18);
+        assert!((s.g1()[(2, 1)] - 0.3 * q.g1()[(2, 1)]).abs() < 1e-18);
+        // Idempotent: scaling an adapted model starts again from the nominal one.
+        assert_eq!(s.with_effectiveness(&e), s);
+        let n = s.with_effectiveness(&Effectiveness::nominal());
+        assert!((n.g1_inv() - q.g1_inv()).abs().max() < 1e-12 * q.g1_inv().abs().max());
+        assert_eq!(s.nominal(), q);
+        // A non-positive or non-finite scale leaves the model as it is.
+        let bad = Effectiveness {
+            thrust_scale: Vector4::new(0.0, 1.0, 1.0, 1.0),
+            ..e
+        };
+        assert_eq!(s.with_effectiveness(&bad), s);
+    }
+
     use super::*;
 
     #[test]

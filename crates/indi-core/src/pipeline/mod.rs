@@ -3,6 +3,7 @@
 //! [`Controller::step_dt`] calls one method per row; they are in `rows.rs`.
 use nalgebra::{Matrix3, Vector3, Vector4};
 
+#[cfg(feature = "adaptive")]
 use crate::adaptive::{AdaptiveConfig, EffectivenessEstimator};
 use crate::error::check;
 use crate::filter::{Butterworth2Coeffs, FilterBank};
@@ -97,8 +98,13 @@ pub struct ControllerConfig<T> {
     /// Adaptive INDI (issue 14): estimate the per-rotor thrust and drag-torque effectiveness
     /// and the J_rz scale online ([`crate::adaptive`]) and use the estimated G1, G2 in the
     /// wrench of the filtered motor speeds and in eq. (34). Default `false`: the fixed model,
-    /// bit for bit the controller without it.
+    /// bit for bit the controller without it. Only with the cargo feature `adaptive`.
+    #[cfg(feature = "adaptive")]
     pub adapt_effectiveness: bool,
+    /// Settings of the estimator of [`ControllerConfig::adapt_effectiveness`] (validated by
+    /// [`Controller::new`]; default [`AdaptiveConfig::default_settings`]). Feature `adaptive`.
+    #[cfg(feature = "adaptive")]
+    pub adaptive: AdaptiveConfig<T>,
 }
 
 impl<T: Real> ControllerConfig<T> {
@@ -127,7 +133,10 @@ impl<T: Real> ControllerConfig<T> {
             mocap_velocity_lag_s: T::zero(),
             imu_delay_s: T::zero(),
             encoder_delay_s: T::zero(),
+            #[cfg(feature = "adaptive")]
             adapt_effectiveness: false,
+            #[cfg(feature = "adaptive")]
+            adaptive: AdaptiveConfig::default_settings(),
         }
     }
 
@@ -273,11 +282,14 @@ pub struct ControlOutput<T> {
     /// Velocity v̂ \[m/s\] the step used: the mocap sample propagated over its age.
     pub velocity_est_m_s: Vector3<T>,
     /// Estimated thrust effectiveness η_i of each rotor (scale on k_τ,i, eq. (6); 1 = nominal;
-    /// constant 1 unless [`ControllerConfig::adapt_effectiveness`]).
+    /// constant 1 unless [`ControllerConfig::adapt_effectiveness`]). Feature `adaptive`.
+    #[cfg(feature = "adaptive")]
     pub effectiveness_est: Vector4<T>,
     /// Estimated drag-torque effectiveness ζ_i of each rotor (scale on k_μz,i, eq. (6)).
+    #[cfg(feature = "adaptive")]
     pub torque_effectiveness_est: Vector4<T>,
-    /// Estimated scale j on J_rz (G2, eq. (7)).
+    /// Estimated scale j on J_rz (G2, eq. (7); not estimated, always 1).
+    #[cfg(feature = "adaptive")]
     pub j_rz_scale_est: T,
     /// Status flags.
     pub status: Status<T>,
@@ -310,8 +322,10 @@ pub struct Controller<T: Real> {
     heading: HeadingChart<T>,
     /// Adaptive INDI: the estimator; `quad` then carries its G1 scales (`Quadrotor::nominal`
     /// recovers the nominal model from the parameters).
+    #[cfg(feature = "adaptive")]
     adaptive: EffectivenessEstimator<T>,
     /// Motor and PWM saturation bits of the previous step (freezes the estimator).
+    #[cfg(feature = "adaptive")]
     last_saturated: u8,
 }
 
@@ -378,7 +392,9 @@ impl<T: Real> Controller<T> {
                 (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
             ),
             heading: HeadingChart::default(),
-            adaptive: EffectivenessEstimator::new(AdaptiveConfig::default_settings())?,
+            #[cfg(feature = "adaptive")]
+            adaptive: EffectivenessEstimator::new(config.adaptive)?,
+            #[cfg(feature = "adaptive")]
             last_saturated: 0,
         })
     }
@@ -386,7 +402,11 @@ impl<T: Real> Controller<T> {
     /// Back to the state right after construction (filters re-initialise on the next sample,
     /// integrators zero, held inputs forgotten).
     pub fn reset(&mut self) {
-        if let Ok(fresh) = Controller::new(self.quad.nominal(), self.gains, self.config) {
+        #[cfg(feature = "adaptive")]
+        let quad = self.quad.nominal();
+        #[cfg(not(feature = "adaptive"))]
+        let quad = self.quad;
+        if let Ok(fresh) = Controller::new(quad, self.gains, self.config) {
             *self = fresh;
         }
     }
@@ -496,6 +516,7 @@ impl<T: Real> Controller<T> {
 
         let (m, latency_uncompensated) = self.latency_row(measurement.mocap_age_s, dt_step);
         let lpf = self.lpf_row(&m);
+        #[cfg(feature = "adaptive")]
         if self.config.adapt_effectiveness {
             self.adaptation_row(&lpf, invalid != 0 || failsafe);
         }
@@ -505,9 +526,11 @@ impl<T: Real> Controller<T> {
         let ang = self.angular_accel_row(&lpf, &lin, &att);
         let inv = self.allocation_row(&ang, &lin, &lpf, failsafe);
         let pwm = self.motor_row(&inv, &m, dt_step, !failsafe);
+        #[cfg(feature = "adaptive")]
         if self.config.adapt_effectiveness {
             self.last_saturated = inv.saturated | pwm.saturated;
         }
+        #[cfg(feature = "adaptive")]
         let est = self.adaptive.estimate();
 
         ControlOutput {
@@ -532,8 +555,11 @@ impl<T: Real> Controller<T> {
             mu_ext_est_nm: sanitize3(ang.mu_ext),
             position_est_m: sanitize3(m.position_m),
             velocity_est_m_s: sanitize3(m.velocity_m_s),
+            #[cfg(feature = "adaptive")]
             effectiveness_est: est.thrust_scale,
+            #[cfg(feature = "adaptive")]
             torque_effectiveness_est: est.torque_scale,
+            #[cfg(feature = "adaptive")]
             j_rz_scale_est: est.j_rz_scale,
             status: Status {
                 saturated_motors: inv.saturated,

@@ -3,6 +3,7 @@
 use nalgebra::{SVector, Vector3, Vector4};
 
 use super::{AttitudeLaw, Controller, Measurement};
+#[cfg(feature = "adaptive")]
 use crate::adaptive::FilteredSignals;
 use crate::allocation::{self, Inversion, NewtonSettings};
 use crate::flatness::FlatOutput;
@@ -122,9 +123,11 @@ impl<T: Real> Controller<T> {
         }
     }
 
-    /// Position row, eqs. (16), (17).
-    /// Adaptation row (issue 14, [`crate::adaptive`]): one estimator update on the filtered
-    /// signals, frozen on invalid input, failsafe or last step's saturation; then the model.
+    /// Adaptation row (issue 14, [`crate::adaptive`], feature `adaptive`): one estimator update
+    /// on the filtered signals of the LPF row, frozen on invalid input, failsafe or the previous
+    /// step's motor/PWM saturation; then the model of eqs. (6), (7) with the estimated scales
+    /// for the rows below.
+    #[cfg(feature = "adaptive")]
     pub(super) fn adaptation_row(&mut self, lpf: &Filtered<T>, freeze: bool) {
         let s = FilteredSignals {
             omega_f: lpf.omega_f,
@@ -133,12 +136,12 @@ impl<T: Real> Controller<T> {
             gyro_dot_f: lpf.gyro_dot_f,
             accel_f: lpf.a_f_body,
         };
-        let nominal = self.quad.nominal();
         self.adaptive
-            .step(&nominal, &s, freeze || self.last_saturated != 0);
-        self.quad = nominal.with_effectiveness(&self.adaptive.estimate());
+            .step(&self.quad, &s, freeze || self.last_saturated != 0);
+        self.quad = self.quad.with_effectiveness(&self.adaptive.estimate());
     }
 
+    /// Position row, eqs. (16), (17).
     pub(super) fn position_row(
         &self,
         m: &Measurement<T>,
