@@ -12,7 +12,10 @@
 #      M33 on mps2-an505, M3 on mps2-an385; each firmware exits non-zero if its digest differs
 #      from the host's, and this script also requires all digests to be equal;
 #   5. measures the controller's flash (footprint-controller − footprint-empty);
-#   6. fails on a budget overrun and prints the table (also written to target/results.md).
+#   6. fails on a budget overrun and prints the table (also written to target/results.md);
+#   7. builds the M4F firmware once more with indi-core's feature `adaptive` (adaptive INDI
+#      compiled in and switched on), proves it panic-free at link time, runs it and adds its
+#      row to the table without a budget (EMBEDDED_ADAPTIVE=0 skips this).
 #
 # Budgets (override by environment): BUDGET_M4F_INSTR = mean instructions per step on the M4F
 # over the realistic part of the scenario (hover + eq. (36) segments), default 5000;
@@ -166,6 +169,16 @@ for t in "${TARGETS[@]}"; do
     FLASH[$t]=$(($(image_bytes "$(elf "$t" footprint-controller)") - $(image_bytes "$(elf "$t" footprint-empty)")))
 done
 
+# Runs firmware $2 on QEMU machine $1 (-icount shift=0: deterministic instruction counts); sets out and rc.
+qemu_run() {
+    set +e
+    out=$(timeout 300 qemu-system-arm -M "$1" -nographic -monitor none -icount shift=0 \
+        -semihosting-config enable=on,target=native -kernel "$2" 2>&1)
+    rc=$?
+    set -e
+    echo "$out"
+}
+
 # core | QEMU machine | target
 RUNS=(
     "M4F mps2-an386 thumbv7em-none-eabihf"
@@ -178,12 +191,7 @@ status=0
 for r in "${RUNS[@]}"; do
     read -r core machine t <<<"$r"
     step "QEMU $machine ($core, $t)"
-    set +e
-    out=$(timeout 300 qemu-system-arm -M "$machine" -nographic -monitor none -icount shift=0 \
-        -semihosting-config enable=on,target=native -kernel "$(elf "$t" indi-firmware)" 2>&1)
-    rc=$?
-    set -e
-    echo "$out"
+    qemu_run "$machine" "$(elf "$t" indi-firmware)"
     line=$(grep '^RESULT ' <<<"$out" || true)
     if [ "$rc" -ne 0 ] || [ -z "$line" ]; then
         echo "FAIL: firmware on $core exited with $rc (digest mismatch, non-finite command or crash)" >&2
@@ -229,6 +237,40 @@ if [ -z "$m4f" ]; then
 elif [ "$m4f" -gt "$BUDGET_M4F_INSTR" ]; then
     echo "FAIL: M4F mean $m4f instructions per step > budget $BUDGET_M4F_INSTR" >&2
     status=1
+fi
+
+# Adaptive INDI (indi-core feature `adaptive`, the estimator switched on in the scenario's
+# controller): M4F only, an extra row without budget (the budgets above are for the default
+# firmware, which has no estimator). Its own target dir, so the default images are not
+# relinked. EMBEDDED_ADAPTIVE=0 skips it.
+if [ "${EMBEDDED_ADAPTIVE:-1}" = 1 ]; then
+    step "adaptive INDI (feature adaptive, estimator on): M4F link-time no-panic proof, image, QEMU (no budget)"
+    ADAPT_TARGET_DIR=$TARGET_DIR/adaptive
+    t=thumbv7em-none-eabihf
+    HOST_OUT_A=$("${CARGO[@]}" run --release --locked -q -p indi-scenario --features adaptive --bin digest)
+    HOST_DIGEST_A=$(awk '/^host f32 digest/ {print $4}' <<<"$HOST_OUT_A")
+    [ -n "$HOST_DIGEST_A" ] || die "no host digest (adaptive)"
+    "${CARGO[@]}" build --release --locked --target "$t" "${BUILD_STD[@]}" --target-dir "$ADAPT_TARGET_DIR" \
+        --features adaptive,link-time-nopanic --bin footprint-controller --bin indi-firmware ||
+        die "$t (adaptive): a panic path is reachable (link-time no-panic check)"
+    "${CARGO[@]}" build --release --locked --target "$t" "${BUILD_STD[@]}" --target-dir "$ADAPT_TARGET_DIR" \
+        --features adaptive --bins
+    python3 check_elf.py "$ADAPT_TARGET_DIR/$t/release/indi-firmware" measured_step --hard-float \
+        --nm "$NM" --objdump "$OBJDUMP" || die "ELF check failed for $t (adaptive)"
+    flash_a=$(($(image_bytes "$ADAPT_TARGET_DIR/$t/release/footprint-controller") - $(image_bytes "$(elf "$t" footprint-empty)")))
+    qemu_run mps2-an386 "$ADAPT_TARGET_DIR/$t/release/indi-firmware"
+    l=$(grep '^RESULT ' <<<"$out" || true)
+    if [ "$rc" -ne 0 ] || [ -z "$l" ]; then
+        echo "FAIL: adaptive firmware on M4F exited with $rc (digest mismatch, non-finite command or crash)" >&2
+        status=1
+    else
+        d=$(field "$l" digest)
+        same=no
+        [ "$d" = "$HOST_DIGEST_A" ] && same=yes
+        [ "$same" = yes ] || { echo "FAIL: adaptive M4F digest $d differs from the host's $HOST_DIGEST_A" >&2; status=1; }
+        TABLE+="
+| M4F, adaptive INDI on (no budget) | $(field "$l" realistic_min) / $(field "$l" realistic_mean) / $(field "$l" realistic_max) | $(field "$l" all_min) / $(field "$l" all_mean) / $(field "$l" all_max) | $(field "$l" stack_bytes) | $flash_a | $(field "$l" controller_bytes) | \`$d\` | $same |"
+    fi
 fi
 
 step "results (toolchain route: $ROUTE; host f32 digest $HOST_DIGEST)"

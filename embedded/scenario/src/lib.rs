@@ -88,7 +88,8 @@ const YAW_RATE_RAD_S: f32 = 0.5;
 /// The controller of the scenario: paper vehicle and gains at [`RATE_HZ`], calibrated to the
 /// timing of the TCST hardware as the simulator's realistic plant models it (18.5 ms motion
 /// capture latency, 8.7 ms tracker velocity lag, IMU 6.0 ms and encoders 6.3 ms behind): the
-/// latency compensation and the INDI alignment run on every step.
+/// latency compensation and the INDI alignment run on every step. With the feature `adaptive`
+/// the adaptive INDI estimator runs too (`ControllerConfig::adapt_effectiveness`).
 pub fn controller<T: Scalar>() -> Result<Controller<T>, ConfigError> {
     let quad = Quadrotor::new(QuadrotorParams::paper_default().cast::<T>())?;
     Controller::new(
@@ -99,6 +100,8 @@ pub fn controller<T: Scalar>() -> Result<Controller<T>, ConfigError> {
             mocap_velocity_lag_s: k(0.0087),
             imu_delay_s: k(0.0060),
             encoder_delay_s: k(0.0063),
+            #[cfg(feature = "adaptive")]
+            adapt_effectiveness: true,
             ..ControllerConfig::default_for_rate(k(RATE_HZ))
         },
     )
