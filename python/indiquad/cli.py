@@ -6,7 +6,7 @@
     indiquad fly --trajectory race --vehicle racer --rate 2000 [--speed 15.5]
     indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR] [--vehicle default|racer] [--rate 500]
     indiquad ablation [--seeds 3]
-    indiquad faults [--seeds 3] [--quick]
+    indiquad faults [--seeds 3] [--seed-start 0] [--quick]
     indiquad sweep [--runs 64] [--csv sweep.csv]
     indiquad sensitivity [--columns 1|all] [--seeds 3] [--points 6] [--out DIR]
     indiquad hover
@@ -400,8 +400,9 @@ def build_parser() -> argparse.ArgumentParser:
     h.set_defaults(func=cmd_hover)
     from .faults import cmd_faults
 
-    fl = sub.add_parser("faults", help="eq. (36) at k = 0.9 under each fault of issue 5, INDI vs INDI-off baseline")
+    fl = sub.add_parser("faults", help="eq. (36) at k = 0.9 under each fault of issues 5 and 14, INDI, adaptive INDI and the INDI-off baseline")
     fl.add_argument("--seeds", type=int, default=None, help="seeds per fault (default 3; 1 with --quick)")
+    fl.add_argument("--seed-start", type=int, default=0, help="first seed (default 0)")
     fl.add_argument("--quick", action="store_true", help="10 s flights (default one lap)")
     fl.set_defaults(func=cmd_faults)
     return p

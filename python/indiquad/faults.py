@@ -1,5 +1,6 @@
 """Fault flights (``indiquad faults``): the paper's trajectory, eq. (36) at k = 0.9, flown under
-each fault of issue 5 with the full controller and with the INDI-off baseline.
+each fault of issues 5 and 14 with the full controller, with the full controller and adaptive
+INDI (``ControllerOptions(adapt_effectiveness=True)``, issue 14) and with the INDI-off baseline.
 
 Every fault is a change of :class:`~indiquad.Plant` (the realistic plant of
 :meth:`~indiquad.Plant.default` with one thing changed) or of the reference trajectory; the
@@ -34,6 +35,7 @@ import numpy as np
 
 from ._model import Features, FlatOutput
 from ._table import render
+from .controller import ControllerOptions
 from .errors import FlightDivergedError, IndiquadError, InfeasibleTrajectoryError
 from .simulation import Disturbance, Flight, Plant, RotorFault, simulate
 from .trajectories import Lissajous
@@ -292,15 +294,16 @@ def duration_for(fault: Fault, quick: bool) -> float:
     return 10.0 if quick else 6.0 * math.pi / K_RAD_S
 
 
-def fly(fault: Fault, features: Features, seed: int = 0, *, quick: bool = False) -> Result:
-    """Flies one fault with one controller variant. Raises ``ValueError`` for an unsupported
-    fault."""
+def fly(fault: Fault, features: Features, seed: int = 0, *, quick: bool = False, adapt: bool = False) -> Result:
+    """Flies one fault with one controller variant (``adapt``: adaptive INDI on). Raises
+    ``ValueError`` for an unsupported fault."""
     if fault.change is None:
         raise ValueError(f"{fault.name}: {UNSUPPORTED.get(fault.name, 'not supported by the plant')}")
     plant = fault.change(Plant.default())
     traj = _trajectory(fault.trajectory, fault.blend_s)
     try:
-        f = simulate(traj, plant=plant, seed=seed, duration_s=duration_for(fault, quick), features=features)
+        opts = ControllerOptions(features=features, adapt_effectiveness=adapt)
+        f = simulate(traj, plant=plant, seed=seed, duration_s=duration_for(fault, quick), controller_options=opts)
     except InfeasibleTrajectoryError:
         return Result(False, math.nan, math.nan, math.nan, False, True, None, refused=True)
     except FlightDivergedError as e:
@@ -322,22 +325,26 @@ class Row:
     fault: Fault
     full: list[Result] = dataclasses.field(default_factory=list)
     base: list[Result] = dataclasses.field(default_factory=list)
+    adaptive: list[Result] = dataclasses.field(default_factory=list)
 
 
-def run(faults: Sequence[Fault] = FAULTS, seeds: int = 3, quick: bool = False, progress: Callable[[str], None] | None = None) -> list[Row]:
-    """Flies every supported fault for ``seeds`` seeds with both controllers."""
+def run(
+    faults: Sequence[Fault] = FAULTS, seeds: int = 3, quick: bool = False, progress: Callable[[str], None] | None = None, seed_start: int = 0
+) -> list[Row]:
+    """Flies every supported fault for the seeds ``seed_start`` … ``seed_start + seeds − 1``
+    with the three controllers."""
     rows = []
     flown = [f for f in faults if f.change is not None]
-    total, done = len(flown) * seeds * 2, 0
+    total, done = len(flown) * seeds * 3, 0
     for fault in faults:
         row = Row(fault)
         if fault.change is not None:
-            for s in range(seeds):
-                for feats, dst in ((FULL, row.full), (BASELINE, row.base)):
+            for s in range(seed_start, seed_start + seeds):
+                for feats, adapt, dst, label in ((FULL, False, row.full, "INDI"), (FULL, True, row.adaptive, "adaptive INDI"), (BASELINE, False, row.base, "baseline")):
                     done += 1
                     if progress:
-                        progress(f"[{done}/{total}] {fault.name}, {'INDI' if feats is FULL else 'baseline'}, seed {s}")
-                    dst.append(fly(fault, feats, s, quick=quick))
+                        progress(f"[{done}/{total}] {fault.name}, {label}, seed {s}")
+                    dst.append(fly(fault, feats, s, quick=quick, adapt=adapt))
         rows.append(row)
     return rows
 
@@ -370,6 +377,10 @@ HEADERS = [
     "INDI max [cm]",
     "INDI sat [%]",
     "INDI in bound",
+    "adaptive RMS [cm]",
+    "adaptive max [cm]",
+    "adaptive sat [%]",
+    "adaptive in bound",
     "base RMS [cm]",
     "base max [cm]",
     "base sat [%]",
@@ -377,24 +388,25 @@ HEADERS = [
 ]
 
 
-def table(rows: Sequence[Row], seeds: int, quick: bool) -> str:
+def table(rows: Sequence[Row], seeds: int, quick: bool, seed_start: int = 0) -> str:
     """The one table: mean RMS over seeds, max over seeds, mean fraction of steps with a
     motor at a speed bound, and how many seeds stayed within the safety bound."""
     out: list[list[object]] = []
     for row in rows:
         if row.fault.change is None:
-            out.append([row.fault.name, "—", "—", "—", "not supported", "—", "—", "—", "not supported"])
+            unsupported: list[object] = ["—", "—", "—", "not supported"]
+            out.append([row.fault.name] + unsupported * 3)
             continue
-        out.append([row.fault.name] + _cells(row.full) + _cells(row.base))
+        out.append([row.fault.name] + _cells(row.full) + _cells(row.adaptive) + _cells(row.base))
     dur = "10 s each" if quick else f"one lap ({6 * math.pi / K_RAD_S:.1f} s) each, hover {HOVER_DURATION_S:g} s"
     title = (
-        f"Fault flights: eq. (36), k = {K_RAD_S}, realistic plant, {dur}, {seeds} seed(s); "
-        f"INDI = full controller, base = linear + angular INDI off"
+        f"Fault flights: eq. (36), k = {K_RAD_S}, realistic plant, {dur}, {seeds} seed(s) from {seed_start}; "
+        f"INDI = full controller, adaptive = the same with adaptive INDI (issue 14), base = linear + angular INDI off"
     )
     return render(HEADERS, out, title=title)
 
 
-def notes(rows: Sequence[Row]) -> str:
+def notes(rows: Sequence[Row], seed_start: int = 0) -> str:
     """Definitions and what the table cannot show."""
     lines = [
         "",
@@ -412,7 +424,7 @@ def notes(rows: Sequence[Row]) -> str:
             continue
         plant = row.fault.change(Plant.default())
         k, unit = (0, "m/s²") if name.startswith("accel") else (1, "rad/s")
-        vals = ", ".join(f"{sensor_biases(plant, s)[k]:.3f}" for s in range(len(row.full)))
+        vals = ", ".join(f"{sensor_biases(plant, s)[k]:.3f}" for s in range(seed_start, seed_start + len(row.full)))
         lines.append(
             f"{name.split(' σ')[0]}: the plant has no deterministic bias option; it draws a constant bias N(0, σ²) per axis "
             f"from the seed. Bias norm per seed (measured in hover): {vals} {unit}."
@@ -428,12 +440,15 @@ def notes(rows: Sequence[Row]) -> str:
     return "\n".join(lines)
 
 
-def main(seeds: int | None = None, quick: bool = False) -> int:
+def main(seeds: int | None = None, quick: bool = False, seed_start: int = 0) -> int:
     """Entry point of ``indiquad faults``: prints the table and the notes. ``seeds`` defaults
-    to 3 (1 with ``quick``, which also shortens every flight to 10 s)."""
+    to 3 (1 with ``quick``, which also shortens every flight to 10 s), from ``seed_start``."""
     n = seeds if seeds is not None else (1 if quick else 3)
     if n < 1:
         print("indiquad faults: --seeds must be ≥ 1", file=sys.stderr)
+        return 2
+    if seed_start < 0:
+        print("indiquad faults: --seed-start must be ≥ 0", file=sys.stderr)
         return 2
     t0 = time.perf_counter()
 
@@ -441,16 +456,16 @@ def main(seeds: int | None = None, quick: bool = False) -> int:
         print(msg, file=sys.stderr, flush=True)
 
     try:
-        rows = run(FAULTS, seeds=n, quick=quick, progress=progress)
-        text = table(rows, n, quick) + "\n" + notes(rows)
+        rows = run(FAULTS, seeds=n, quick=quick, progress=progress, seed_start=seed_start)
+        text = table(rows, n, quick, seed_start) + "\n" + notes(rows, seed_start)
     except IndiquadError as e:
         print(f"indiquad faults: {type(e).__name__}: {e}", file=sys.stderr)
         return 2
     print(text)
-    print(f"\n{sum(len(r.full) + len(r.base) for r in rows)} flights in {time.perf_counter() - t0:.1f} s wall")
+    print(f"\n{sum(len(r.full) + len(r.adaptive) + len(r.base) for r in rows)} flights in {time.perf_counter() - t0:.1f} s wall")
     return 0
 
 
 def cmd_faults(a: argparse.Namespace) -> int:
-    """``indiquad faults [--seeds N] [--quick]`` (registered in :mod:`indiquad.cli`)."""
-    return main(a.seeds, a.quick)
+    """``indiquad faults [--seeds N] [--seed-start S] [--quick]`` (registered in :mod:`indiquad.cli`)."""
+    return main(a.seeds, a.quick, a.seed_start)
