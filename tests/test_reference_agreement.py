@@ -226,6 +226,7 @@ def make_pair(quad, gains, features=None, **kw):
                                inversion_dt_s=kw.get("inversion_dt_s", None),
                                max_feedback_accel_m_s2=kw.get("max_feedback_accel_m_s2", 8.0),
                                attitude=kw.get("attitude", "quaternion"),
+                               adapt_effectiveness=kw.get("adapt_effectiveness", False),
                                **{k: kw.get(k, 0.0) for k in TIMING})
     refc = ReferenceController(quad, gains, features=features, **kw)
     return ctrl, refc
@@ -610,3 +611,34 @@ def test_agreement_through_inverted_flight():
     # No singular point on the way: on the active chart 1 + b'_3 >= 0.5, so the twist rate is at
     # most 2 |b_dot| and |Omega_ref| <= sqrt(5) |b_dot| (yaw rate 0 here), whatever the attitude.
     assert all(r <= math.sqrt(5.0) * bd + 1e-9 for r, bd in zip(rates, tilt_rates)), max(rates)
+
+
+@pytest.mark.parametrize("attitude", ["quaternion", "euler"])
+def test_agreement_with_adaptive_indi(attitude):
+    """Adaptive INDI (doc "Adaptive INDI", tests/reference/adaptive_reference.py): the estimates
+    and every output agree step by step, through the settling, updates, invalid inputs (which
+    freeze the estimator) and the failsafe."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains, attitude=attitude, adapt_effectiveness=True)
+    rng = np.random.default_rng(1414)
+    seq = make_sequence(rng, quad, 700, 1.0 / 500.0, nan_steps=(300, 301, 420),
+                        invalid_runs=((520, 30),))
+    problems, n_failsafe = [], 0
+    moved = False
+    for i, (meas, ref) in enumerate(seq):
+        m, r = to_indiquad(meas, ref)
+        out, exp = ctrl.step(m, r), refc.step(m, r)
+        n_failsafe += bool(exp["failsafe"])
+        for name in ("effectiveness_est", "torque_effectiveness_est", "pwm", "motor_speed_cmd", "mu_ext_est"):
+            got, want = np.asarray(getattr(out, name), float), np.asarray(exp[name], float)
+            if not np.allclose(got, want, rtol=RTOL, atol=ATOL):
+                problems.append(f"step {i} {name}: rust={got!r} ref={want!r}")
+        for name in EXACT_OUTPUTS:
+            if int(getattr(out, name)) != int(exp[name]):
+                problems.append(f"step {i} {name}: rust={getattr(out, name)!r} ref={exp[name]!r}")
+        if i < 250:  # settling: nothing learnt
+            assert np.all(np.asarray(out.effectiveness_est) == 1.0), i
+        moved |= bool(np.any(np.asarray(out.effectiveness_est) != 1.0))
+    assert_no_problems(problems)
+    assert n_failsafe == 30 - 25 + 1, n_failsafe
+    assert moved  # the sequence excites the estimator: the comparison is not of constants

@@ -21,6 +21,7 @@ import math
 
 import numpy as np
 
+from . import adaptive_reference as aref
 from . import quaternion_reference as qref
 
 __all__ = [
@@ -287,14 +288,17 @@ def saturation_mask(w, w_min, w_max) -> int:
 
 
 def invert_wrench(quad, mu, thrust, w_f, dt, *, newton=True, max_iter=8, tol=1e-10,
-                  prioritize=True):
+                  prioritize=True, g1=None):
     """Step 14 in full: projected Newton on eq. (34) plus the saturation priority.
 
     Returns a dict with omega_c, iterations, residual, converged, saturated_motors,
     allocation_priority (the fields of ``indiquad.Inversion``) and the command finally solved
-    (moment_solved, thrust_solved).
+    (moment_solved, thrust_solved). ``g1``: the G1 to invert with (adaptive INDI's scaled one;
+    default the quad's).
     """
-    g1, g2 = build_g1(quad), build_g2(quad)
+    scaled = g1 is not None
+    g1 = np.asarray(g1, float) if scaled else build_g1(quad)
+    g2 = build_g2(quad)
     w_min, w_max = float(quad.omega_min_rad_s), float(quad.omega_max_rad_s)
     mu = np.asarray(mu, float).reshape(3)
     thrust = float(thrust)
@@ -304,7 +308,8 @@ def invert_wrench(quad, mu, thrust, w_f, dt, *, newton=True, max_iter=8, tol=1e-
     bits = 0
     mu_s, T_s = mu.copy(), thrust
     if prioritize and (sat != 0 or not r < tol):
-        g1_inv = g1_inverse(g1)
+        # a scaled G1 has no orthogonal rows: a general inverse
+        g1_inv = np.linalg.inv(g1) if scaled else g1_inverse(g1)
         lo, hi = w_min**2, w_max**2
         if not steady_state_feasible(g1_inv, mu, thrust, lo, hi):
             mu_s, T_s, bits = prioritize_command(g1_inv, mu, thrust, lo, hi, float(quad.k_tau),
@@ -587,10 +592,12 @@ class ReferenceController:
         imu_delay_s=0.0,
         encoder_delay_s=0.0,
         attitude="quaternion",
+        adapt_effectiveness=False,
     ):
         if attitude not in ("quaternion", "euler"):
             raise ValueError(f"attitude: {attitude!r}")
         self.attitude = attitude
+        self.adapt_effectiveness = bool(adapt_effectiveness)
         self.mocap_latency_s = float(mocap_latency_s or 0.0)
         self.mocap_velocity_lag_s = float(mocap_velocity_lag_s or 0.0)
         self.align_periods = (float(imu_delay_s or 0.0) - float(encoder_delay_s or 0.0)) * float(rate_hz)
@@ -623,7 +630,8 @@ class ReferenceController:
         # Vehicle
         self.m = float(quad.mass_kg)
         self.J = np.asarray(quad.inertia_kg_m2, float).reshape(3, 3)
-        self.G1 = build_g1(quad)
+        self.G1_nominal = build_g1(quad)
+        self.G1 = self.G1_nominal  # the adapted G1 with adapt_effectiveness ("Adaptive INDI")
         self.G2 = build_g2(quad)
         self.w_min = float(quad.omega_min_rad_s)
         self.w_max = float(quad.omega_max_rad_s)
@@ -655,6 +663,9 @@ class ReferenceController:
         self.heading = qref.ReferenceHeading()
         self.integrator = np.zeros(4)
         self.invalid_count = 0
+        self.estimator = aref.ReferenceEstimator()
+        self.G1 = self.G1_nominal
+        self.last_saturated = 0
         # last valid values (defaults before any valid value)
         self.last = {
             "position": np.zeros(3),
@@ -734,7 +745,7 @@ class ReferenceController:
         """Step 14: eq. (34) by projected Newton with the saturation priority."""
         return invert_wrench(self.quad, mu_c, T_c, w_f, self.dt_inv, newton=self.newton_inversion,
                              max_iter=self.newton_max_iter, tol=self.newton_tol,
-                             prioritize=self.saturation_priority)
+                             prioritize=self.saturation_priority, g1=self.G1)
 
     # ----------------------------------------------------------------------------------------
     def _euler_law(self, ref, t_dir, bz, xi, a_ref, f_ext, om_fb):
@@ -837,6 +848,13 @@ class ReferenceController:
         xi = euler_from_rotation(R)
         bz = R[:, 2]
 
+        # Adaptive INDI (doc section "Adaptive INDI"): one estimator update, then the scaled G1.
+        if self.adapt_effectiveness:
+            est = self.estimator
+            est.step(self.G1_nominal, self.G2, J, m, w_f, w_f_dot, om_f, om_f_dot, a_fb,
+                     freeze=bool(mask) or failsafe or self.last_saturated != 0)
+            self.G1 = aref.scaled_g1(self.G1_nominal, est.eta, est.zeta)
+
         # 2. Eq. (16)
         a_f = R @ a_fb + g * E3
 
@@ -932,7 +950,11 @@ class ReferenceController:
             motor_speed_cmd=w_c,
             pwm=pwm,
             pwm_saturated=pwm_sat,
+            effectiveness_est=self.estimator.eta.copy(),
+            torque_effectiveness_est=self.estimator.zeta.copy(),
         )
+        if self.adapt_effectiveness:
+            self.last_saturated = out["saturated_motors"] | pwm_sat
         return out
 
 

@@ -1,0 +1,85 @@
+"""Numpy reference of adaptive INDI (``docs/controller-step.md``, "Adaptive INDI", issue 14).
+
+Written from the doc only: the estimator's regression rows, the running-mean increments, the
+scalar RLS update with forgetting, gate, covariance bound and projection, and the scaled model
+(G1 with column i scaled by eta_i in rows mu_x, mu_y, T and by zeta_i in row mu_z).  The scaled
+G1 is inverted with ``numpy.linalg.inv`` here, not with the closed form the Rust core uses.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+#: Defaults of the doc's "Adaptive INDI" section.
+FORGETTING = 0.995
+P0 = 0.1
+MAX_TRACE = 1.0
+SIGMA_T_N = 5e-3
+SIGMA_MU_NM = 1e-4
+GATE = 1.0
+MIN_SCALE, MAX_SCALE = 0.25, 2.0
+SETTLE_STEPS = 250
+WINDOW = 8
+
+
+def scaled_g1(g1: np.ndarray, eta: np.ndarray, zeta: np.ndarray) -> np.ndarray:
+    """G1 with column i scaled by eta_i in rows mu_x, mu_y, T (0, 1, 3) and zeta_i in row mu_z."""
+    s = np.vstack([eta, eta, zeta, eta])
+    return np.asarray(g1, float) * s
+
+
+class ReferenceEstimator:
+    """The effectiveness estimator of the doc (one instance per controller)."""
+
+    def __init__(self) -> None:
+        self.eta = np.ones(4)
+        self.zeta = np.ones(4)
+        self.p_a = P0 * np.eye(4)
+        self.p_b = P0 * np.eye(4)
+        self.ref: np.ndarray | None = None  # running mean r of [w^2 (4), w_dot (4), wrench (4)]
+        self.count = 0
+        self.settling = SETTLE_STEPS
+
+    @staticmethod
+    def _rls(theta, p, phi, y, sigma):
+        if float(phi @ phi) < (GATE * sigma) ** 2 or not np.isfinite(y):
+            return theta, p
+        pphi = p @ phi
+        den = FORGETTING * sigma**2 + float(phi @ pphi)
+        if not (np.isfinite(den) and den > 0):
+            return theta, p
+        k = pphi / den
+        theta_n = np.clip(theta + k * (y - float(phi @ theta)), MIN_SCALE, MAX_SCALE)
+        p_n = (p - np.outer(k, pphi)) / FORGETTING
+        p_n = 0.5 * (p_n + p_n.T)
+        tr = float(np.trace(p_n))
+        if tr > MAX_TRACE:
+            p_n = p_n * (MAX_TRACE / tr)
+        if np.all(np.isfinite(theta_n)) and np.all(np.isfinite(p_n)):
+            return theta_n, p_n
+        return theta, p
+
+    def step(self, g1, g2, J, m, w_f, w_f_dot, om_f, om_f_dot, a_fb, freeze: bool) -> None:
+        """One update on the filtered signals (nominal G1, G2, J, m)."""
+        sig = np.concatenate([w_f, w_f_dot, om_f, om_f_dot, a_fb])
+        if not np.all(np.isfinite(sig)):
+            self.count = 0
+            return
+        mu = J @ om_f_dot + np.cross(om_f, J @ om_f)
+        now = np.concatenate([w_f * w_f, w_f_dot, mu, [m * a_fb[2]]])
+        prev = now if self.count == 0 or self.ref is None else self.ref
+        self.ref = prev + (now - prev) / WINDOW
+        if freeze or self.settling > 0:
+            self.settling = max(self.settling - 1, 0)
+            self.count = 0
+            return
+        ready = self.count >= WINDOW
+        self.count = min(self.count + 1, WINDOW)
+        if not ready:
+            return
+        d = now - prev
+        dw2, dwd, dy = d[0:4], d[4:8], d[8:12]
+        for row, y, sigma in ((0, dy[0], SIGMA_MU_NM), (1, dy[1], SIGMA_MU_NM), (3, dy[3], SIGMA_T_N)):
+            self.eta, self.p_a = self._rls(self.eta, self.p_a, g1[row] * dw2, y, sigma)
+        y = dy[2] - float(g2[2] @ dwd)
+        self.zeta, self.p_b = self._rls(self.zeta, self.p_b, g1[2] * dw2, y, SIGMA_MU_NM)
