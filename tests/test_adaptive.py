@@ -1,22 +1,41 @@
 """Adaptive INDI (issue 14, ``ControllerOptions.adapt_effectiveness``): off by default and then
-inert; on, it beats the fixed model after propeller damage (held-out seeds)."""
+inert; on, it finds a damaged rotor and beats the fixed model after propeller damage.
+
+Statistics over the held-out seeds 10–29 (the estimator's settings were chosen looking at seeds
+0–2). Figures measured with ``scripts/adaptive_eval.py`` on these seeds are quoted next to each
+bound. The issue's estimator targets that are missed (5 % within 0.5 s, 1 % hover drift, 2 %
+bias under a constant moment, τ_m estimate) are not asserted; README "Propeller damage and
+adaptive INDI" gives their measured values.
+"""
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 import pytest
 
 import indiquad as iq
-from indiquad.errors import ArgumentTypeError
+from indiquad.errors import ArgumentTypeError, FlightDivergedError
+from indiquad.faults import Hover
 
 ADAPT = iq.ControllerOptions(adapt_effectiveness=True)
 TRAJ = iq.trajectories.Lissajous(0.9)
 #: The issue's damage case: 30 % on motor 1 at t = 5 s.
 DAMAGE = (iq.RotorFault(1, 5.0, 0.7),)
+SEEDS = range(10, 30)
+#: The default plant with the true mass, inertia, k_τ and k_μz equal to the model's: the
+#: estimator's truth is then exactly the damage.
+MATCHED = dict(mass_factor=1.0, inertia_factors=[1.0, 1.0, 1.0], k_tau_factors=[1.0] * 4, k_mu_z_factors=[1.0] * 4)
 
 
 def _rms_cm(f: iq.Flight) -> float:
     return float(np.sqrt(np.mean(np.sum(f.position_error_m**2, axis=1)))) * 100
+
+
+def _fly_all(plant: iq.Plant, opts: iq.ControllerOptions | None = None, traj=TRAJ) -> list:
+    sc = [dict(trajectory=traj, plant=plant, seed=s, controller_options=opts) for s in SEEDS]
+    return iq.simulate_many(sc, return_exceptions=True)
 
 
 def test_option_is_off_by_default_and_typed() -> None:
@@ -28,9 +47,9 @@ def test_option_is_off_by_default_and_typed() -> None:
 
 def test_off_logs_nominal_estimates_and_on_learns_within_bounds() -> None:
     plant = iq.Plant.default().replace(rotor_faults=DAMAGE)
-    off = iq.simulate(TRAJ, plant=plant, seed=0, duration_s=8.0)
+    off = iq.simulate(TRAJ, plant=plant, seed=10, duration_s=8.0)
     assert np.all(off.effectiveness_est == 1.0) and np.all(off.torque_effectiveness_est == 1.0)
-    on = iq.simulate(TRAJ, plant=plant, seed=0, duration_s=8.0, controller_options=ADAPT)
+    on = iq.simulate(TRAJ, plant=plant, seed=10, duration_s=8.0, controller_options=ADAPT)
     est = np.hstack([on.effectiveness_est, on.torque_effectiveness_est])
     assert np.all((est >= 0.25) & (est <= 2.0))
     settle = on.time_s < 0.5  # the estimator waits for the filters to settle
@@ -39,13 +58,57 @@ def test_off_logs_nominal_estimates_and_on_learns_within_bounds() -> None:
 
 
 def test_adaptive_beats_the_fixed_model_after_propeller_damage() -> None:
-    # Issue 14 target on held-out seeds 0-4: damaged adaptive lap below the damaged fixed-model
-    # lap and within 1.2x the undamaged (fixed-model) lap, in the mean over seeds.
+    # Issue 14 target: the damaged adaptive lap below the damaged fixed-model lap and within
+    # 1.2x the undamaged (fixed-model) lap. Measured (seeds 10-29): fixed 1.125 +- 0.026 cm,
+    # adaptive 1.086 +- 0.032 cm, adaptive lower on 18/20 seeds, ratio to undamaged 1.05.
     damaged = iq.Plant.default().replace(rotor_faults=DAMAGE)
-    fixed, adaptive, intact = [], [], []
-    for s in range(5):
-        fixed.append(_rms_cm(iq.simulate(TRAJ, plant=damaged, seed=s)))
-        adaptive.append(_rms_cm(iq.simulate(TRAJ, plant=damaged, seed=s, controller_options=ADAPT)))
-        intact.append(_rms_cm(iq.simulate(TRAJ, seed=s)))
-    assert np.mean(adaptive) < np.mean(fixed), (adaptive, fixed)
-    assert np.mean(adaptive) <= 1.2 * np.mean(intact), (adaptive, intact)
+    fixed = np.array([_rms_cm(f) for f in _fly_all(damaged)])
+    adaptive = np.array([_rms_cm(f) for f in _fly_all(damaged, ADAPT)])
+    intact = np.array([_rms_cm(f) for f in _fly_all(iq.Plant.default())])
+    assert adaptive.mean() < fixed.mean(), (adaptive, fixed)
+    assert np.sum(adaptive < fixed) >= 14, (adaptive, fixed)
+    assert adaptive.mean() <= 1.2 * intact.mean(), (adaptive, intact)
+
+
+def test_the_damaged_rotor_is_found() -> None:
+    # Matched plant, truth 0.7 on rotor 1 from t = 5 s. Measured (seeds 10-29): eta_1 averaged
+    # over t >= 6 s 0.673 +- 0.026 (-3.9 %), the lowest of the four on 20/20 seeds; before the
+    # damage (1 s <= t < 5 s) 0.963 +- 0.055.
+    flights = _fly_all(iq.Plant.default().replace(rotor_faults=DAMAGE, **MATCHED), ADAPT)
+    late = np.array([f.effectiveness_est[f.time_s >= 6.0].mean(axis=0) for f in flights])
+    before = np.array([f.effectiveness_est[(f.time_s >= 1.0) & (f.time_s < 5.0), 0].mean() for f in flights])
+    assert np.all(np.argmin(late, axis=1) == 0), late
+    assert abs(late[:, 0].mean() - 0.7) < 0.06, late[:, 0]  # measured 0.027
+    assert abs(before.mean() - 1.0) < 0.08, before  # measured 0.037
+
+
+def test_nothing_is_learnt_in_the_ideal_hover() -> None:
+    # No excitation, no noise: every estimate stays exactly at 1 (the gate keeps P and theta).
+    for s in (10, 11, 12):
+        f = iq.simulate(Hover(), plant=iq.Plant.ideal(), seed=s, duration_s=10.0, controller_options=ADAPT)
+        assert np.all(f.effectiveness_est == 1.0) and np.all(f.torque_effectiveness_est == 1.0)
+
+
+@pytest.mark.parametrize("tau_factor", [0.5, 1.5])
+@pytest.mark.parametrize("k", [1.125, 0.9])
+def test_no_divergence_over_the_measured_tau_m_range(tau_factor: float, k: float) -> None:
+    # Issue 14: "no divergence for tau_m x0.5-2.0 with adaptation on". Holds (seeds 10-29, max
+    # error < 25 cm on every seed) at x0.5-1.5 for k = 1.125 and k = 0.9 with psi_dot = 0. It is
+    # missed at x2.0 (16/20 diverged at k = 1.125, 20/20 at k = 0.9; the fixed model 20/20 in
+    # both) and at x1.5 with psi_dot = pi (20/20, as the fixed model).
+    plant = iq.Plant.default().replace(motor_time_constant_factor=tau_factor)
+    flights = _fly_all(plant, ADAPT, iq.trajectories.Lissajous(k))
+    bad = [s for s, f in zip(SEEDS, flights) if isinstance(f, FlightDivergedError) or f.metrics.max_pos_err_m >= 0.25]
+    assert not bad, bad
+
+
+def test_default_stays_off_because_adaptive_is_worse_without_damage() -> None:
+    # The default is off: adaptive INDI is not at least as good as the fixed model in every
+    # Table II column. Measured (seeds 10-29, k = 0.9, psi_dot = 0): fixed 1.03 +- 0.02 cm,
+    # adaptive 1.06 +- 0.03 cm, adaptive better on 2/20 seeds. If this fails, adaptive INDI may
+    # have become good enough to be the default: re-measure every column (scripts/adaptive_eval.py).
+    plant = iq.Plant.default()
+    fixed = np.array([_rms_cm(f) for f in _fly_all(plant)])
+    adaptive = np.array([_rms_cm(f) for f in _fly_all(plant, ADAPT)])
+    assert adaptive.mean() > fixed.mean(), (adaptive.mean(), fixed.mean())
+    assert math.isfinite(adaptive.mean())
