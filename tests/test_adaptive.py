@@ -59,8 +59,8 @@ def test_off_logs_nominal_estimates_and_on_learns_within_bounds() -> None:
 
 def test_adaptive_beats_the_fixed_model_after_propeller_damage() -> None:
     # Issue 14 target: the damaged adaptive lap below the damaged fixed-model lap and within
-    # 1.2x the undamaged (fixed-model) lap. Measured (seeds 10-29): fixed 1.125 +- 0.026 cm,
-    # adaptive 1.086 +- 0.032 cm, adaptive lower on 18/20 seeds, ratio to undamaged 1.05.
+    # 1.2x the undamaged (fixed-model) lap. Measured (seeds 10-29): fixed 1.122 +- 0.030 cm,
+    # adaptive 1.079 +- 0.029 cm, adaptive lower on 18/20 seeds, ratio to undamaged 1.05.
     damaged = iq.Plant.default().replace(rotor_faults=DAMAGE)
     fixed = np.array([_rms_cm(f) for f in _fly_all(damaged)])
     adaptive = np.array([_rms_cm(f) for f in _fly_all(damaged, ADAPT)])
@@ -72,14 +72,14 @@ def test_adaptive_beats_the_fixed_model_after_propeller_damage() -> None:
 
 def test_the_damaged_rotor_is_found() -> None:
     # Matched plant, truth 0.7 on rotor 1 from t = 5 s. Measured (seeds 10-29): eta_1 averaged
-    # over t >= 6 s 0.673 +- 0.026 (-3.9 %), the lowest of the four on 20/20 seeds; before the
-    # damage (1 s <= t < 5 s) 0.963 +- 0.055.
+    # over t >= 6 s 0.673 +- 0.023 (-3.8 %), the lowest of the four on 20/20 seeds; before the
+    # damage (1 s <= t < 5 s) 0.961 +- 0.051.
     flights = _fly_all(iq.Plant.default().replace(rotor_faults=DAMAGE, **MATCHED), ADAPT)
     late = np.array([f.effectiveness_est[f.time_s >= 6.0].mean(axis=0) for f in flights])
     before = np.array([f.effectiveness_est[(f.time_s >= 1.0) & (f.time_s < 5.0), 0].mean() for f in flights])
     assert np.all(np.argmin(late, axis=1) == 0), late
     assert abs(late[:, 0].mean() - 0.7) < 0.06, late[:, 0]  # measured 0.027
-    assert abs(before.mean() - 1.0) < 0.08, before  # measured 0.037
+    assert abs(before.mean() - 1.0) < 0.08, before  # measured 0.039
 
 
 def test_nothing_is_learnt_in_the_ideal_hover() -> None:
@@ -94,7 +94,7 @@ def test_nothing_is_learnt_in_the_ideal_hover() -> None:
 def test_no_divergence_over_the_measured_tau_m_range(tau_factor: float, k: float) -> None:
     # Issue 14: "no divergence for tau_m x0.5-2.0 with adaptation on". Holds (seeds 10-29, max
     # error < 25 cm on every seed) at x0.5-1.5 for k = 1.125 and k = 0.9 with psi_dot = 0. It is
-    # missed at x2.0 (16/20 diverged at k = 1.125, 20/20 at k = 0.9; the fixed model 20/20 in
+    # missed at x2.0 (10/20 diverged at k = 1.125, 20/20 at k = 0.9; the fixed model 20/20 in
     # both) and at x1.5 with psi_dot = pi (20/20, as the fixed model).
     plant = iq.Plant.default().replace(motor_time_constant_factor=tau_factor)
     flights = _fly_all(plant, ADAPT, iq.trajectories.Lissajous(k))
@@ -104,8 +104,8 @@ def test_no_divergence_over_the_measured_tau_m_range(tau_factor: float, k: float
 
 def test_default_stays_off_because_adaptive_is_worse_without_damage() -> None:
     # The default is off: adaptive INDI is not at least as good as the fixed model in every
-    # Table II column. Measured (seeds 10-29, k = 0.9, psi_dot = 0): fixed 1.03 +- 0.02 cm,
-    # adaptive 1.06 +- 0.03 cm, adaptive better on 2/20 seeds. If this fails, adaptive INDI may
+    # Table II column. Measured (seeds 10-29, k = 0.9, psi_dot = 0): fixed 1.03 +- 0.03 cm,
+    # adaptive 1.06 +- 0.04 cm, adaptive better on 3/20 seeds. If this fails, adaptive INDI may
     # have become good enough to be the default: re-measure every column (scripts/adaptive_eval.py).
     plant = iq.Plant.default()
     fixed = np.array([_rms_cm(f) for f in _fly_all(plant)])
