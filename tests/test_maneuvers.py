@@ -12,6 +12,7 @@ import subprocess
 import sys
 from types import SimpleNamespace
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pytest
 
@@ -160,6 +161,10 @@ def test_path3d_figure_draws_the_body_axes() -> None:
         assert np.allclose(c.get_color()[0][:3], __import__("matplotlib").colors.to_rgb(colour))
     none = path3d_figure(flight, "test", body_axes=0)  # type: ignore[arg-type]
     assert not [c for c in none.axes[0].collections if c.get_label().startswith("b_")]
+    # The caller owns the figures (indiquad.plots): close them, or tests/test_plots.py's check
+    # that write_all leaves no figure open sees these two.
+    plt.close(fig)
+    plt.close(none)
     # The rotations: a half roll puts b_z up (−i_z) and b_y to −i_y.
     r = _rotations(np.array([[0.0, 1.0, 0.0, 0.0]]))[0]
     assert np.allclose(r[:, 2], [0, 0, -1]) and np.allclose(r[:, 1], [0, -1, 0])
