@@ -3,6 +3,8 @@
 use nalgebra::{SVector, Vector3, Vector4};
 
 use super::{AttitudeCommand, AttitudeLaw, Controller, Measurement};
+#[cfg(feature = "adaptive")]
+use crate::adaptive::FilteredSignals;
 use crate::allocation::{self, Inversion, NewtonSettings};
 use crate::flatness::FlatOutput;
 use crate::kinematics::euler_from_rotation;
@@ -120,6 +122,24 @@ impl<T: Real> Controller<T> {
             omega_f,
             omega_dot_f,
         }
+    }
+
+    /// Adaptation row (issue 14, [`crate::adaptive`], feature `adaptive`): one estimator update
+    /// on the filtered signals of the LPF row, frozen on invalid input, failsafe or the previous
+    /// step's motor/PWM saturation; then the model of eqs. (6), (7) with the estimated scales
+    /// for the rows below.
+    #[cfg(feature = "adaptive")]
+    pub(super) fn adaptation_row(&mut self, lpf: &Filtered<T>, freeze: bool) {
+        let s = FilteredSignals {
+            omega_f: lpf.omega_f,
+            omega_dot_f: lpf.omega_dot_f,
+            gyro_f: lpf.gyro_f,
+            gyro_dot_f: lpf.gyro_dot_f,
+            accel_f: lpf.a_f_body,
+        };
+        self.adaptive
+            .step(&self.quad, &s, freeze || self.last_saturated != 0);
+        self.quad = self.quad.with_effectiveness(&self.adaptive.estimate());
     }
 
     /// Position row, eqs. (16), (17).
