@@ -195,7 +195,8 @@ class Controller:
         dt_s: float | None = None,
     ) -> ControlOutput:
         """:meth:`step` from arrays, without building a :class:`Measurement` and a
-        :class:`FlatOutput` (the fast path of a user loop: about 4 µs against 45 µs).
+        :class:`FlatOutput` (the fast path of a user loop; ``benches/bench_python.py`` row (d)
+        measures both).
 
         The arguments are the fields of :class:`Measurement` (``position``, ``velocity``: (3,);
         ``rotation``: (3, 3); ``gyro``, ``accel``: (3,); ``motor_speeds``: (4,)) and of
