@@ -5,6 +5,8 @@ use indi_core::FlatOutput;
 use indi_sim::{Lissajous as CoreLissajous, Polynomial as CorePolynomial, Trajectory};
 use nalgebra::Vector3;
 use pyo3::prelude::*;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::PyType;
 
 use crate::controller::flat_output_from_py;
 use crate::convert::to_py1;
@@ -100,9 +102,16 @@ impl Lissajous {
     }
 }
 
+/// The class `indiquad.FlatOutput`, looked up once (it is needed on every step of a flight with
+/// a Python trajectory, and at every native `flat_output` call).
+fn flat_output_class(py: Python<'_>) -> PyResult<&Bound<'_, PyType>> {
+    static CLASS: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+    CLASS.import(py, "indiquad", "FlatOutput")
+}
+
 /// Converts a native flat output to an `indiquad.FlatOutput`.
 pub fn to_py_flat<'py>(py: Python<'py>, f: &FlatOutput<f64>) -> PyResult<Bound<'py, PyAny>> {
-    let cls = py.import("indiquad")?.getattr("FlatOutput")?;
+    let cls = flat_output_class(py)?;
     cls.call1((
         to_py1(py, f.position_m.as_slice()),
         to_py1(py, f.velocity_m_s.as_slice()),
@@ -232,8 +241,7 @@ impl Trajectory for PyTrajectory<'_> {
                     }
                 })
                 .and_then(|f| {
-                    let cls = py.import("indiquad")?.getattr("FlatOutput")?;
-                    if f.is_instance(&cls)? {
+                    if f.is_instance(flat_output_class(py)?)? {
                         flat_output_from_py(py, &f)
                     } else {
                         let got = f.get_type().name()?.to_string();
