@@ -30,7 +30,7 @@ import numpy as np
 import indiquad as iq
 from indiquad import paper
 from indiquad.errors import FlightDivergedError
-from indiquad.faults import Hover
+from indiquad.trajectories import Hover
 
 ADAPT = iq.ControllerOptions(adapt_effectiveness=True)
 FIXED = iq.ControllerOptions()

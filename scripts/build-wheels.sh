@@ -5,8 +5,9 @@
 #     (manylinux2014: any glibc >= 2.17), cross-linked with zig (`maturin build --zig`, the
 #     `ziglang` package from PyPI), so neither a manylinux container nor an ARM machine is needed;
 #   - the sdist.
-# Not run by CI. Needs rustup (each target's standard library is added if missing) and, on the
-# first run, network access for pip and rustup. Builds in its own venv (WHEEL_VENV, default
+# CI (scripts/test.sh) builds the x86_64 one and flies it from a fresh venv with no Rust on
+# PATH. Needs rustup (each target's standard library is added if missing) and, on the first
+# run, network access for pip (maturin, ziglang) and rustup (the aarch64 standard library). Builds in its own venv (WHEEL_VENV, default
 # .venv-wheels); TARGETS selects the Rust targets (default: both).
 #   bash scripts/build-wheels.sh
 #   TARGETS=x86_64-unknown-linux-gnu bash scripts/build-wheels.sh
@@ -29,7 +30,7 @@ for target in $TARGETS; do
     rustup target add "$target"
   fi
   echo "== wheel for $target (manylinux2014, abi3) =="
-  maturin build --release --locked --zig --target "$target" --compatibility manylinux2014 --out dist
+  maturin build --release --locked --strip --zig --target "$target" --compatibility manylinux2014 --out dist
 done
 
 echo "== sdist =="

@@ -2,7 +2,8 @@
 # The whole test suite (README command 2): Rust formatting and lints, Rust tests, mutation
 # testing of the Rust code changed by the last commit (installs cargo-mutants if missing), the API
 # docs, the no_std/no-alloc and no-panic build checks, the callgrind instruction budget, pytest
-# against the installed wheel, the Python API reference (pdoc, warnings as errors), then
+# against the installed wheel, the x86_64 manylinux wheel (scripts/build-wheels.sh) flown from a
+# fresh venv with no Rust on PATH, the Python API reference (pdoc, warnings as errors), then
 # the Cortex-M firmware under QEMU (embedded/run.sh, which installs its targets and QEMU).
 # Uses ./.venv (created, and the package installed from this checkout, if missing).
 set -euo pipefail
@@ -54,6 +55,26 @@ fi
 
 step "pytest (against the installed wheel)"
 .venv/bin/python -m pytest tests
+
+step "manylinux2014 wheel (scripts/build-wheels.sh, x86_64) installed into a fresh venv and flown with no Rust toolchain on PATH"
+rm -rf dist target/wheel-smoke
+TARGETS=x86_64-unknown-linux-gnu bash scripts/build-wheels.sh
+python3 -m venv target/wheel-smoke
+target/wheel-smoke/bin/python -m pip install --quiet dist/indiquad-*manylinux_2_17_x86_64.whl
+# Only the venv on PATH: no cargo, rustc or maturin can be found (the venv's python is a
+# symlink to the system interpreter, found without PATH).
+(
+  cd target/wheel-smoke
+  export PATH="$PWD/bin"
+  for tool in cargo rustc maturin; do
+    if command -v "$tool" >/dev/null; then
+      echo "wheel smoke test: $tool is on PATH ($(command -v "$tool"))" >&2
+      exit 1
+    fi
+  done
+  bin/python -c "import indiquad, sys; assert indiquad.__file__.startswith(sys.prefix), indiquad.__file__"
+  bin/indiquad fly --no-plots --out "$PWD/fly-out"
+)
 
 step "API reference from the docstrings (scripts/api-docs.sh: pdoc, warnings as errors) into target/api-docs/"
 bash scripts/api-docs.sh

@@ -18,7 +18,7 @@ import pytest
 
 import indiquad as iq
 from indiquad.errors import ArgumentTypeError, FlightDivergedError
-from indiquad.faults import Hover
+from indiquad.trajectories import Hover
 
 ADAPT = iq.ControllerOptions(adapt_effectiveness=True)
 TRAJ = iq.trajectories.Lissajous(0.9)

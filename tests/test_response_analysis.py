@@ -50,6 +50,7 @@ import numpy as np
 import pytest
 
 iq = pytest.importorskip("indiquad")
+Hover = iq.trajectories.Hover
 
 G = iq.STANDARD_GRAVITY_M_S2
 RATE_HZ = 500.0
@@ -158,11 +159,6 @@ class MultiSine:
             acceleration=-e * np.sum(a * w**2 * s), jerk=-e * np.sum(a * w**3 * c),
             snap=e * np.sum(a * w**4 * s),
         )
-
-
-class Hover:
-    def flat_output(self, t: float):
-        return iq.FlatOutput.hover()
 
 
 def fitted_gains(t: np.ndarray, y: np.ndarray, omegas: np.ndarray, t_from: float) -> np.ndarray:

@@ -112,6 +112,34 @@ def test_polynomial_flies_with_the_gil_released_and_pickles() -> None:
     assert f.metrics.rms_pos_err_m < 0.03
 
 
+def test_native_hover_flies_like_a_python_hover_and_pickles() -> None:
+    class PyHover:  # the same reference, evaluated in Python (the GIL held every step)
+        def flat_output(self, t: float) -> iq.FlatOutput:
+            return iq.FlatOutput.hover([0.5, -0.2, -1.0], 0.3)
+
+    h = iq.trajectories.Hover([0.5, -0.2, -1.0], 0.3)
+    assert pickle.loads(pickle.dumps(h)) == h and h != iq.trajectories.Hover([0.5, -0.2, -1.0])
+    assert h.lap_time_s is None and h.yaw == 0.3 and np.array_equal(h.position, [0.5, -0.2, -1.0])
+    a = iq.simulate(h, duration_s=1.0, seed=4)
+    b = iq.simulate(PyHover(), duration_s=1.0, seed=4)
+    assert np.array_equal(a.position_m, b.position_m) and np.array_equal(a.cmd_pwm, b.cmd_pwm)
+    (m,) = iq.simulate_many([{"trajectory": h, "duration_s": 1.0, "seed": 4}], metrics_only=True)
+    assert m == a.metrics
+
+
+@pytest.mark.parametrize(
+    ("args", "param", "error"),
+    [(([0.0, float("nan"), 0.0],), "position", iq.ParameterError),
+     (([0.0, 0.0, 0.0], float("inf")), "yaw", iq.ParameterError),
+     (([0.0, 0.0],), "position", iq.ShapeError),
+     (([0.0, 0.0, 0.0], "north"), "yaw", iq.errors.ArgumentTypeError)],
+)
+def test_native_hover_rejects_bad_input(args: tuple, param: str, error: type) -> None:
+    with pytest.raises(error) as e:
+        iq.trajectories.Hover(*args)
+    assert e.value.param == param
+
+
 def test_polynomial_rejects_bad_input() -> None:
     with pytest.raises(iq.errors.DiscontinuousTrajectoryError):
         Polynomial([0.0, 1.0, 2.0], [[[0.0, 1.0], [0.0], [0.0]], [[0.5, 1.0], [0.0], [0.0]]])

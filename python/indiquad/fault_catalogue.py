@@ -14,7 +14,7 @@ import numpy as np
 
 from ._model import Features, FlatOutput
 from .simulation import Disturbance, Plant, RotorFault
-from .trajectories import Lissajous
+from .trajectories import Hover, Lissajous
 
 __all__ = [
     "K_RAD_S",
@@ -129,16 +129,6 @@ class BlendedStart:
             yaw_rate=f.yaw_rate + w[1] * dy,
             yaw_acc=f.yaw_acc + w[2] * dy,
         )
-
-
-class Hover:
-    """Hover at ``position`` with heading ``yaw`` (a constant reference)."""
-
-    def __init__(self, position: Sequence[float] = (0.0, 0.0, 0.0), yaw: float = 0.0) -> None:
-        self._f = FlatOutput.hover(np.asarray(position, dtype=float), yaw)
-
-    def flat_output(self, t: float) -> FlatOutput:
-        return self._f
 
 
 @dataclass(frozen=True)

@@ -2,8 +2,8 @@
 
 Any object with a method ``flat_output(t: float) -> FlatOutput`` (and optionally a
 ``lap_time_s`` attribute) can be flown by :func:`indiquad.simulate`. :class:`Lissajous` (the
-paper's eq. (36)), :class:`Polynomial` and :class:`Maneuver` are evaluated natively, and
-their flights then run without the GIL. :func:`min_snap` and :func:`from_samples` build
+paper's eq. (36)), :class:`Polynomial`, :class:`Maneuver` and :class:`Hover` (a constant
+reference) are evaluated natively, and their flights then run without the GIL. :func:`min_snap` and :func:`from_samples` build
 :class:`Polynomial` trajectories; :func:`vertical_loop`, :func:`barrel_roll`, :func:`split_s`
 and :func:`flip` build the aerobatic :class:`Maneuver` s that fly through inverted flight
 (they need the quaternion attitude law, the default; under the Euler law the pre-flight check
@@ -19,7 +19,7 @@ import numpy as np
 
 from . import _minsnap
 from ._arrays import as_array, as_float, as_int, error, require_type
-from ._core import Lissajous, Maneuver, Polynomial
+from ._core import Hover, Lissajous, Maneuver, Polynomial
 from ._model import STANDARD_GRAVITY_M_S2, Quadrotor
 from .errors import InfeasibleTrajectoryError, ParameterError, ShapeError
 
@@ -27,6 +27,7 @@ __all__ = [
     "Lissajous",
     "Polynomial",
     "Maneuver",
+    "Hover",
     "min_snap",
     "race",
     "race_gates",

@@ -54,7 +54,7 @@ fn main() {
 
     let mut g = c.benchmark_group("closed_loop");
     g.sample_size(20);
-    // What `indi_sim::simulate` costs per simulated second, set-up, feasibility check and
+    // What `indi_sim::Scenario::simulate` costs per simulated second, set-up, feasibility check and
     // logging included: 500 controller steps, 1000 plant steps, all sensors.
     g.bench_function("simulate_1s_realistic", |b| {
         let traj = trajectory();

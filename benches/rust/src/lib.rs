@@ -56,7 +56,7 @@ pub fn trajectory() -> Lissajous {
 }
 
 /// Flies [`trajectory`] for `duration_s` in the realistic plant (seed [`SEED`]) exactly as
-/// `indi_sim::simulate` does (controller at 500 Hz, plant at 1 kHz, sensors sample-and-hold)
+/// `indi_sim::Scenario::simulate` does (controller at 500 Hz, plant at 1 kHz, sensors sample-and-hold)
 /// and records every controller step and every plant-step PWM.
 pub fn record_flight(duration_s: f64) -> Recording {
     let scenario = Scenario::default();

@@ -18,7 +18,7 @@ use std::num::NonZeroUsize;
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicUsize, Ordering};
 
-use indi_sim::{Flight, Metrics, Scenario, SimError, Trajectory};
+use indi_sim::{Flight, Metrics, Scenario, SimError};
 use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
@@ -26,16 +26,15 @@ use pyo3::types::{PyDict, PyList};
 use crate::controller::config_from_py;
 use crate::errors::sim_error;
 use crate::flight::{flight_to_dict, metrics_to_dict};
-use crate::maneuver::Maneuver;
 use crate::model::{gains_from_py, quad_from_py};
+use crate::native::NativeTrajectory;
 use crate::plant::plant_from_py;
-use crate::trajectory::{Lissajous, Polynomial};
 
 /// One flight, fully converted from Python.
 struct Job {
     scenario: Scenario,
-    /// A copy of the native trajectory (`Lissajous`, `Polynomial` or `Maneuver`).
-    trajectory: Box<dyn Trajectory + Send + Sync>,
+    /// A copy of the native trajectory.
+    trajectory: NativeTrajectory,
     duration_s: Option<f64>,
     seed: u64,
 }
@@ -44,7 +43,7 @@ struct Job {
 enum Outcome {
     /// The whole log.
     Flight(Box<Flight>),
-    /// Only the metrics (`metrics_only`: flown by `indi_sim::simulate_metrics`, which keeps no
+    /// Only the metrics (`metrics_only`: flown by `indi_sim::Scenario::simulate_metrics`, which keeps no
     /// log at all, so a flight allocates nothing per step and a sweep's memory does not grow
     /// with flight length or count).
     Metrics(Metrics),
@@ -74,21 +73,14 @@ impl Job {
                      seed, rate_hz, options) as for _core.simulate ({e})"
                 ))
             })?;
-        let native: Box<dyn Trajectory + Send + Sync> =
-            if let Ok(l) = trajectory.cast::<Lissajous>() {
-                Box::new(l.get().inner)
-            } else if let Ok(p) = trajectory.cast::<Polynomial>() {
-                Box::new(p.get().inner.clone())
-            } else if let Ok(m) = trajectory.cast::<Maneuver>() {
-                Box::new(m.get().inner)
-            } else {
-                return Err(PyTypeError::new_err(format!(
-                    "jobs[{index}]: simulate_many flies native trajectories only (indiquad.\
-                     trajectories.Lissajous, Polynomial, Maneuver), got {}; fly Python \
-                     trajectories with simulate",
-                    trajectory.get_type().name()?
-                )));
-            };
+        let Some(native) = NativeTrajectory::of(&trajectory) else {
+            return Err(PyTypeError::new_err(format!(
+                "jobs[{index}]: simulate_many flies native trajectories only (indiquad.\
+                 trajectories.Lissajous, Polynomial, Maneuver, Hover), got {}; fly Python \
+                 trajectories with simulate",
+                trajectory.get_type().name()?
+            )));
+        };
         let q = quad_from_py(py, &quad)?;
         let g = gains_from_py(py, &gains)?;
         let spec = plant_from_py(py, &plant)?;
@@ -109,7 +101,7 @@ impl Job {
     }
 
     fn fly(&self, metrics_only: bool) -> Outcome {
-        let (traj, d, seed) = (&*self.trajectory, self.duration_s, self.seed);
+        let (traj, d, seed) = (&self.trajectory, self.duration_s, self.seed);
         match catch_unwind(AssertUnwindSafe(|| {
             if metrics_only {
                 self.scenario

@@ -10,6 +10,7 @@ mod errors;
 mod flight;
 mod maneuver;
 mod model;
+mod native;
 mod plant;
 mod reference;
 mod sim;
@@ -25,6 +26,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<trajectory::Lissajous>()?;
     m.add_class::<trajectory::Polynomial>()?;
     m.add_class::<maneuver::Maneuver>()?;
+    m.add_class::<trajectory::Hover>()?;
     m.add_function(wrap_pyfunction!(plant::default_plant, m)?)?;
     m.add_function(wrap_pyfunction!(plant::ideal_plant, m)?)?;
     plant::register(m)?;

@@ -10,24 +10,18 @@ use pyo3::types::PyDict;
 
 use crate::convert::{to_py1, to_py_matrix};
 use crate::errors::sim_error;
-use crate::maneuver::Maneuver;
 use crate::model::quad_from_py;
-use crate::trajectory::{Lissajous, Polynomial, PyTrajectory};
+use crate::native::NativeTrajectory;
+use crate::trajectory::PyTrajectory;
 
-/// Calls `f` on `trajectory`: a native `Lissajous`, `Polynomial` or `Maneuver`, or any object
-/// with `flat_output(t)` (whose exception, if it raises, is returned).
+/// Calls `f` on `trajectory`: a native one ([`NativeTrajectory`]), or any object with
+/// `flat_output(t)` (whose exception, if it raises, is returned).
 fn on_trajectory<R>(
     trajectory: &Bound<'_, PyAny>,
     f: impl FnOnce(&dyn Trajectory) -> R,
 ) -> PyResult<R> {
-    if let Ok(l) = trajectory.cast::<Lissajous>() {
-        return Ok(f(&l.get().inner));
-    }
-    if let Ok(p) = trajectory.cast::<Polynomial>() {
-        return Ok(f(&p.get().inner));
-    }
-    if let Ok(m) = trajectory.cast::<Maneuver>() {
-        return Ok(f(&m.get().inner));
+    if let Some(native) = NativeTrajectory::of(trajectory) {
+        return Ok(f(&native));
     }
     let t = PyTrajectory {
         obj: trajectory.clone(),

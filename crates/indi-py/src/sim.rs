@@ -8,12 +8,12 @@ use pyo3::types::PyDict;
 use crate::controller::config_from_py;
 use crate::errors::sim_error;
 use crate::flight::flight_to_dict;
-use crate::maneuver::Maneuver;
 use crate::model::{gains_from_py, quad_from_py};
+use crate::native::NativeTrajectory;
 use crate::plant::plant_from_py;
-use crate::trajectory::{Lissajous, Polynomial, PyTrajectory};
+use crate::trajectory::PyTrajectory;
 
-/// Flies `trajectory` (a native `Lissajous` — GIL released — or any object with
+/// Flies `trajectory` (a native one, [`NativeTrajectory`] — GIL released — or any object with
 /// `flat_output(t)`) and returns the log as a dict (see `indiquad.simulate`).
 #[pyfunction]
 #[pyo3(signature = (trajectory, quad, gains, plant, duration_s, seed, rate_hz, options))]
@@ -41,15 +41,8 @@ pub fn simulate<'py>(
         plant: spec.options,
         perturbation: spec.perturbation,
     };
-    let result = if let Ok(l) = trajectory.cast::<Lissajous>() {
-        let inner = l.get().inner;
-        py.detach(|| scenario.simulate(&inner, duration_s, seed))
-    } else if let Ok(p) = trajectory.cast::<Polynomial>() {
-        let inner = &p.get().inner;
-        py.detach(|| scenario.simulate(inner, duration_s, seed))
-    } else if let Ok(m) = trajectory.cast::<Maneuver>() {
-        let inner = m.get().inner;
-        py.detach(|| scenario.simulate(&inner, duration_s, seed))
+    let result = if let Some(native) = NativeTrajectory::of(trajectory) {
+        py.detach(|| scenario.simulate(&native, duration_s, seed))
     } else {
         let lap = match trajectory.getattr("lap_time_s") {
             Ok(v) if !v.is_none() => v.extract::<f64>().ok(),

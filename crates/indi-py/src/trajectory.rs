@@ -1,8 +1,12 @@
-//! Trajectories: the native `Lissajous` (eq. (36)) and Python objects with `flat_output(t)`.
+//! Trajectories: the native `Lissajous` (eq. (36)), `Polynomial` and `Hover` (`Maneuver` is in
+//! `maneuver.rs`, the dispatch over them in `native.rs`), and Python objects with
+//! `flat_output(t)` ([`PyTrajectory`]).
 use std::cell::RefCell;
 
 use indi_core::FlatOutput;
-use indi_sim::{Lissajous as CoreLissajous, Polynomial as CorePolynomial, Trajectory};
+use indi_sim::{
+    Hover as CoreHover, Lissajous as CoreLissajous, Polynomial as CorePolynomial, Trajectory,
+};
 use nalgebra::Vector3;
 use pyo3::prelude::*;
 use pyo3::sync::PyOnceLock;
@@ -97,6 +101,80 @@ impl Lissajous {
     fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
         other
             .cast::<Lissajous>()
+            .map(|o| o.get().inner == self.inner)
+            .unwrap_or(false)
+    }
+}
+
+/// A constant reference: hover at `position` [m] (inertial, z down) with heading `yaw` [rad],
+/// evaluated natively (flights with it run without the GIL).
+#[pyclass(module = "indiquad._core", frozen)]
+#[derive(Clone)]
+pub struct Hover {
+    pub inner: CoreHover,
+}
+
+#[pymethods]
+impl Hover {
+    #[new]
+    #[pyo3(signature = (position = None, yaw = None))]
+    fn new(
+        py: Python<'_>,
+        position: Option<&Bound<'_, PyAny>>,
+        yaw: Option<&Bound<'_, PyAny>>,
+    ) -> PyResult<Self> {
+        let p = match position {
+            Some(p) => crate::convert::vector::<3>(py, "position", p)?,
+            None => Vector3::zeros(),
+        };
+        let y = yaw.map_or(Ok(0.0), |v| crate::convert::real_arg(py, "yaw", v))?;
+        // Checked here to name the Python arguments (`position`, `yaw`).
+        let bad = p.iter().map(|&x| ("position", x)).chain([("yaw", y)]);
+        if let Some((name, value)) = bad.into_iter().find(|(_, x)| !x.is_finite()) {
+            return Err(sim_error(py, indi_sim::SimError::InvalidArgument { name, value }));
+        }
+        Ok(Hover {
+            inner: CoreHover::new(p, y),
+        })
+    }
+
+    /// Position, inertial (z down) [m], shape (3,).
+    #[getter]
+    fn position<'py>(&self, py: Python<'py>) -> Bound<'py, numpy::PyArray1<f64>> {
+        to_py1(py, self.inner.position_m.as_slice())
+    }
+    /// Heading ψ [rad].
+    #[getter]
+    fn yaw(&self) -> f64 {
+        self.inner.yaw_rad
+    }
+    /// None: a hover has no lap (give `duration_s` to `simulate`).
+    #[getter]
+    fn lap_time_s(&self) -> Option<f64> {
+        self.inner.lap_time_s()
+    }
+
+    /// Flat outputs at `t` [s] (the same at every t) as an `indiquad.FlatOutput`.
+    fn flat_output<'py>(&self, py: Python<'py>, t: f64) -> PyResult<Bound<'py, PyAny>> {
+        to_py_flat(py, &self.inner.flat_output(t))
+    }
+
+    fn __getnewargs__(&self) -> ([f64; 3], f64) {
+        let p = self.inner.position_m;
+        ([p[0], p[1], p[2]], self.inner.yaw_rad)
+    }
+
+    fn __repr__(&self) -> String {
+        let p = self.inner.position_m;
+        format!(
+            "Hover(position=[{}, {}, {}], yaw={})",
+            p[0], p[1], p[2], self.inner.yaw_rad
+        )
+    }
+
+    fn __eq__(&self, other: &Bound<'_, PyAny>) -> bool {
+        other
+            .cast::<Hover>()
             .map(|o| o.get().inner == self.inner)
             .unwrap_or(false)
     }

@@ -1,5 +1,5 @@
 //! Typed errors of the simulator. Nothing in this crate panics on bad input: every
-//! constructor and [`crate::simulate`] validates and returns a [`SimError`].
+//! constructor and [`crate::Scenario::simulate`] validates and returns a [`SimError`].
 use core::fmt;
 
 use indi_core::ConfigError;

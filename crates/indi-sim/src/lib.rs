@@ -26,9 +26,11 @@
 //! [`PlantOptions::default`] is that realistic plant; [`PlantOptions::ideal`] switches every
 //! effect off. Trajectories implement [`Trajectory`]; [`Lissajous`] is the paper's eq. (36);
 //! [`Maneuver`] the aerobatic maneuvers through inverted flight (loop, barrel roll, split-S, flip).
-//! [`simulate`] (or [`Scenario::simulate`]) checks feasibility, starts on the reference state,
-//! flies, and returns a [`Flight`] log with the Table II [`Metrics`]; [`simulate_metrics`]
-//! flies the same flight keeping only the metrics (no log, nothing allocated per step).
+//! A [`Scenario`] (vehicle model, gains, controller configuration, plant options and the true
+//! vehicle's perturbation) flies a trajectory: [`Scenario::simulate`] checks feasibility, starts
+//! on the reference state, flies, and returns a [`Flight`] log with the Table II [`Metrics`];
+//! [`Scenario::simulate_metrics`] flies the same flight keeping only the metrics (no log,
+//! nothing allocated per step).
 //!
 //! Conventions (paper Sec. II): inertial frame z down, gravity +g i_z, body FRD, R body →
 //! inertial, thrust along −b_z, motor order of eq. (6). SI units; names carry them.
@@ -79,7 +81,7 @@ pub use plant::Plant;
 pub use polynomial::Polynomial;
 pub use reference::{reference_state, thrust_axis, ReferenceState, ThrustAxis};
 pub use sensors::{EncoderOptions, ImuOptions, MocapOptions, SensorSuite};
-pub use sim::{initial_state, simulate, simulate_metrics, state_on_reference, Scenario};
+pub use sim::{initial_state, state_on_reference, Scenario};
 pub use timing::{nominal_timing, nominal_timing_at, SensorTiming};
 pub use trajectory::{Hover, Trajectory};
 pub use wind::WindOptions;

@@ -1,7 +1,7 @@
 //! The rows of Table II, computed from a flight log.
 //!
 //! Time window: the whole flight, every controller step t_k = k / f_c, k = 0 .. N−1 (with the
-//! flight started on the reference state at t = 0, see [`crate::simulate`]), equally weighted.
+//! flight started on the reference state at t = 0, see [`crate::Scenario::simulate`]), equally weighted.
 //! All quantities use the **true** plant state, not the sensor readings:
 //! * position error ‖x_ref − x‖;
 //! * yaw error: reference heading − true heading wrapped to (−180°, 180°], each as the attitude
@@ -86,7 +86,7 @@ fn norm(a: &[f64; 3]) -> f64 {
 }
 
 /// The Table II metrics accumulated row by row, without a log: what
-/// [`crate::simulate_metrics`] keeps instead of a [`crate::Flight`]. Pushing the rows of a log
+/// [`crate::Scenario::simulate_metrics`] keeps instead of a [`crate::Flight`]. Pushing the rows of a log
 /// in order gives bit for bit [`Metrics::of_flight`] of that log (that function is this
 /// accumulator run over the log's columns).
 #[derive(Debug, Clone, Copy, Default)]

@@ -240,7 +240,7 @@ impl PlantOptions {
     }
 
     /// Validates every rate and coefficient. Sensor rates may not exceed the plant rate.
-    /// (The plant/controller ratio is checked by [`crate::simulate`], which knows the controller.)
+    /// (The plant/controller ratio is checked by [`crate::Scenario::simulate`], which knows the controller.)
     pub fn validate(&self) -> Result<(), SimError> {
         positive("gravity_m_s2", self.gravity_m_s2)?;
         positive("plant_rate_hz", self.plant_rate_hz)?;

@@ -105,44 +105,61 @@ impl Scenario {
         }
     }
 
-    /// Flies `traj` for `duration_s` (None: one lap, [`Trajectory::lap_time_s`]; required for
-    /// non-periodic trajectories) with `seed`. See [`simulate`].
+    /// Flies `traj` in closed loop for `duration_s` seconds (None: one lap,
+    /// [`Trajectory::lap_time_s`]; required for non-periodic trajectories).
+    ///
+    /// * the controller is [`Scenario::quad`], [`Scenario::gains`], [`Scenario::controller`]
+    ///   (its `rate_hz` is the controller rate);
+    /// * the simulated world is [`Scenario::plant`] ([`PlantOptions::default`] is the realistic
+    ///   plant), and the true vehicle differs from `quad` by [`Scenario::perturbation`];
+    /// * `seed`: master seed of every random source; the log is bitwise reproducible for a seed.
+    ///
+    /// Before flight: options, rates (the plant rate must be an integer multiple of the
+    /// controller rate) and the trajectory's feasibility ([`check_feasibility`]) are checked. The
+    /// flight starts on the reference state (module documentation). Returns the log with the
+    /// Table II [`Metrics`] over the whole flight, or [`SimError::Diverged`] (with the partial
+    /// log) if the state became non-finite or the position error exceeded
+    /// `plant.abort_position_error_m`.
     pub fn simulate<Tr: Trajectory + ?Sized>(
         &self,
         traj: &Tr,
         duration_s: Option<f64>,
         seed: u64,
     ) -> Result<Flight, SimError> {
-        let d = self.duration(traj, duration_s)?;
-        simulate(
-            traj,
-            &self.quad,
-            &self.gains,
-            &self.controller,
-            &self.plant,
-            &self.perturbation,
-            d,
-            seed,
-        )
+        let run = Run::prepare(traj, self, self.duration(traj, duration_s)?, seed)?;
+        let mut log = Flight::with_capacity(run.steps);
+        run.header(&mut log);
+        let stop = run.fly(traj, &mut log);
+        log.metrics = Metrics::of_flight(&log, self.plant.gravity_m_s2);
+        match stop {
+            None => Ok(log),
+            Some(stop) => Err(stop.error(log)),
+        }
     }
 
-    /// The same flight as [`Scenario::simulate`], keeping only its metrics ([`simulate_metrics`]).
+    /// [`Scenario::simulate`] without the log: the same flight (bit for bit: same checks, same
+    /// start, same random streams, same steps), of which only the Table II [`Metrics`] are
+    /// accumulated row by row ([`MetricsAccumulator`]), so a flight of any length allocates
+    /// nothing per step — what Monte-Carlo sweeps need. The metrics equal
+    /// `simulate(..)?.metrics` exactly. On divergence the [`SimError::Diverged`] flight has no
+    /// rows; its `metrics` are those up to the stop.
     pub fn simulate_metrics<Tr: Trajectory + ?Sized>(
         &self,
         traj: &Tr,
         duration_s: Option<f64>,
         seed: u64,
     ) -> Result<Metrics, SimError> {
-        simulate_metrics(
-            traj,
-            &self.quad,
-            &self.gains,
-            &self.controller,
-            &self.plant,
-            &self.perturbation,
-            self.duration(traj, duration_s)?,
-            seed,
-        )
+        let run = Run::prepare(traj, self, self.duration(traj, duration_s)?, seed)?;
+        let mut acc = MetricsAccumulator::new(self.plant.gravity_m_s2);
+        let mut header = Flight::default();
+        run.header(&mut header);
+        match run.fly(traj, &mut acc) {
+            None => Ok(acc.metrics()),
+            Some(stop) => Err(stop.error(Flight {
+                metrics: acc.metrics(),
+                ..header
+            })),
+        }
     }
 
     /// `duration_s`, or one lap of a periodic trajectory.
@@ -274,70 +291,6 @@ fn v4(v: &nalgebra::Vector4<f64>) -> [f64; 4] {
     [v[0], v[1], v[2], v[3]]
 }
 
-/// Flies `traj` in closed loop for `duration_s` seconds.
-///
-/// * `quad`, `gains`, `ctrl`: the controller (its model of the vehicle, gains, configuration;
-///   `ctrl.rate_hz` is the controller rate).
-/// * `plant`: the simulated world ([`PlantOptions::default`] is the realistic plant).
-/// * `perturb`: how the true vehicle differs from `quad`.
-/// * `seed`: master seed of every random source; the log is bitwise reproducible for a seed.
-///
-/// Before flight: options, rates (the plant rate must be an integer multiple of the controller
-/// rate) and the trajectory's feasibility ([`check_feasibility`]) are checked. The flight
-/// starts on the reference state (module documentation). Returns the log with the Table II
-/// [`Metrics`] over the whole flight, or [`SimError::Diverged`] (with the partial log) if the
-/// state became non-finite or the position error exceeded `plant.abort_position_error_m`.
-#[allow(clippy::too_many_arguments)]
-pub fn simulate<Tr: Trajectory + ?Sized>(
-    traj: &Tr,
-    quad: &Quadrotor<f64>,
-    gains: &Gains<f64>,
-    ctrl: &ControllerConfig<f64>,
-    plant: &PlantOptions,
-    perturb: &Perturbation,
-    duration_s: f64,
-    seed: u64,
-) -> Result<Flight, SimError> {
-    let run = Run::prepare(traj, quad, gains, ctrl, plant, perturb, duration_s, seed)?;
-    let mut log = Flight::with_capacity(run.steps);
-    run.header(&mut log);
-    let stop = run.fly(traj, &mut log);
-    log.metrics = Metrics::of_flight(&log, plant.gravity_m_s2);
-    match stop {
-        None => Ok(log),
-        Some(stop) => Err(stop.error(log)),
-    }
-}
-
-/// [`simulate`] without the log: the same flight (bit for bit: same checks, same start, same
-/// random streams, same steps), of which only the Table II [`Metrics`] are accumulated row by
-/// row ([`MetricsAccumulator`]), so a flight of any length allocates nothing per step — what
-/// Monte-Carlo sweeps need. The metrics equal `simulate(..)?.metrics` exactly. On divergence the
-/// [`SimError::Diverged`] flight has no rows; its `metrics` are those up to the stop.
-#[allow(clippy::too_many_arguments)]
-pub fn simulate_metrics<Tr: Trajectory + ?Sized>(
-    traj: &Tr,
-    quad: &Quadrotor<f64>,
-    gains: &Gains<f64>,
-    ctrl: &ControllerConfig<f64>,
-    plant: &PlantOptions,
-    perturb: &Perturbation,
-    duration_s: f64,
-    seed: u64,
-) -> Result<Metrics, SimError> {
-    let run = Run::prepare(traj, quad, gains, ctrl, plant, perturb, duration_s, seed)?;
-    let mut acc = MetricsAccumulator::new(plant.gravity_m_s2);
-    let mut header = Flight::default();
-    run.header(&mut header);
-    match run.fly(traj, &mut acc) {
-        None => Ok(acc.metrics()),
-        Some(stop) => Err(stop.error(Flight {
-            metrics: acc.metrics(),
-            ..header
-        })),
-    }
-}
-
 /// Where and why [`Run::fly`] stopped a flight as diverged.
 struct Stop {
     t_s: f64,
@@ -417,18 +370,20 @@ impl Run {
         }
     }
 
-    /// The checks and the start of [`simulate`].
-    #[allow(clippy::too_many_arguments)]
+    /// The checks and the start of [`Scenario::simulate`].
     fn prepare<Tr: Trajectory + ?Sized>(
         traj: &Tr,
-        quad: &Quadrotor<f64>,
-        gains: &Gains<f64>,
-        ctrl: &ControllerConfig<f64>,
-        plant: &PlantOptions,
-        perturb: &Perturbation,
+        scenario: &Scenario,
         duration_s: f64,
         seed: u64,
     ) -> Result<Run, SimError> {
+        let Scenario {
+            quad,
+            gains,
+            controller: ctrl,
+            plant,
+            perturbation: perturb,
+        } = scenario;
         // The plant as flown: stepped at least at the controller rate (then validated, so that
         // a sensor may be as fast as a controller that is faster than the nominal plant rate).
         let plant = &plant.at_controller_rate(ctrl.rate_hz);

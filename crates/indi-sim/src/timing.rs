@@ -50,7 +50,7 @@ pub struct SensorTiming {
 
 /// Mean age of the held sample of a sensor at `sensor_rate_hz`, observed at `observer_rate_hz`
 /// (an integer divisor of `plant_rate_hz`; otherwise rounded to one), all clocks starting at
-/// t = 0 on plant instants, as in [`crate::simulate`] \[s\].
+/// t = 0 on plant instants, as in [`crate::Scenario::simulate`] \[s\].
 pub fn mean_hold_age_s(sensor_rate_hz: f64, plant_rate_hz: f64, observer_rate_hz: f64) -> f64 {
     let dt = 1.0 / plant_rate_hz;
     let every = (plant_rate_hz / observer_rate_hz).round().max(1.0) as usize;
