@@ -321,8 +321,9 @@ def test_help_shows_every_default(capsys: pytest.CaptureFixture[str]) -> None:
 
 def test_readme_documents_the_table_of_defaults() -> None:
     text = README.read_text(encoding="utf-8")
-    assert _defaults.markdown() in text, "README's table of CLI defaults is stale: paste indiquad._defaults.markdown()"
-    assert "| `--k` | `1.125` |" in _defaults.markdown()
+    table = cli.defaults_markdown()
+    assert table in text, "README's table of CLI defaults is stale: paste indiquad.cli.defaults_markdown()"
+    assert "| `--k` | `1.125` |" in table
 
 
 # --- 5. faults --help in plain words ---------------------------------------------------------

@@ -69,27 +69,3 @@ def shown(command: str, flag: str) -> str:
         return CONDITIONAL[(command, flag)]
     v = default(command, flag)
     return f"{v:g}" if isinstance(v, float) else str(v)
-
-
-def markdown() -> str:
-    """The README's table of CLI defaults: one row per flag (shared ones first), one column per command."""
-    commands = list(PER_COMMAND)
-    flags: list[str] = list(SHARED)
-    for c in commands:
-        flags += [f for f in PER_COMMAND[c] if f not in flags]
-    from .cli import build_parser
-
-    has = _flags_of(build_parser())
-    lines = ["| flag | " + " | ".join(f"`{c}`" for c in commands) + " |", "|---|" + "---|" * len(commands)]
-    for f in flags:
-        cells = [f"`{shown(c, f)}`" if f in has.get(c, set()) else "" for c in commands]
-        lines.append(f"| `{f}` | " + " | ".join(cells) + " |")
-    return "\n".join(lines)
-
-
-def _flags_of(parser: object) -> dict[str, set[str]]:
-    import argparse
-
-    assert isinstance(parser, argparse.ArgumentParser)
-    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    return {name: {o for a in p._actions for o in a.option_strings if o.startswith("--")} for name, p in sub.choices.items()}

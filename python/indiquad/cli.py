@@ -32,7 +32,7 @@ from ._table import render
 from .controller import ATTITUDE_LAWS, Controller, ControllerOptions
 from .errors import FlightDivergedError, IndiquadError
 from ._argtypes import HelpFormatter, RawDescriptionHelpFormatter, finite_float, nonnegative_int, positive_float, positive_int
-from ._defaults import WHY, default, shown
+from ._defaults import PER_COMMAND, SHARED, WHY, default, shown
 from ._progress import Progress
 from .sensitivity import writable_dir
 from .simulation import Flight, Metrics, Plant, TrajectoryLike, simulate
@@ -465,6 +465,26 @@ def build_parser() -> argparse.ArgumentParser:
                        faults.add_parser):
         add_parser(sub)
     return p
+
+
+def defaults_markdown() -> str:
+    """The README's table of CLI defaults (from :mod:`indiquad._defaults`): one row per flag (shared
+    ones first), one column per command that has it."""
+    commands = list(PER_COMMAND)
+    flags: list[str] = list(SHARED)
+    for c in commands:
+        flags += [f for f in PER_COMMAND[c] if f not in flags]
+    has = _flags_of(build_parser())
+    lines = ["| flag | " + " | ".join(f"`{c}`" for c in commands) + " |", "|---|" + "---|" * len(commands)]
+    for f in flags:
+        cells = [f"`{shown(c, f)}`" if f in has.get(c, set()) else "" for c in commands]
+        lines.append(f"| `{f}` | " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def _flags_of(parser: argparse.ArgumentParser) -> dict[str, set[str]]:
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    return {name: {o for a in p._actions for o in a.option_strings if o.startswith("--")} for name, p in sub.choices.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> int:

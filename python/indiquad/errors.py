@@ -144,12 +144,13 @@ class FlightDivergedError(IndiquadError, RuntimeError):
     log: object = None
     position_error_m: float | None = None
     t_s: float | None = None
+    #: The class :attr:`flight` builds from ``log``: :class:`~indiquad.Flight`, registered by
+    #: :mod:`indiquad.simulation` when it loads (this module imports nothing of the package).
+    flight_type: Any = None
 
     @property
     def flight(self) -> Any:
         """The flight up to the divergence, a :class:`~indiquad.Flight` (``None`` without a log)."""
-        if not isinstance(self.log, dict):
+        if not isinstance(self.log, dict) or self.flight_type is None:
             return None
-        from .simulation import Flight  # here: simulation imports this module
-
-        return Flight(self.log)
+        return self.flight_type(self.log)

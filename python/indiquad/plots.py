@@ -7,7 +7,7 @@ import math
 import pathlib
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -18,7 +18,9 @@ from matplotlib.figure import Figure  # noqa: E402
 import numpy as np  # noqa: E402
 
 from ._rotation import rotations_wxyz  # noqa: E402
-from .simulation import Flight  # noqa: E402
+
+if TYPE_CHECKING:  # annotations only: simulation imports this module (Flight.plot)
+    from .simulation import Flight
 
 
 #: Colours of the body axes b_x, b_y, b_z in :func:`path3d_figure`.

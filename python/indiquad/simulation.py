@@ -12,7 +12,7 @@ from . import _core
 from ._arrays import as_array, as_float, as_int, error, require_type
 from ._model import Features, FlatOutput, Gains, Quadrotor
 from .controller import TIMING_OPTIONS, ControllerOptions
-from .errors import ArgumentTypeError, NonPositiveParameterError, OutOfRangeError
+from .errors import ArgumentTypeError, FlightDivergedError, NonPositiveParameterError, OutOfRangeError
 
 
 @dataclass(frozen=True, eq=False)
@@ -324,6 +324,9 @@ class Flight:
 
     def __repr__(self) -> str:
         return f"Flight(duration_s={getattr(self, 'duration_s', None)}, steps={len(self.time_s)}, metrics={self.metrics})"
+
+
+FlightDivergedError.flight_type = Flight
 
 
 def nominal_timing(plant: Plant | None = None, quad: Quadrotor | None = None, rate_hz: float = 500.0) -> dict[str, float]:

@@ -27,8 +27,9 @@
 //! bounded. Position gets `ω_p = ω_t / POSITION_RATIO`, capped by the authority (`K_x · 0.2 m`
 //! at most half the vehicle's spare specific thrust and at most the 8 m/s² feedback limit of
 //! eq. (17)), yaw `YAW_RATIO · ω_t` (its authority k_μz is far below l k_τ).
+use crate::error::check;
 use crate::gains::PoleDesign;
-use crate::{Quadrotor, Real};
+use crate::{c, ConfigError, Gains, Quadrotor, Real};
 
 /// Tilt natural frequency over position natural frequency (time-scale separation).
 pub const POSITION_RATIO: f64 = 14.0 / 6.0;
@@ -178,6 +179,21 @@ fn peaks(tau: f64, t: &LoopTiming, wt: f64) -> (f64, f64) {
         m_indi = m_indi.max(sens(l_indi));
     }
     (m_att, m_indi)
+}
+
+/// [`Gains::for_vehicle`] lives here, beside the design it applies, so that `gains` does not
+/// depend on this module (which depends on `gains`).
+impl<T: Real> Gains<T> {
+    /// The vehicle-aware default: the pole frequencies of the loop analysis
+    /// ([`design_poles`], with [`LoopTiming::typical`] at
+    /// `rate_hz`) placed by [`Gains::from_poles`]. For [`Quadrotor::paper_default`] at 500 Hz
+    /// this is [`PoleDesign::paper_default`]; slower motors, a lower rate or less authority
+    /// give slower gains.
+    pub fn for_vehicle(quad: &Quadrotor<T>, g_m_s2: T, rate_hz: f64) -> Result<Self, ConfigError> {
+        check::positive("rate_hz", c::<T>(rate_hz))?;
+        let d = design_poles(quad, g_m_s2, &LoopTiming::typical(rate_hz));
+        Gains::from_poles(&d, quad, g_m_s2)
+    }
 }
 
 /// Designs the pole frequencies for `quad` with timing `t` (module documentation). The

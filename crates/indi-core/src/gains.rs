@@ -115,18 +115,6 @@ impl<T: Real> Gains<T> {
         })
     }
 
-    /// The vehicle-aware default: the pole frequencies of the loop analysis
-    /// ([`crate::design::design_poles`], with [`crate::design::LoopTiming::typical`] at
-    /// `rate_hz`) placed by [`Gains::from_poles`]. For [`Quadrotor::paper_default`] at 500 Hz
-    /// this is [`PoleDesign::paper_default`]; slower motors, a lower rate or less authority
-    /// give slower gains.
-    pub fn for_vehicle(quad: &Quadrotor<T>, g_m_s2: T, rate_hz: f64) -> Result<Self, ConfigError> {
-        check::positive("rate_hz", c::<T>(rate_hz))?;
-        let d =
-            crate::design::design_poles(quad, g_m_s2, &crate::design::LoopTiming::typical(rate_hz));
-        Gains::from_poles(&d, quad, g_m_s2)
-    }
-
     /// Validates: every gain finite and ≥ 0.
     pub fn validate(&self) -> Result<(), ConfigError> {
         check::non_negative_all("k_x", self.k_x.as_slice())?;

@@ -131,7 +131,10 @@ impl Hover {
         // Checked here to name the Python arguments (`position`, `yaw`).
         let bad = p.iter().map(|&x| ("position", x)).chain([("yaw", y)]);
         if let Some((name, value)) = bad.into_iter().find(|(_, x)| !x.is_finite()) {
-            return Err(sim_error(py, indi_sim::SimError::InvalidArgument { name, value }));
+            return Err(sim_error(
+                py,
+                indi_sim::SimError::InvalidArgument { name, value },
+            ));
         }
         Ok(Hover {
             inner: CoreHover::new(p, y),

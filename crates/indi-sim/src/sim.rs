@@ -36,7 +36,7 @@ use crate::options::PlantOptions;
 use crate::params::{Perturbation, PlantParams};
 use crate::plant::Plant;
 use crate::reference::reference_state;
-use crate::sensors::SensorSuite;
+use crate::suite::SensorSuite;
 use crate::trajectory::Trajectory;
 
 /// Largest number of controller steps (log rows) one flight may have (5·10⁶ ≈ 2.8 h at 500 Hz).
