@@ -23,12 +23,10 @@ use pyo3::exceptions::{PyRuntimeError, PyTypeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
-use crate::controller::config_from_py;
 use crate::errors::sim_error;
 use crate::flight::{flight_to_dict, metrics_to_dict};
-use crate::model::{gains_from_py, quad_from_py};
 use crate::native::NativeTrajectory;
-use crate::plant::plant_from_py;
+use crate::sim::scenario_from_py;
 
 /// One flight, fully converted from Python.
 struct Job {
@@ -81,19 +79,8 @@ impl Job {
                 trajectory.get_type().name()?
             )));
         };
-        let q = quad_from_py(py, &quad)?;
-        let g = gains_from_py(py, &gains)?;
-        let spec = plant_from_py(py, &plant)?;
-        let mut cfg = config_from_py(py, rate_hz, options.as_ref())?;
-        cfg.gravity_m_s2 = spec.options.gravity_m_s2;
         Ok(Job {
-            scenario: Scenario {
-                quad: q,
-                gains: g,
-                controller: cfg,
-                plant: spec.options,
-                perturbation: spec.perturbation,
-            },
+            scenario: scenario_from_py(py, &quad, &gains, &plant, rate_hz, options.as_ref())?,
             trajectory: native,
             duration_s,
             seed,

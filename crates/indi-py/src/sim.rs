@@ -2,6 +2,7 @@
 //! trajectories.
 use std::cell::RefCell;
 
+use indi_sim::Scenario;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -12,6 +13,30 @@ use crate::model::{gains_from_py, quad_from_py};
 use crate::native::NativeTrajectory;
 use crate::plant::plant_from_py;
 use crate::trajectory::PyTrajectory;
+
+/// The scenario of a flight from the Python arguments of `simulate` (and of each
+/// `simulate_many` job): the controller's gravity is the plant's.
+pub fn scenario_from_py(
+    py: Python<'_>,
+    quad: &Bound<'_, PyAny>,
+    gains: &Bound<'_, PyAny>,
+    plant: &Bound<'_, PyAny>,
+    rate_hz: f64,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<Scenario> {
+    let quad = quad_from_py(py, quad)?;
+    let gains = gains_from_py(py, gains)?;
+    let spec = plant_from_py(py, plant)?;
+    let mut controller = config_from_py(py, rate_hz, options)?;
+    controller.gravity_m_s2 = spec.options.gravity_m_s2;
+    Ok(Scenario {
+        quad,
+        gains,
+        controller,
+        plant: spec.options,
+        perturbation: spec.perturbation,
+    })
+}
 
 /// Flies `trajectory` (a native one, [`NativeTrajectory`] — GIL released — or any object with
 /// `flat_output(t)`) and returns the log as a dict (see `indiquad.simulate`).
@@ -29,18 +54,7 @@ pub fn simulate<'py>(
     rate_hz: f64,
     options: Option<&Bound<'py, PyDict>>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let q = quad_from_py(py, quad)?;
-    let g = gains_from_py(py, gains)?;
-    let spec = plant_from_py(py, plant)?;
-    let mut cfg = config_from_py(py, rate_hz, options)?;
-    cfg.gravity_m_s2 = spec.options.gravity_m_s2;
-    let scenario = indi_sim::Scenario {
-        quad: q,
-        gains: g,
-        controller: cfg,
-        plant: spec.options,
-        perturbation: spec.perturbation,
-    };
+    let scenario = scenario_from_py(py, quad, gains, plant, rate_hz, options)?;
     let result = if let Some(native) = NativeTrajectory::of(trajectory) {
         py.detach(|| scenario.simulate(&native, duration_s, seed))
     } else {
