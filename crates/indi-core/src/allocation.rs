@@ -429,6 +429,70 @@ mod tests {
     }
 
     #[test]
+    fn speeds_below_the_minimum_are_clamped_to_it() {
+        // Almost no thrust and no priority: Newton asks for ω ≈ 45 rad/s, below ω_min = 200;
+        // the projection gives ω_min (not ω_max) and flags every motor.
+        let q = Quadrotor::paper_default();
+        let no_priority = NewtonSettings {
+            prioritize: false,
+            ..settings()
+        };
+        let inv = invert(
+            &q,
+            &Vector3::zeros(),
+            -0.01,
+            &Vector4::repeat(1400.0),
+            0.002,
+            &no_priority,
+        );
+        assert_eq!(inv.saturated, 0b1111);
+        assert!(inv.omega_c.iter().all(|&w| w == 200.0), "{}", inv.omega_c);
+    }
+
+    #[test]
+    fn reported_residual_is_the_scaled_residual_of_the_returned_speeds() {
+        // One Newton step from far away (not converged): the reported residual is
+        // maxᵢ |Fᵢ| / sᵢ of eq. (34) at the returned ω_c, recomputed from the forward model.
+        let q = Quadrotor::paper_default();
+        let (dt, omega_f) = (0.002, Vector4::new(900.0, 1900.0, 1100.0, 1700.0));
+        let (mu, t) = (Vector3::new(0.3, -0.2, 0.05), -12.0);
+        let one_step = NewtonSettings {
+            max_iter: 1,
+            prioritize: false,
+            ..settings()
+        };
+        let inv = invert(&q, &mu, t, &omega_f, dt, &one_step);
+        assert!(!inv.converged && inv.saturated == 0, "{inv:?}");
+        let w = inv.omega_c;
+        let (mu_w, t_w) = q.wrench(&w, &((w - omega_f) / dt));
+        let f = Vector4::new(mu_w[0] - mu[0], mu_w[1] - mu[1], mu_w[2] - mu[2], t_w - t);
+        let s = q.residual_scale();
+        let want = (0..4).map(|i| f[i].abs() / s[i]).fold(0.0, f64::max);
+        assert!(want > 1e-6, "{want}");
+        assert!(
+            (inv.residual - want).abs() <= 1e-9 * want,
+            "{} vs {want}",
+            inv.residual
+        );
+    }
+
+    #[test]
+    fn newton_from_standstill_with_zero_minimum_speed_converges() {
+        // ω_min = 0 lies below the Jacobian floor 1e-3 ω_max: the floor keeps 2ω invertible
+        // for the motor at rest and leaves the others' Jacobian exact.
+        let mut p = crate::QuadrotorParams::paper_default();
+        p.omega_min_rad_s = 0.0;
+        let q = Quadrotor::new(p).unwrap();
+        let dt = 0.002;
+        let omega_f = Vector4::new(0.0, 1450.0, 1250.0, 1500.0);
+        let omega_true = Vector4::new(1400.0, 1380.0, 1500.0, 1600.0);
+        let (mu, t) = q.wrench(&omega_true, &((omega_true - omega_f) / dt));
+        let inv = invert(&q, &mu, t, &omega_f, dt, &settings());
+        assert!(inv.converged, "{inv:?}");
+        assert!((inv.omega_c - omega_true).norm() < 1e-6, "{}", inv.omega_c);
+    }
+
+    #[test]
     fn handles_zero_and_nan_start() {
         let q = Quadrotor::paper_default();
         let inv = invert(

@@ -545,6 +545,29 @@ mod tests {
     }
 
     #[test]
+    fn a_wrapped_switch_shifts_offset_and_target_together() {
+        // North → south with an offset near π, so that o + δ leaves (−π, π] and is wrapped:
+        // the target moves by the same δ + shift, so the blend (o − target) sees no jump.
+        for o in [3.0, -3.0] {
+            let mut hc = HeadingChart::<f64> {
+                offset_rad: o,
+                ..HeadingChart::default()
+            };
+            let b = unit(Vector3::new(0.5, 0.4, -0.7));
+            let z = Vector3::zeros();
+            hc.step(&b, &z, 0.0, 0.0, 0.0, 0.0);
+            assert_eq!(hc.chart(), Chart::South);
+            assert!(hc.offset_rad.abs() <= core::f64::consts::PI);
+            assert!(
+                (hc.offset_rad - hc.target_rad - o).abs() < 1e-12,
+                "o {o}: offset {} target {}",
+                hc.offset_rad,
+                hc.target_rad
+            );
+        }
+    }
+
+    #[test]
     fn offset_blends_back_to_the_requested_heading() {
         // A split-S-like path: out through the y-z plane (roll), back through the x-z plane
         // (pitch), at constant ψ_ref. Leaves an offset of π, which the blend removes.
@@ -727,6 +750,27 @@ mod tests {
             1e-3,
         );
         assert_eq!(h.psi_rad, 0.1);
+        // Any one non-finite input holds the whole state (no blend step either), from a state
+        // that the blend would move: offset 0.5 rad towards target 0.
+        let moving = HeadingChart {
+            offset_rad: 0.5,
+            ..HeadingChart::<f64>::default()
+        };
+        let b = unit(Vector3::new(0.1, 0.0, 1.0));
+        let z = Vector3::zeros();
+        let nan_b_dot = Vector3::new(0.0, f64::NAN, 0.0);
+        for (b_dot, psi, dt) in [
+            (nan_b_dot, 0.1, 1e-3),
+            (z, f64::NAN, 1e-3),
+            (z, 0.1, f64::NAN),
+        ] {
+            let mut hc = moving;
+            hc.step(&b, &b_dot, psi, 0.0, 0.0, dt);
+            assert_eq!(hc, moving, "{b_dot:?} {psi} {dt}");
+        }
+        let mut hc = moving;
+        hc.step(&b, &z, 0.1, 0.0, 0.0, 1e-3);
+        assert!(hc.offset_rad < 0.5, "the blend moves a finite step");
         // At the chart's own pole the flag is raised.
         let (_, ok) = attitude(Chart::North, &Vector3::new(0.0, 0.0, -1.0), 0.0, 1.0);
         assert!(!ok);

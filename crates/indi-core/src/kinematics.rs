@@ -229,5 +229,42 @@ mod tests {
         assert!((wrap_pi(3.0 * pi + 0.1) - (-pi + 0.1)).abs() < 1e-12);
         assert!((wrap_pi(1e6) - (1e6_f64).sin().atan2((1e6_f64).cos())).abs() < 1e-6);
         assert_eq!(wrap_pi(f64::NAN), 0.0);
+        // In (π/2, π] the angle comes back bit for bit (the formula subtracts 2π·0).
+        for a in [1.6, 2.0, 3.0, pi] {
+            assert_eq!(wrap_pi(a), a);
+            assert_eq!(wrap_pi(-a), if a == pi { pi } else { -a });
+        }
+    }
+
+    #[test]
+    fn wrap_f32_guards_rounding_above_pi() {
+        // f32 at 18 500 rad: the floor formula alone gives 3.14258 > π; the result must still
+        // be in (−π, π] and equal a mod 2π (reference in f64, within f32's ulp there).
+        for a in [18_500.84_f32, -18_500.84, 7_000.3, 123_456.7] {
+            let w = wrap_pi(a);
+            let pi = core::f32::consts::PI;
+            assert!(w > -pi && w <= pi, "{a}: {w}");
+            let tp = 2.0 * core::f64::consts::PI;
+            let want = f64::from(a) - tp * (f64::from(a) / tp).round();
+            assert!((f64::from(w) - want).abs() < 0.02, "{a}: {w} vs {want}");
+        }
+    }
+
+    #[test]
+    fn guard_cos_keeps_the_sign_and_the_magnitude_floor() {
+        let m = MIN_COS;
+        assert_eq!(guard_cos(0.3), 0.3);
+        assert_eq!(guard_cos(-0.3), -0.3);
+        assert_eq!(guard_cos(0.5 * m), m);
+        assert_eq!(guard_cos(-0.5 * m), -m);
+        assert_eq!(guard_cos(0.0), m);
+    }
+
+    #[test]
+    fn skew_is_the_cross_product() {
+        let v = Vector3::new(0.3_f64, -1.7, 2.2);
+        let w = Vector3::new(-0.9, 0.4, 1.3);
+        assert!((skew(&v) * w - v.cross(&w)).norm() < 1e-15);
+        assert_eq!(skew(&v).transpose(), -skew(&v));
     }
 }

@@ -596,6 +596,32 @@ mod tests {
         assert_eq!(h.len, len + 1);
         assert_eq!(h.back(0).dt_s, 0.0);
         assert!((h.back(0).accel_m_s2 - Vector3::new(1.0, 2.0, 3.0)).norm() < 1e-12);
+        // Attitude age 0 (only the velocity lag to propagate) after zero-length intervals: the
+        // measured attitude comes back as it is (no interpolation inside an interval of
+        // length 0).
+        let r = nalgebra::Rotation3::new(Vector3::new(0.2, -0.1, 0.4)).into_inner();
+        let mut h2 = ImuHistory::<f64>::new();
+        for dt in [0.002, 0.002, 0.0] {
+            h2.step(dt, &z, &a, G, &z, &z, &r, 0.0, 0.0);
+        }
+        let p = h2.step(0.0, &z, &a, G, &z, &z, &r, 0.0, 0.001);
+        assert!(!p.uncompensated);
+        assert_eq!(p.rotation, r);
+    }
+
+    #[test]
+    fn normalized_gives_a_unit_quaternion() {
+        for q in [
+            Quaternion::new(1.0_f64, 0.0, 0.0, 0.0),
+            Quaternion::new(0.0, 2.0, 0.0, 0.0),
+            Quaternion::new(0.0, 0.0, 3.0, 0.0),
+            Quaternion::new(0.0, 0.0, 0.0, 0.5),
+            Quaternion::new(0.3, -0.4, 1.2, -0.7),
+        ] {
+            let n = normalized(q);
+            assert!((n.norm() - 1.0).abs() < 1e-15, "{q:?}");
+            assert!((n * q.norm() - q).norm() < 1e-15);
+        }
     }
 }
 

@@ -246,6 +246,12 @@ mod tests {
             let (s, c) = sin_cos(x);
             assert!(s.is_nan() && c.is_nan(), "{x}");
         }
+        // Odd and even also where the reduction is clamped (|x| > 6 433 rad): the clamp is
+        // symmetric, like the reduction (up to |x| ≈ 3.4e9, where k = round(2x/π) saturates).
+        for x in [0.3f32, 2.0, 100.0, 1e4, 3e5, 1e7, 1e9, 3e9] {
+            let ((s, c), (sn, cn)) = (sin_cos(x), sin_cos(-x));
+            assert!(sn == -s && cn == c, "{x}: ({s}, {c}) vs ({sn}, {cn})");
+        }
     }
 
     #[test]

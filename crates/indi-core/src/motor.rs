@@ -103,6 +103,33 @@ mod tests {
     /// Eq. (35) integrates over time, not steps: 20 ms of a constant 100 rad/s error gives
     /// K_Iω · 100 · 0.02 at 500 Hz (10 steps) and at 2 kHz (40 steps).
     #[test]
+    fn reset_zeroes_the_integrators() {
+        let q = Quadrotor::paper_default();
+        let mut m = MotorSpeedControl::default();
+        let (wc, wm) = (Vector4::repeat(1400.0), Vector4::repeat(1300.0));
+        m.step(&q, 0.002, &wc, &wm, 0.002, true);
+        assert!(m.integral()[0] > 0.0);
+        m.reset();
+        assert_eq!(*m.integral(), Vector4::zeros());
+    }
+
+    #[test]
+    fn integrator_is_bounded_by_the_pwm_span() {
+        // ζ_min = 0.1 above the feed-forward of a slow command (p(100 rad/s) = 0.0655): the
+        // output saturates only at I = 0.9345, so the bound |I| ≤ ζ_max − ζ_min = 0.9 is what
+        // stops the integrator.
+        let mut p = crate::QuadrotorParams::paper_default();
+        p.pwm_min = 0.1;
+        let q = Quadrotor::new(p).unwrap();
+        let mut m = MotorSpeedControl::default();
+        let (wc, wm) = (Vector4::repeat(100.0), Vector4::zeros());
+        for _ in 0..10_000 {
+            m.step(&q, 0.002, &wc, &wm, 0.002, true);
+        }
+        assert!((m.integral()[0] - 0.9).abs() < 1e-12, "{}", m.integral()[0]);
+    }
+
+    #[test]
     fn integral_is_rate_independent() {
         let q = Quadrotor::paper_default();
         let (wc, wm, ki) = (Vector4::repeat(1400.0), Vector4::repeat(1300.0), 0.002);

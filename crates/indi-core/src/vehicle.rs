@@ -538,6 +538,13 @@ mod tests {
             Quadrotor::new(p),
             Err(ConfigError::BoundsOrder { .. })
         ));
+        // Equal bounds are refused too (the doc's "ω_min < ω_max"): no speed range to allocate in.
+        let mut p = QuadrotorParams::paper_default();
+        p.omega_min_rad_s = p.omega_max_rad_s;
+        assert!(matches!(
+            Quadrotor::new(p),
+            Err(ConfigError::BoundsOrder { .. })
+        ));
         let mut p = QuadrotorParams::paper_default();
         p.pwm_poly = [0.0, -1.0, 0.0];
         assert!(matches!(
