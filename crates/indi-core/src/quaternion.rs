@@ -190,6 +190,21 @@ mod tests {
     }
 
     #[test]
+    fn twist_is_dropped_at_the_pole_and_beyond_the_twist_tilt_limit() {
+        use nalgebra::Rotation3;
+        // A pure yaw error of 0.4 rad: γ = 0.4 with twist_ok, 0 without.
+        let rot = Rotation3::from_euler_angles(0.0_f64, 0.0, 0.4).into_inner();
+        let (b_c, x_c) = (Vector3::z(), Vector3::x());
+        assert!((tilt_twist_error(&rot, &b_c, &x_c, true)[2] + 0.4).abs() < 1e-12);
+        assert_eq!(tilt_twist_error(&rot, &b_c, &x_c, false)[2], 0.0);
+        // Tilt error 170° (cos = −0.985 < −0.9) with a yaw offset: γ = 0 even with twist_ok.
+        let tilt = Rotation3::from_euler_angles(170f64.to_radians(), 0.0, 0.3).into_inner();
+        let e = tilt_twist_error(&tilt, &b_c, &x_c, true);
+        assert_eq!(e[2], 0.0);
+        assert!(e[0].abs() > 2.9, "{e}");
+    }
+
+    #[test]
     fn upside_down_error_is_finite() {
         let e = tilt_twist_error(
             &Matrix3::identity(),

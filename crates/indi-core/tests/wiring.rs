@@ -48,6 +48,48 @@ fn same_command(a: &ControlOutput<f64>, b: &ControlOutput<f64>) -> bool {
     a == *b
 }
 
+/// The status bits are an interface (the Python bindings and the flight log read them): one bit
+/// per channel, in the documented order.
+#[test]
+fn channel_bits_are_the_documented_layout() {
+    use channel::*;
+    let bits = [POSITION, VELOCITY, ROTATION, GYRO, ACCEL, MOTORS, REFERENCE];
+    assert_eq!(bits, [1, 2, 4, 8, 16, 32, 64]);
+}
+
+/// Latency compensation is wired with the held sample's whole age, calibrated latency plus
+/// `mocap_age_s`: at constant velocity the estimate leads the sample by v (latency + age).
+#[test]
+fn latency_row_propagates_over_latency_plus_sample_age() {
+    let mut cfg = ControllerConfig::default_for_rate(500.0);
+    cfg.mocap_latency_s = 0.010;
+    cfg.mocap_velocity_lag_s = 0.0;
+    let mut c = controller(cfg);
+    let v = Vector3::new(1.0, -0.5, 0.2);
+    let mut m = Measurement {
+        position_m: Vector3::new(0.0, 0.0, -1.0),
+        velocity_m_s: v,
+        rotation: Matrix3::identity(),
+        gyro_rad_s: Vector3::zeros(),
+        accel_m_s2: Vector3::new(0.0, 0.0, -G),
+        motor_speeds_rad_s: Vector4::repeat(Quadrotor::paper_default().hover_speed_rad_s(G)),
+        mocap_age_s: 0.0,
+    };
+    let r = FlatOutput::hover(Vector3::new(0.0, 0.0, -1.0), 0.0);
+    for _ in 0..20 {
+        c.step(&m, &r);
+    }
+    m.mocap_age_s = 0.004;
+    let out = c.step(&m, &r);
+    assert!(!out.status.latency_uncompensated);
+    let want = m.position_m + v * 0.014;
+    assert!(
+        (out.position_est_m - want).norm() < 1e-12,
+        "{} vs {want}",
+        out.position_est_m
+    );
+}
+
 #[test]
 fn each_invalid_channel_holds_its_last_valid_value() {
     let q = Quadrotor::paper_default();
