@@ -514,6 +514,27 @@ mod tests {
         }
     }
 
+    #[test]
+    fn the_covariance_trace_is_bounded() {
+        // Excitation along one direction only: P grows by 1/λ per update in the other three
+        // until the trace bound rescales it; it then stays at the bound.
+        let cfg = AdaptiveConfig::default_settings();
+        let mut theta = Vector4::repeat(1.0);
+        let mut p = Matrix4::identity() * (cfg.max_covariance_trace / 8.0);
+        let phi = Vector4::new(0.05, 0.0, 0.0, 0.0);
+        let mut reached = false;
+        for _ in 0..20_000 {
+            rls_update(&mut theta, &mut p, &phi, 0.05, 1e-2, &cfg);
+            assert!(
+                p.trace() <= cfg.max_covariance_trace * (1.0 + 1e-12),
+                "{}",
+                p.trace()
+            );
+            reached |= p.trace() > 0.999 * cfg.max_covariance_trace;
+        }
+        assert!(reached, "the bound was never reached: {}", p.trace());
+    }
+
     /// The estimator on signals in which one row alone (`row`: 3 the thrust, 2 the yaw) says
     /// that rotor 1 is at 0.7, the other rows nominal; the other rows' σ large enough that the
     /// gate skips them. Returns η̂₁.
