@@ -493,6 +493,24 @@ mod tests {
     }
 
     #[test]
+    fn an_unconverged_step_inside_the_bounds_is_still_prioritised() {
+        // −0.1 N needs ω ≈ 141 rad/s < ω_min: one Newton step from 1400 rad/s lands at ≈ 707,
+        // inside the bounds but not converged; the priority still raises the thrust to the
+        // least the motors give (4 k_τ ω_min² = 0.2 N).
+        let q = Quadrotor::paper_default();
+        let one_step = NewtonSettings {
+            max_iter: 1,
+            ..settings()
+        };
+        let (dt, w0) = (0.002, Vector4::repeat(1400.0));
+        let first = newton(&q, &Vector3::zeros(), -0.1, &w0, dt, &one_step);
+        assert!(first.saturated == 0 && !first.converged, "{first:?}");
+        let inv = invert(&q, &Vector3::zeros(), -0.1, &w0, dt, &one_step);
+        assert_eq!(inv.priority & priority::THRUST, priority::THRUST, "{inv:?}");
+        assert!((inv.thrust_n + 4.0 * 1.25e-6 * 200.0f64.powi(2)).abs() < 1e-12);
+    }
+
+    #[test]
     fn handles_zero_and_nan_start() {
         let q = Quadrotor::paper_default();
         let inv = invert(

@@ -235,6 +235,31 @@ mod tests {
     use super::*;
 
     #[test]
+    fn loops_at_the_filter_cutoff_match_the_closed_form() {
+        // τ = 0, no delays: A = 1, and the Butterworth-2 at its cutoff is F(jω_c) = −j/√2, so
+        // L_att = (ω_t² + √2 ω_t ω_c)/(−ω_c²), T_att = ω_t²/(ω_t² + √2 ω_t ω_c − ω_c²),
+        // L_indi = −T_att (1 − F) = −T_att (1 + j/√2).
+        let t = LoopTiming {
+            rate_hz: f64::INFINITY,
+            imu_delay_s: 0.0,
+            actuator_delay_s: 0.0,
+            filtered_rate_feedback: true,
+            ..LoopTiming::typical(500.0)
+        };
+        let (wc, wt) = (t.filter_cutoff_rad_s, 14.0);
+        let (l_att, l_indi) = loops(wc, 0.0, &t, wt);
+        let r2 = core::f64::consts::SQRT_2;
+        let want_att = (wt * wt + r2 * wt * wc) / (-wc * wc);
+        let t_att = wt * wt / (wt * wt + r2 * wt * wc - wc * wc);
+        assert!(
+            (l_att.re - want_att).abs() < 1e-12 && l_att.im.abs() < 1e-12,
+            "{l_att:?}"
+        );
+        assert!((l_indi.re + t_att).abs() < 1e-12, "{l_indi:?}");
+        assert!((l_indi.im + t_att / r2).abs() < 1e-12, "{l_indi:?}");
+    }
+
+    #[test]
     fn slower_motors_and_longer_delays_give_slower_gains() {
         let q = Quadrotor::paper_default();
         let t = LoopTiming::typical(500.0);

@@ -6,6 +6,34 @@ fn try_new(cfg: ControllerConfig<f64>) -> Result<Controller<f64>, ConfigError> {
     Controller::new(Quadrotor::paper_default(), Gains::paper_default(), cfg)
 }
 
+/// Every gain vector is screened element by element: one negative entry is refused, naming it.
+#[test]
+fn a_negative_gain_is_refused_by_name() {
+    type Set = fn(&mut Gains<f64>);
+    let cases: [(&str, Set); 6] = [
+        ("k_x", |g| g.k_x[1] = -1.0),
+        ("k_v", |g| g.k_v[2] = -0.5),
+        ("k_a", |g| g.k_a[0] = -0.1),
+        ("k_xi", |g| g.k_xi[2] = -3.0),
+        ("k_xi_dot", |g| g.k_xi_dot[1] = -2.0),
+        ("k_i_omega", |g| g.k_i_omega = -1e-3),
+    ];
+    for (name, set) in cases {
+        let mut g = Gains::paper_default();
+        set(&mut g);
+        let r = Controller::new(
+            Quadrotor::paper_default(),
+            g,
+            ControllerConfig::default_for_rate(500.0),
+        );
+        match r {
+            Err(ConfigError::Negative { param, .. }) => assert_eq!(param, name),
+            other => panic!("{name}: {:?}", other.err()),
+        }
+    }
+    assert!(Gains::paper_default().validate().is_ok());
+}
+
 #[test]
 fn the_feedback_limit_must_be_a_positive_number() {
     for bad in [f64::NAN, 0.0, -1.0] {
