@@ -610,6 +610,15 @@ mod tests {
     }
 
     #[test]
+    fn delta_q_is_the_rotation_by_theta_to_first_order() {
+        // [1, θ/2] normalised equals exp(θ/2) up to O(|θ|³).
+        let theta = Vector3::new(1e-3_f64, -2e-3, 1.5e-3);
+        let exact = UnitQuaternion::from_scaled_axis(theta).into_inner();
+        let d = normalized(delta_q(&theta));
+        assert!((d - exact).norm() < 1e-8, "{d:?} vs {exact:?}");
+    }
+
+    #[test]
     fn normalized_gives_a_unit_quaternion() {
         for q in [
             Quaternion::new(1.0_f64, 0.0, 0.0, 0.0),
