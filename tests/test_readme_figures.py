@@ -1,34 +1,40 @@
-"""The README's headline figures, pinned: the simulator is deterministic, so each mean over the
-held-out seeds 0–9 must stay within 5 % of the value the README prints (a 5 % regression fails;
-an improvement also fails, and then the README and this file are updated together).
+"""The README's figures, pinned: the simulator is deterministic, so each figure is re-flown and
+must stay within 5 % of the value stored in ``docs/results.json`` (a 5 % regression fails; an
+improvement also fails, and then the file and the README are regenerated together with
+``indiquad results --only TABLE``). The README's result tables are the rendering of that file,
+checked exactly by :func:`test_readme_regions_are_the_rendering_of_the_results_file`.
 
-Sources: README "Results: Table II reproduced" (both attitude laws), "Inverted flight"
-(maneuvers), "Racer at 2 kHz" (the race).
+Every test here flies its table its own way (not through :mod:`indiquad.results`), so a change in
+the CLI's flights shows up as a difference to the file.
 """
 
 from __future__ import annotations
 
 import math
 import pathlib
+from typing import Any
 
 import numpy as np
 import pytest
 
 import indiquad as iq
-from indiquad import paper
+from indiquad import paper, results
 from indiquad.cli import SETTLE_S
 from indiquad.trajectories import MANEUVERS, Lissajous, race
 
+ROOT = pathlib.Path(__file__).resolve().parents[1]
+README = ROOT / "README.md"
+RESULTS = results.load(ROOT / results.DEFAULT_FILE)
 SEEDS = range(10)
 REL = 0.05
 
-# RMS position error [cm], mean over seeds 0-9, per Table II column (k=1.125, k=0.9, ψ̇=π/2, ψ̇=π).
-TABLE2_CM = {
-    "quaternion": (1.75, 1.03, 1.06, 1.10),
-    "euler": (1.76, 1.03, 1.10, 1.31),
-}
-MANEUVER_CM = {"loop": 1.85, "roll": 1.93, "split-s": 2.51, "flip": 1.59}
-RACE_CM = 4.56
+
+def _table(name: str, seeds: range | None = None) -> Any:
+    """The results file's figures of table ``name``, after checking that it was flown on ``seeds``."""
+    entry = RESULTS["tables"][name]
+    if seeds is not None:
+        assert entry["setup"]["seeds"] == list(seeds), (name, entry["setup"]["seeds"])
+    return entry["data"]
 
 
 def _mean_rms_cm(scenarios: list[dict[str, object]]) -> float:
@@ -36,85 +42,78 @@ def _mean_rms_cm(scenarios: list[dict[str, object]]) -> float:
     return float(np.mean([r.rms_pos_err_m for r in res])) * 100.0
 
 
-@pytest.mark.parametrize("law", sorted(TABLE2_CM))
+@pytest.mark.parametrize("law", ["euler", "quaternion"])
 def test_table2_figures(law: str) -> None:
+    """Table II's RMS position error per column (both attitude laws, seeds 0–9)."""
     opts = iq.ControllerOptions(attitude=law)
     got = [_mean_rms_cm([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), seed=s, duration_s=6 * math.pi / c.k_rad_s,
                               controller_options=opts) for s in SEEDS]) for c in paper.TABLE_II]
-    for g, want, c in zip(got, TABLE2_CM[law], paper.TABLE_II):
-        assert g == pytest.approx(want, rel=REL), f"{law} {c.label}: {g:.3f} cm, README {want}"
+    cols = _table("table2", SEEDS)[law]
+    for g, col, c in zip(got, cols, paper.TABLE_II):
+        want = col["metrics"]["rms_pos_err_m"]["mean"]
+        assert g == pytest.approx(want, rel=REL), f"{law} {c.label}: {g:.3f} cm, results file {want}"
 
 
-@pytest.mark.parametrize("name", sorted(MANEUVER_CM))
+@pytest.mark.parametrize("name", sorted(MANEUVERS))
 def test_maneuver_figures(name: str) -> None:
     m = MANEUVERS[name]()
     got = _mean_rms_cm([dict(trajectory=m, seed=s, duration_s=m.lap_time_s + SETTLE_S) for s in SEEDS])
-    assert got == pytest.approx(MANEUVER_CM[name], rel=REL), f"{name}: {got:.3f} cm"
+    want = next(r for r in _table("maneuvers", SEEDS) if r["maneuver"] == name)["rms_pos_err_m"]["mean"]
+    assert got == pytest.approx(want, rel=REL), f"{name}: {got:.3f} cm, results file {want}"
 
 
 def test_vehicle_and_rate_table() -> None:
     """README "Racer at 2 kHz": Table II for {default, racer} × {500 Hz, 2 kHz}, seeds 0–9, the
-    mean of every cell read from the README's own table (5 %)."""
-    for row in _readme_rows("| vehicle, rate |"):
-        vehicle, rate = (x.strip() for x in row[0].split(","))
+    mean of every cell of the results file (5 %)."""
+    rows = _table("vehicle-rate", SEEDS)
+    assert {(r["vehicle"], r["rate_hz"]) for r in rows} == {(v, h) for v in ("default", "racer") for h in (500.0, 2000.0)}
+    for row in rows:
+        vehicle, rate_hz = row["vehicle"], row["rate_hz"]
         q = iq.Quadrotor.preset(vehicle)
-        rate_hz = 2000.0 if rate == "2 kHz" else 500.0
-        for cell, c in zip(row[1:], paper.TABLE_II):
-            want = float(cell.split("±")[0])
+        for cell, c in zip(row["columns"], paper.TABLE_II):
+            want = cell["rms_pos_err_cm"]["mean"]
             got = _mean_rms_cm([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=q, seed=s, rate_hz=rate_hz,
                                      duration_s=6 * math.pi / c.k_rad_s) for s in SEEDS])
-            assert got == pytest.approx(want, rel=REL), f"{vehicle} {rate} {c.label}: {got:.3f} cm, README {want}"
+            assert got == pytest.approx(want, rel=REL), f"{vehicle} {rate_hz:g} Hz {c.label}: {got:.3f} cm, results file {want}"
 
 
-def test_ideal_plant_table2() -> None:
-    """README: the ideal plant's Table II, quaternion law, seed 0 (0.30 / 0.11 / 0.12 / 0.15 cm)."""
+@pytest.mark.parametrize("law", ["euler", "quaternion"])
+def test_ideal_plant_table2(law: str) -> None:
+    """README: the ideal plant's Table II RMS position error, seed 0, each attitude law."""
+    opts = iq.ControllerOptions(attitude=law)
     got = [_mean_rms_cm([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=iq.Plant.ideal(), seed=0,
-                              duration_s=6 * math.pi / c.k_rad_s)]) for c in paper.TABLE_II]
-    # Printed to two decimals: a 5 % band around 0.11 is narrower than the rounding, so the
-    # pin is 5 % or the rounding half-step (0.005 cm), whichever is larger.
-    for g, want in zip(got, (0.30, 0.11, 0.12, 0.15)):
-        assert abs(g - want) <= max(REL * want, 0.005), (got, want)
+                              duration_s=6 * math.pi / c.k_rad_s, controller_options=opts)]) for c in paper.TABLE_II]
+    # The README prints two decimals: a 5 % band around 0.11 is narrower than that rounding, so
+    # the pin is 5 % or the rounding half-step (0.005 cm), whichever is larger.
+    for g, want in zip(got, _table("table2-ideal", range(1))[law]):
+        assert abs(g - want) <= max(REL * want, 0.005), (law, got, want)
 
 
 def test_race_figure() -> None:
     q = iq.Quadrotor.racer()
     tr = race(15.5, 2, quad=q)
     got = _mean_rms_cm([dict(trajectory=tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
-    assert got == pytest.approx(RACE_CM, rel=REL), f"race: {got:.3f} cm"
+    want = _table("race", SEEDS)["metrics"]["rms_pos_err_m"]["mean"]
+    assert got == pytest.approx(want, rel=REL), f"race: {got:.3f} cm, results file {want}"
 
 
-# --- The ablation, faults and sensitivity tables, read from the README itself ----------------
-# Each test re-flies the README's table and compares every figure with the README's own cell, so
-# the README and its pins cannot drift apart (regenerate the table, e.g. `indiquad ablation
-# --seeds 2`, and paste it). A cell marked † (a flight with max error ≥ 25 cm: the vehicle lost the
-# reference) is chaotic, not a figure of merit: it is pinned by its † and divergence count only.
-
-README = pathlib.Path(__file__).resolve().parents[1] / "README.md"
+# --- The ablation, faults and sensitivity tables ---------------------------------------------
+# Each test re-flies its table and compares every figure with the results file's cell. A cell
+# marked † (a flight with max error ≥ 25 cm: the vehicle lost the reference) is chaotic, not a
+# figure of merit: it is pinned by its † and divergence count only.
 
 
-def _readme_rows(header_start: str) -> list[list[str]]:
-    """The body rows of the README table whose header line starts with ``header_start``."""
-    lines = README.read_text(encoding="utf-8").split("\n")
-    i = next(k for k, line in enumerate(lines) if line.startswith(header_start))
-    rows = []
-    for line in lines[i + 2:]:
-        if not line.startswith("|"):
-            break
-        rows.append([c.strip() for c in line.strip().strip("|").split("|")])
-    assert rows, header_start
-    return rows
-
-
-def _num(cell: str) -> float:
-    return float(cell.replace("*", "").split()[0])
+def _num(cell: object) -> float:
+    return float(cell) if isinstance(cell, (int, float)) else float(str(cell).replace("*", "").split()[0])
 
 
 def test_ablation_figures() -> None:
     """README "Ablation": 10 variants × 3 flights × seeds 0–1, RMS position [cm] and yaw [deg]."""
     from indiquad.cli import ABLATIONS
 
-    rows = _readme_rows("| variant | k=1.125 | k=0.9, ψ̇=π |")
-    assert len(rows) == len(ABLATIONS)
+    data = _table("ablation", range(2))
+    assert [r["variant"] for r in data] == [name for name, _ in ABLATIONS]
+    rows = [[r["variant"], *r["cells"]] for r in data]
     base = iq.Plant.default()
     windy = base.replace(wind_mean_m_s=[3.0, -2.0, 0.0], gust_sigma_m_s=[1.0, 1.0, 0.5])
     cases = [(1.125, 0.0, base), (0.9, math.pi, base), (0.9, 0.0, windy)]
@@ -133,7 +132,7 @@ def test_ablation_figures() -> None:
                 if not g > 10 * _num(rows[0][2]):
                     bad.append(f"{name} [{col}]: {g:.2f}, expected the flight to be lost")
             elif g != pytest.approx(want, rel=REL):
-                bad.append(f"{name} [{col}]: {g:.3f}, README {want}")
+                bad.append(f"{name} [{col}]: {g:.3f}, results file {want}")
     assert not bad, bad
 
 
@@ -141,19 +140,20 @@ def test_fault_figures() -> None:
     """README "Faults": every fault, seeds 0–2, INDI and baseline RMS and max [cm], in bound."""
     from indiquad import faults as F
 
-    rows = _readme_rows("| fault | INDI RMS [cm] |")
-    assert [r[0] for r in rows] == [f.name for f in F.FAULTS]
+    data = _table("faults", range(3))
+    assert [r["fault"] for r in data] == [f.name for f in F.FAULTS]
     bad = []
-    for row, res in zip(rows, F.run(seeds=3)):
-        cells = F._cells(res.full) + F._cells(res.base)
-        # README columns: RMS, max, in bound (the CLI's sat column is not in the README).
-        got = [cells[0], cells[1], cells[3], cells[4], cells[5], cells[7]]
-        for g, want in zip(got, row[1:]):
-            if isinstance(g, float):
-                if g != pytest.approx(_num(want), rel=REL):
-                    bad.append(f"{row[0]}: {g:.3f}, README {want}")
-            elif g != want:
-                bad.append(f"{row[0]}: {g!r}, README {want!r}")
+    for row, res in zip(data, F.run(seeds=3)):
+        # The README's columns: RMS, max, in bound (the CLI's sat column is in the file only).
+        for kind, flown in (("indi", res.full), ("baseline", res.base)):
+            got = F._cells(flown)
+            for i in (0, 1, 3):
+                g, want = got[i], row[kind][i]
+                if isinstance(g, float):
+                    if not isinstance(want, float) or g != pytest.approx(want, rel=REL):
+                        bad.append(f"{row['fault']} {kind}: {g:.3f}, results file {want}")
+                elif g != want:
+                    bad.append(f"{row['fault']} {kind}: {g!r}, results file {want!r}")
     assert not bad, bad
 
 
@@ -162,16 +162,15 @@ def test_adaptive_fault_figures() -> None:
     10–19, RMS / max [cm] for INDI, adaptive INDI and the baseline."""
     from indiquad import faults as F
 
-    rows = _readme_rows("| fault | INDI | adaptive INDI | baseline (INDI off) |")
+    data = _table("faults-adaptive", range(10, 20))
     by_name = {f.name: f for f in F.FAULTS}
-    faults = [by_name[r[0]] for r in rows]
+    faults = [by_name[r["fault"]] for r in data]
     bad = []
-    for row, res in zip(rows, F.run(faults, seeds=10, seed_start=10)):
-        for results, cell in zip((res.full, res.adaptive, res.base), row[1:]):
-            got = F._cells(results)[:2]
-            for g, want in zip(got, cell.split("/")):
+    for row, res in zip(data, F.run(faults, seeds=10, seed_start=10)):
+        for kind, flown in (("indi", res.full), ("adaptive", res.adaptive), ("baseline", res.base)):
+            for g, want in zip(F._cells(flown)[:2], row[kind][:2]):
                 if g != pytest.approx(_num(want), rel=REL):
-                    bad.append(f"{row[0]}: {g:.3f}, README {want.strip()}")
+                    bad.append(f"{row['fault']} {kind}: {g:.3f}, results file {want}")
     assert not bad, bad
 
 
@@ -179,32 +178,84 @@ def test_sensitivity_figures() -> None:
     """README "Hardware timing": the table's 24 rows × 4 columns × on/off, seeds 0–2."""
     from indiquad import sensitivity as S
 
-    labels = {"mocap latency [ms]": "mocap_latency_ms", "IMU delay [ms]": "imu_delay_ms", "actuator delay [ms]": "actuator_delay_ms",
-              "vibration [× default]": "vibration_factor", "true τ_m / model": "motor_time_constant_factor",
-              "true mass / model": "mass_factor"}
-    rows = _readme_rows("| parameter | value | k=1.125 on |")
+    data = _table("sensitivity", range(3))
     sweeps = {s.name: s for s in S.SWEEPS}
     cfgs = []
-    for row in rows:
-        sw = sweeps[labels[row[0]]]
-        plant = sw.apply(iq.Plant.default(), float(row[1]))
+    for row in data:
+        sw = sweeps[row["parameter"]]
+        plant = sw.apply(iq.Plant.default(), row["value"])
         for var in ("on", "off"):
             for c in paper.TABLE_II:
                 sc = dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), plant=plant, duration_s=6.0 * math.pi / c.k_rad_s,
                           controller_options=S.controller_options(var, plant))
-                cfgs += [S.Config(sw.name, float(row[1]), var, c, s, dict(sc, seed=s)) for s in range(3)]
+                cfgs += [S.Config(sw.name, row["value"], var, c, s, dict(sc, seed=s)) for s in range(3)]
     flights = S.run(cfgs)
-    assert len(rows) == 24 and len(flights) == 24 * 8 * 3
+    assert len(data) == 24 and len(flights) == 24 * 8 * 3
     bad = []
-    for i, row in enumerate(rows):
-        # README cells: per column, on then off.
-        for j, want in enumerate(row[2:]):
+    for i, row in enumerate(data):
+        by = {(d["column"], d["compensation"]): results._sensitivity_cell(d) for d in row["cells"]}
+        # The README's cells: per column, on then off.
+        for j in range(8):
             c, var = paper.TABLE_II[j // 2], ("on", "off")[j % 2]
+            want = by[(c.label, var)]
             got = S.cell(flights[24 * i + 3 * (4 * (j % 2) + j // 2):][:3]).markdown()
             if "†" in want or "div" in want or "diverged" in want:
                 # Chaotic: the same flags (†, divergence count), not the number.
                 if got.split(" ", 1)[-1] != want.split(" ", 1)[-1] or ("†" in got) != ("†" in want):
-                    bad.append(f"{row[0]} = {row[1]}, {c.label} {var}: {got}, README {want}")
+                    bad.append(f"{row['parameter']} = {row['value']:g}, {c.label} {var}: {got}, results file {want}")
             elif "†" in got or "div" in got or _num(got) != pytest.approx(_num(want), rel=REL):
-                bad.append(f"{row[0]} = {row[1]}, {c.label} {var}: {got}, README {want}")
+                bad.append(f"{row['parameter']} = {row['value']:g}, {c.label} {var}: {got}, results file {want}")
     assert not bad, bad
+
+
+# --- The README is the rendering of the results file ------------------------------------------
+
+
+def test_readme_regions_are_the_rendering_of_the_results_file() -> None:
+    """Every results table of the README sits in a marked region, and each region is exactly the
+    rendering of docs/results.json: a hand edit of a README figure fails here, and so does a
+    results file regenerated without the README (``indiquad results --no-fly`` renders it)."""
+    text = README.read_text(encoding="utf-8")
+    found = results.regions(text)
+    assert sorted(found) == sorted(results.REGIONS), "README regions differ from indiquad.results.REGIONS"
+    assert sorted(RESULTS["tables"]) == sorted(results.TABLES)
+    stale = [name for name, body in results.regions(results.render_readme(text, RESULTS)).items() if body != found[name]]
+    assert not stale, f"README regions not rendered from docs/results.json: {stale} (run indiquad results --no-fly)"
+
+
+def test_results_file_is_written_as_the_cli_writes_it() -> None:
+    """The committed file is byte for byte what :func:`indiquad.results.dumps` writes (sorted keys,
+    the fixed rounding), with the schema version and each table's provenance."""
+    path = ROOT / results.DEFAULT_FILE
+    assert path.read_text(encoding="utf-8") == results.dumps(RESULTS)
+    assert RESULTS["schema_version"] == results.SCHEMA_VERSION
+    for name, entry in RESULTS["tables"].items():
+        assert {"command", "setup", "data", "indiquad_version"} <= set(entry), name
+        assert entry["setup"].get("seeds", [entry["setup"].get("seed")]) != [None], name
+
+
+def test_render_readme_replaces_only_the_regions() -> None:
+    doc = {"tables": {"table2-ideal": {"data": {"quaternion": [1.0, 2.0, 3.0, 4.0], "euler": [0.5, 0.25, 0.125, 1.0]}},
+                      "race": RESULTS["tables"]["race"]}}
+    text = ("a <!-- results:ideal-euler -->old<!-- /results:ideal-euler --> b\n"
+            "- item:\n\n  <!-- results:race -->\n  | old |\n  <!-- /results:race -->\ntail\n")
+    new = results.render_readme(text, doc)
+    assert new.startswith("a <!-- results:ideal-euler -->0.50 / 0.25 / 0.12 / 1.00<!-- /results:ideal-euler --> b\n- item:\n\n")
+    assert new.endswith("  <!-- /results:race -->\ntail\n")
+    body = results.regions(new)["race"].strip("\n ").split("\n")
+    assert all(line.startswith("  |") for line in body[1:]) and body[0].startswith("| metric |"), body
+    with pytest.raises(KeyError, match="unknown-x"):
+        results.render_readme("<!-- results:unknown-x -->x<!-- /results:unknown-x -->", doc)
+
+
+@pytest.mark.parametrize(("argv", "arg"), [(["--only", "nope"], "--only"), (["--readme", "/nonexistent/README.md"], "--readme"),
+                                            (["--file", "/nonexistent/dir/results.json", "--readme", str(README), "--no-fly"], "--file")])
+def test_results_cli_rejects_bad_arguments(argv: list[str], arg: str, capsys: pytest.CaptureFixture[str]) -> None:
+    from indiquad import cli
+
+    try:
+        rc = cli.main(["results", *argv])
+    except SystemExit as e:
+        rc = int(e.code or 0)
+    assert rc == 2
+    assert f"argument {arg}" in capsys.readouterr().err

@@ -686,20 +686,25 @@ def test_imu_noise_is_reproducible_by_seed_and_leaves_the_global_state_alone() -
 
 def test_readme_rotorpy_comparison_table() -> None:
     """README "RotorPy" comparison (examples/rotorpy_compare.py's defaults: eq. (36) at k = 0.7,
-    8 s, 500 Hz, aero and wind, seed 0): every cell of the README's table within 5 %."""
+    8 s, 500 Hz, aero and wind, seed 0): every cell of the results file's table
+    (docs/results.json, which the README renders) within 5 %."""
     import pathlib
 
     from conftest import load_example
 
+    from indiquad import results
+
     ex: Any = load_example("rotorpy_compare")
-    readme = (pathlib.Path(__file__).resolve().parents[1] / "README.md").read_text(encoding="utf-8").split("\n")
-    i = next(k for k, line in enumerate(readme) if line.startswith("| vehicle | indiquad RMS [cm] | RotorPy SE3 RMS [cm] |"))
-    rows = [[c.strip() for c in line.strip().strip("|").split("|")] for line in readme[i + 2 : i + 4]]
+    entry = results.load(pathlib.Path(__file__).resolve().parents[1] / results.DEFAULT_FILE)["tables"]["rotorpy"]
+    s = entry["setup"]
+    assert (s["k_rad_s"], s["r_xy_m"], s["r_z_m"], s["t_final_s"], s["rate_hz"], s["seed"]) == (0.7, 1.5, 0.5, 8.0, 500.0, 0)
+    assert [r["vehicle"] for r in entry["data"]] == ["px4_sihsim_quadx", "hummingbird"]
     traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=0.7, r_xy=1.5, r_z=0.5))
-    for name, indi_cm, se3_cm, ratio in rows:
-        qp = params(name.split()[0].removesuffix("_params"))
+    for row in entry["data"]:
+        name = row["vehicle"]
+        qp = params(name)
         indi = ex.fly(qp, irp.IndiController(qp, rate_hz=500.0), traj, 8.0, 500.0, 0) * 100
         se3 = ex.fly(qp, SE3Control(qp), traj, 8.0, 500.0, 0) * 100
-        assert indi == pytest.approx(float(indi_cm), rel=0.05), (name, indi)
-        assert se3 == pytest.approx(float(se3_cm), rel=0.05), (name, se3)
-        assert se3 / indi == pytest.approx(float(ratio), rel=0.05), (name, se3 / indi)
+        assert indi == pytest.approx(row["indiquad_rms_cm"], rel=0.05), (name, indi)
+        assert se3 == pytest.approx(row["se3_rms_cm"], rel=0.05), (name, se3)
+        assert se3 / indi == pytest.approx(row["ratio"], rel=0.05), (name, se3 / indi)

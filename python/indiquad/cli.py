@@ -10,6 +10,7 @@
     indiquad sweep [--runs 64] [--csv sweep.csv]
     indiquad sensitivity [--columns 1|all] [--seeds 3] [--points 6] [--out DIR]
     indiquad hover
+    indiquad results [--only NAME ...] [--file docs/results.json] [--readme README.md] [--no-fly]
 """
 
 from __future__ import annotations
@@ -36,7 +37,7 @@ from ._defaults import PER_COMMAND, SHARED, WHY, default, shown
 from ._progress import Progress
 from .sensitivity import writable_dir
 from .simulation import Flight, Metrics, Plant, TrajectoryLike, simulate
-from .sweep import TUNING_SEEDS_TEXT, failure_counts, fly_all, metrics_of, seed_note
+from .sweep import ABLATIONS, SETTLE_S, TUNING_SEEDS_TEXT, ablation, finished_values, fly_all, metrics_of, pm, seed_note, table2_scenarios
 from .trajectories import MANEUVERS, Lissajous, Maneuver, race
 
 
@@ -56,16 +57,8 @@ def _fly(k: float, yaw_rate: float, laps: float, seed: int, plant: Plant, featur
                     rate_hz=rate_hz, controller_options=ControllerOptions(attitude=attitude))
 
 
-_ROWS = (
-    ("RMS ‖x − x_ref‖ [cm]", "rms_pos_err_m", "rms_pos_err_cm", 100.0),
-    ("max ‖x − x_ref‖ [cm]", "max_pos_err_m", "max_pos_err_cm", 100.0),
-    ("RMS |ψ − ψ_ref| [deg]", "rms_yaw_err_deg", "rms_yaw_err_deg", 1.0),
-    ("max |ψ − ψ_ref| [deg]", "max_yaw_err_deg", "max_yaw_err_deg", 1.0),
-    ("RMS ‖v‖ [m/s]", "rms_speed_m_s", "rms_speed_m_s", 1.0),
-    ("max ‖v‖ [m/s]", "max_speed_m_s", "max_speed_m_s", 1.0),
-    ("RMS ‖a − g i_z‖ [m/s²]", "rms_thrust_acc_m_s2", "rms_thrust_acc_m_s2", 1.0),
-    ("max ‖a − g i_z‖ [m/s²]", "max_thrust_acc_m_s2", "max_thrust_acc_m_s2", 1.0),
-)
+#: Table II's rows (:data:`indiquad.paper.ROWS`).
+_ROWS = paper.ROWS
 
 
 def _yaw_label(yr: float) -> str:
@@ -78,8 +71,6 @@ def _yaw_label(yr: float) -> str:
 #: Laps of the race when ``--laps`` is not given (:data:`indiquad._defaults.CONDITIONAL`).
 _RACE_LAPS = 2.0
 
-#: Hover after a maneuver's end, flown too so that the recovery is measured [s].
-SETTLE_S = 1.0
 
 
 def _usage_error(argument: str, message: str) -> SystemExit:
@@ -173,13 +164,6 @@ def _table2_seeds(a: argparse.Namespace) -> list[int] | str:
     return list(range(start, start + n))
 
 
-def _pm(mean: float, sd: float) -> str:
-    """``mean ± sd`` with the precision of the table renderer."""
-    if abs(mean) < 1e-2 and mean != 0.0:
-        return f"{mean:.3g} ± {sd:.2g}"
-    return f"{mean:.2f} ± {sd:.2f}"
-
-
 def cmd_table2(a: argparse.Namespace) -> int:
     seeds = _table2_seeds(a)
     if isinstance(seeds, str):
@@ -198,11 +182,8 @@ def cmd_table2(a: argparse.Namespace) -> int:
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
     _status(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {a.vehicle} vehicle, "
             f"{a.rate:g} Hz, {a.attitude} attitude law, {laps} each ...")
-    opts = ControllerOptions(attitude=a.attitude)
     quad = Quadrotor.preset(a.vehicle)
-    scen = [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=quad, plant=plant, seed=s,
-                 duration_s=a.laps * 6.0 * math.pi / c.k_rad_s, rate_hz=a.rate, controller_options=opts)
-            for c in paper.TABLE_II for s in seeds]
+    scen = table2_scenarios(seeds, plant=plant, quad=quad, rate_hz=a.rate, attitude=a.attitude, laps=a.laps)
     results = fly_all(scen, workers=a.workers, what="Table II flights")
     per_col = [results[i * n : (i + 1) * n] for i in range(len(paper.TABLE_II))]
 
@@ -216,7 +197,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
         ok = [metrics_of(r) for r in res if not isinstance(r, FlightDivergedError)]
         div = [s for s, r in zip(seeds, res) if isinstance(r, FlightDivergedError)]
         for row, (_, key, pkey, scale) in zip(cols, _ROWS):
-            vals = np.array([getattr(m, key) * scale for m in ok])
+            vals = finished_values(res, key, scale)
             if vals.size == 0:
                 cell: object = "diverged"
             elif n == 1:
@@ -224,7 +205,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
             elif vals.size == 1:
                 cell = f"{float(vals[0]):.2f} (1 flight)"
             else:
-                cell = _pm(float(np.mean(vals)), float(np.std(vals, ddof=1)))
+                cell = pm(float(np.mean(vals)), float(np.std(vals, ddof=1)))
             row += [getattr(c, pkey), cell]
         cols[-1] += ["—", f"{len(div)}/{n}"]
         for s, r in zip(seeds, res):
@@ -265,7 +246,7 @@ def cmd_table2(a: argparse.Namespace) -> int:
             for c, res in zip(paper.TABLE_II, per_col):
                 ok = [metrics_of(r) for r in res if not isinstance(r, FlightDivergedError)]
                 for label, key, pkey, scale in _ROWS:
-                    vals = np.array([getattr(m, key) * scale for m in ok])
+                    vals = finished_values(res, key, scale)
                     mean = float(np.mean(vals)) if vals.size else math.nan
                     sd = float(np.std(vals, ddof=1)) if vals.size > 1 else math.nan
                     wr2.writerow([c.label, label, getattr(c, pkey), mean, sd, len(ok), n - len(ok), f"{seeds[0]}-{seeds[-1]}"])
@@ -290,65 +271,16 @@ def cmd_table2(a: argparse.Namespace) -> int:
     return 0
 
 
-ABLATIONS: tuple[tuple[str, Features], ...] = (
-    ("full controller", Features()),
-    ("linear INDI off (model thrust)", Features(linear_indi=False)),
-    ("angular INDI off (model moment)", Features(angular_indi=False)),
-    ("snap feed-forward off", Features(snap_feedforward=False)),
-    ("jerk + snap feed-forward off", Features(jerk_feedforward=False, snap_feedforward=False)),
-    ("linearised inversion (no Newton)", Features(newton_inversion=False)),
-    ("feed-forward without f̂_ext", Features(flatness_with_f_ext=False)),
-    ("no saturation priority", Features(saturation_priority=False)),
-    ("thrust direction from the model τ_f (eq. 20 as printed)", Features(measured_thrust_direction=False)),
-    ("rate feedback on the filtered gyro Ω_f (eq. 28 as printed)", Features(unfiltered_rate_feedback=False)),
-)
-
-
-def _ablation_cell(res: Sequence[object], key: str, scale: float) -> tuple[object, int]:
-    """Mean of ``key`` over the flights of ``res`` that finished, marked with how many did not;
-    returns the cell and the number of flights that did not finish."""
-    ok = [r for r in res if isinstance(r, Metrics)]
-    bad = len(res) - len(ok)
-    if not ok:
-        return f"diverged ({bad}/{len(res)})", bad
-    v = float(np.mean([getattr(m, key) for m in ok])) * scale
-    return (v if not bad else f"{v:.2f} ({bad}/{len(res)} div.)"), bad
-
-
 def cmd_ablation(a: argparse.Namespace) -> int:
-    base = Plant.default()
-    windy = base.replace(wind_mean_m_s=[3.0, -2.0, 0.0], gust_sigma_m_s=[1.0, 1.0, 0.5])
-    cases = [
-        ("k=1.125", 1.125, 0.0, base),
-        ("k=0.9, ψ̇=π", 0.9, math.pi, base),
-        ("k=0.9, wind 3.6 m/s + gusts", 0.9, 0.0, windy),
-    ]
-    headers = ["variant"] + [f"{c[0]} RMS [cm]" for c in cases] + [f"{cases[0][0]} yaw RMS [deg]"]
     ns = a.seeds
-    scen = [dict(trajectory=Lissajous(k, yr), plant=plant, seed=s, duration_s=6.0 * math.pi / k, features=feat)
-            for _, feat in ABLATIONS for _, k, yr, plant in cases for s in range(ns)]
-    # A diverged or refused flight is kept and counted, not dropped.
-    results = fly_all(scen, what="ablation flights", keep=(IndiquadError,))
-    rows = []
-    failures: list[str] = []
-    for v, (name, _) in enumerate(ABLATIONS):
-        row: list[object] = [name]
-        for ci, (label, *_) in enumerate(cases):
-            res = results[(v * len(cases) + ci) * ns:][:ns]
-            cell, bad = _ablation_cell(res, "rms_pos_err_m", 100.0)
-            row.append(cell)
-            if bad:
-                kinds = failure_counts(res)
-                failures.append(f"{name}, {label}: " + ", ".join(f"{n}/{ns} {k}" for k, n in kinds.items())
-                                + f" (first: {next(r for r in res if not isinstance(r, Metrics))})")
-        row.append(_ablation_cell(results[v * len(cases) * ns:][:ns], "rms_yaw_err_deg", 1.0)[0])
-        rows.append(row)
-    total = len(results)
-    print(render(headers, rows, title=f"Ablation: one lap each, mean over {ns} seed(s), realistic plant (drag, wind, sensors)"))
-    n_bad = sum(not isinstance(r, Metrics) for r in results)
+    abl = ablation(ABLATIONS, Plant.default(), ns)
+    headers = ["variant"] + [f"{c} RMS [cm]" for c in abl.cases] + [f"{abl.cases[0]} yaw RMS [deg]"]
+    total = len(abl.results)
+    print(render(headers, abl.rows, title=f"Ablation: one lap each, mean over {ns} seed(s), realistic plant (drag, wind, sensors)"))
+    n_bad = sum(not isinstance(r, Metrics) for r in abl.results)
     print(f"\n{total} flights: {total - n_bad} finished, {n_bad} diverged or refused"
           + (" (a cell marked 'n/N div.' is the mean over the flights that finished):" if n_bad else "."))
-    for line in failures:
+    for line in abl.failures:
         print(f"  {line}")
     return 0
 
@@ -455,14 +387,14 @@ def _add_hover(sub: Any) -> None:
 def build_parser() -> argparse.ArgumentParser:
     """The ``indiquad`` parser: every subcommand is registered the same way, by an
     ``add_parser(sub)`` function (this module's own commands, and the modules that hold theirs:
-    :mod:`indiquad.sweep`, :mod:`indiquad.sensitivity`, :mod:`indiquad.faults`)."""
+    :mod:`indiquad.sweep`, :mod:`indiquad.sensitivity`, :mod:`indiquad.faults`, :mod:`indiquad.results`)."""
     p = argparse.ArgumentParser(prog="indiquad", description="INDI + differential-flatness quadrotor control (Tal & Karaman)")
-    from . import __version__, faults, sensitivity, sweep
+    from . import __version__, faults, results, sensitivity, sweep
 
     p.add_argument("--version", action="version", version=f"indiquad {__version__}")
     sub = p.add_subparsers(dest="command", required=True)
     for add_parser in (_add_fly, _add_table2, _add_ablation, sweep.add_parser, sensitivity.add_parser, _add_hover,
-                       faults.add_parser):
+                       faults.add_parser, results.add_parser):
         add_parser(sub)
     return p
 

@@ -36,6 +36,20 @@ TABLE_II: tuple[Table2Column, ...] = (
     Table2Column(0.9, math.pi, 2.8, 6.5, 5.0, 16.0, 3.3, 6.6, 11.0, 15.0),
 )
 
+#: The rows of Table II as printed by ``indiquad table2`` and the README: label, the
+#: :class:`~indiquad.Metrics` field (SI), the :class:`Table2Column` field and the scale from the
+#: one to the other (m → cm).
+ROWS: tuple[tuple[str, str, str, float], ...] = (
+    ("RMS ‖x − x_ref‖ [cm]", "rms_pos_err_m", "rms_pos_err_cm", 100.0),
+    ("max ‖x − x_ref‖ [cm]", "max_pos_err_m", "max_pos_err_cm", 100.0),
+    ("RMS |ψ − ψ_ref| [deg]", "rms_yaw_err_deg", "rms_yaw_err_deg", 1.0),
+    ("max |ψ − ψ_ref| [deg]", "max_yaw_err_deg", "max_yaw_err_deg", 1.0),
+    ("RMS ‖v‖ [m/s]", "rms_speed_m_s", "rms_speed_m_s", 1.0),
+    ("max ‖v‖ [m/s]", "max_speed_m_s", "max_speed_m_s", 1.0),
+    ("RMS ‖a − g i_z‖ [m/s²]", "rms_thrust_acc_m_s2", "rms_thrust_acc_m_s2", 1.0),
+    ("max ‖a − g i_z‖ [m/s²]", "max_thrust_acc_m_s2", "max_thrust_acc_m_s2", 1.0),
+)
+
 #: The journal version's 3-D trajectory on its 609 g vehicle at 2 kHz (Tal & Karaman, IEEE TCST
 #: 29(3), 2021, Sec. V-B, Table III, forward yaw): the hardware figures a race is compared with,
 #: keyed like the Table II fields (the others were not published in this form).

@@ -34,7 +34,10 @@ from ._progress import Progress
 from ._table import render
 from . import _core
 from .batch import simulate_many
-from .errors import FlightDivergedError
+from .errors import FlightDivergedError, IndiquadError
+from . import paper
+from ._model import Features, Quadrotor
+from .controller import ControllerOptions
 from .simulation import Metrics, Plant
 from .trajectories import Lissajous
 
@@ -100,6 +103,103 @@ def metrics_of(r: FlightResult) -> Metrics:
     if isinstance(m, dict):
         return Metrics(**m)
     return Metrics(nan, r.position_error_m if r.position_error_m is not None else nan, nan, nan, nan, nan, nan, nan)
+
+
+def pm(mean: float, sd: float) -> str:
+    """``mean ± sd`` with the precision of the table renderer."""
+    if abs(mean) < 1e-2 and mean != 0.0:
+        return f"{mean:.3g} ± {sd:.2g}"
+    return f"{mean:.2f} ± {sd:.2f}"
+
+
+# --- Campaigns shared by the commands and by indiquad.results (the README's tables) ----------
+
+#: Hover after a maneuver's end, flown too so that the recovery is measured [s].
+SETTLE_S = 1.0
+
+
+def table2_scenarios(seeds: Sequence[int], *, plant: Plant, quad: Quadrotor | None = None, rate_hz: float = 500.0,
+                     attitude: str = "quaternion", laps: float = 1.0) -> list[dict[str, Any]]:
+    """The flights of ``indiquad table2``: every Table II column (eq. (36), ``laps`` laps of
+    6π/k s) for each of ``seeds``, column by column."""
+    opts = ControllerOptions(attitude=attitude)
+    return [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=quad, plant=plant, seed=s,
+                 duration_s=laps * 6.0 * math.pi / c.k_rad_s, rate_hz=rate_hz, controller_options=opts)
+            for c in paper.TABLE_II for s in seeds]
+
+
+def finished_values(results: Sequence[FlightResult], key: str, scale: float = 1.0) -> np.ndarray:
+    """``key`` of the :class:`~indiquad.Metrics` of the flights of ``results`` that finished, × ``scale``."""
+    return np.array([getattr(r, key) * scale for r in results if isinstance(r, Metrics)])
+
+
+#: The variants of ``indiquad ablation``: a name and the :class:`~indiquad.Features` flown.
+ABLATIONS: tuple[tuple[str, Features], ...] = (
+    ("full controller", Features()),
+    ("linear INDI off (model thrust)", Features(linear_indi=False)),
+    ("angular INDI off (model moment)", Features(angular_indi=False)),
+    ("snap feed-forward off", Features(snap_feedforward=False)),
+    ("jerk + snap feed-forward off", Features(jerk_feedforward=False, snap_feedforward=False)),
+    ("linearised inversion (no Newton)", Features(newton_inversion=False)),
+    ("feed-forward without f̂_ext", Features(flatness_with_f_ext=False)),
+    ("no saturation priority", Features(saturation_priority=False)),
+    ("thrust direction from the model τ_f (eq. 20 as printed)", Features(measured_thrust_direction=False)),
+    ("rate feedback on the filtered gyro Ω_f (eq. 28 as printed)", Features(unfiltered_rate_feedback=False)),
+)
+
+
+def ablation_cases(base: Plant) -> list[tuple[str, float, float, Plant]]:
+    """The flights of each ablation variant: label, k [rad/s], ψ̇ [rad/s] and plant (``base``,
+    or ``base`` in 3.6 m/s mean wind with 1 m/s gusts)."""
+    windy = base.replace(wind_mean_m_s=[3.0, -2.0, 0.0], gust_sigma_m_s=[1.0, 1.0, 0.5])
+    return [("k=1.125", 1.125, 0.0, base), ("k=0.9, ψ̇=π", 0.9, math.pi, base), ("k=0.9, wind 3.6 m/s + gusts", 0.9, 0.0, windy)]
+
+
+def ablation_cell(res: Sequence[FlightResult], key: str, scale: float) -> tuple[object, int]:
+    """Mean of ``key`` over the flights of ``res`` that finished, marked with how many did not;
+    returns the cell and the number of flights that did not finish."""
+    ok = [r for r in res if isinstance(r, Metrics)]
+    bad = len(res) - len(ok)
+    if not ok:
+        return f"diverged ({bad}/{len(res)})", bad
+    v = float(np.mean([getattr(m, key) for m in ok])) * scale
+    return (v if not bad else f"{v:.2f} ({bad}/{len(res)} div.)"), bad
+
+
+@dataclasses.dataclass(frozen=True)
+class Ablation:
+    """The ablation's table: per variant its name and cells (mean RMS position error [cm] per
+    case, then the first case's yaw RMS [deg]; a string for a cell with failed flights), and
+    one line per (variant, case) with failed flights; ``results`` are all the flights."""
+
+    cases: list[str]
+    rows: list[list[object]]
+    failures: list[str]
+    results: list[FlightResult]
+
+
+def ablation(variants: Sequence[tuple[str, Features]], base: Plant, seeds: int, workers: int | None = None) -> Ablation:
+    """Flies every variant on every case of :func:`ablation_cases` for the seeds 0 … ``seeds`` − 1
+    (a diverged or refused flight is kept and counted, not dropped)."""
+    cases = ablation_cases(base)
+    scen = [dict(trajectory=Lissajous(k, yr), plant=plant, seed=s, duration_s=6.0 * math.pi / k, features=feat)
+            for _, feat in variants for _, k, yr, plant in cases for s in range(seeds)]
+    results = fly_all(scen, workers=workers, what="ablation flights", keep=(IndiquadError,))
+    rows: list[list[object]] = []
+    failures: list[str] = []
+    for v, (name, _) in enumerate(variants):
+        row: list[object] = [name]
+        for ci, (label, *_) in enumerate(cases):
+            res = results[(v * len(cases) + ci) * seeds:][:seeds]
+            cell, bad = ablation_cell(res, "rms_pos_err_m", 100.0)
+            row.append(cell)
+            if bad:
+                kinds = failure_counts(res)
+                failures.append(f"{name}, {label}: " + ", ".join(f"{n}/{seeds} {k}" for k, n in kinds.items())
+                                + f" (first: {next(r for r in res if not isinstance(r, Metrics))})")
+        row.append(ablation_cell(results[v * len(cases) * seeds:][:seeds], "rms_yaw_err_deg", 1.0)[0])
+        rows.append(row)
+    return Ablation([c[0] for c in cases], rows, failures, results)
 
 
 def scenarios(args: argparse.Namespace) -> list[dict[str, Any]]:
