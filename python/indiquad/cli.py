@@ -37,7 +37,9 @@ from ._defaults import PER_COMMAND, SHARED, WHY, default, shown
 from ._progress import Progress
 from .sensitivity import writable_dir
 from .simulation import Flight, Metrics, Plant, TrajectoryLike, simulate
-from .sweep import ABLATIONS, SETTLE_S, TUNING_SEEDS_TEXT, ablation, finished_values, fly_all, metrics_of, pm, seed_note, table2_scenarios
+from .sweep import ABLATIONS as ABLATIONS  # re-exported: the ablation's variants, read by tests and monkeypatched
+from .sweep import SETTLE_S as SETTLE_S  # re-exported: scripts and tests read it here
+from .sweep import TUNING_SEEDS_TEXT, ablation, finished_values, fly_all, metrics_of, pm, seed_note, table2_scenarios
 from .trajectories import MANEUVERS, Lissajous, Maneuver, race
 
 

@@ -494,9 +494,9 @@ def compute_rotorpy(root: pathlib.Path) -> Data:
     ``rotorpy`` extra)."""
     import importlib
 
-    from rotorpy.controllers.quadrotor_control import SE3Control  # type: ignore[import-untyped]
-
     from .integrations import rotorpy as irp
+
+    se3_control = importlib.import_module("rotorpy.controllers.quadrotor_control").SE3Control
 
     fly = _repo_module(root, "examples/rotorpy_compare.py").fly
     s = ROTORPY_SETUP
@@ -507,7 +507,7 @@ def compute_rotorpy(root: pathlib.Path) -> Data:
             qp = importlib.import_module(f"rotorpy.vehicles.{name}_params").quad_params
             indi = fly(qp, irp.IndiController(qp, rate_hz=s["rate_hz"]), traj, s["t_final_s"], s["rate_hz"], s["seed"]) * 100.0
             prog.advance(note=f"{name}, indiquad")
-            se3 = fly(qp, SE3Control(qp), traj, s["t_final_s"], s["rate_hz"], s["seed"]) * 100.0
+            se3 = fly(qp, se3_control(qp), traj, s["t_final_s"], s["rate_hz"], s["seed"]) * 100.0
             prog.advance(note=f"{name}, SE3")
             rows.append({"vehicle": name, "mass_kg": float(qp["mass"]), "indiquad_rms_cm": _r(indi), "se3_rms_cm": _r(se3),
                          "ratio": _r(se3 / indi)})
