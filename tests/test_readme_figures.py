@@ -259,3 +259,30 @@ def test_results_cli_rejects_bad_arguments(argv: list[str], arg: str, capsys: py
         rc = int(e.code or 0)
     assert rc == 2
     assert f"argument {arg}" in capsys.readouterr().err
+
+
+def test_results_no_fly_renders_the_committed_readme_unchanged(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """``indiquad results --no-fly`` on a copy of the README and the file: nothing flown, the
+    README rewritten from the file, byte for byte the committed one."""
+    from indiquad import cli
+
+    (tmp_path / "docs").mkdir()
+    readme = tmp_path / "README.md"
+    readme.write_text(README.read_text(encoding="utf-8"), encoding="utf-8")
+    (tmp_path / results.DEFAULT_FILE).write_text((ROOT / results.DEFAULT_FILE).read_text(encoding="utf-8"), encoding="utf-8")
+    assert cli.main(["results", "--no-fly", "--readme", str(readme)]) == 0
+    assert readme.read_text(encoding="utf-8") == README.read_text(encoding="utf-8")
+    assert "0 changed" in capsys.readouterr().out
+
+
+def test_results_update_keeps_the_other_tables(tmp_path: pathlib.Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Re-flying one table (``--only``) replaces its entry and keeps every other entry as it was."""
+    file = tmp_path / "results.json"
+    results.save({"schema_version": results.SCHEMA_VERSION, "tables": {"kept": {"data": [1.0]}, "new": {"data": [0.0]}}}, file)
+    fake = results.Table("new", "a test table", lambda _root: {"command": "c", "setup": {"seeds": [0]}, "data": [0.123456789]})
+    monkeypatch.setitem(results.TABLES, "new", fake)
+    doc = results.update(["new"], file, tmp_path, "9.9.9")
+    assert doc == results.load(file)
+    assert doc["tables"]["kept"] == {"data": [1.0]}
+    assert doc["tables"]["new"] == {"command": "c", "setup": {"seeds": [0]}, "data": [0.123456789], "indiquad_version": "9.9.9"}
+    assert results._r(0.123456789) == 0.1235 and results._r(math.nan) is None

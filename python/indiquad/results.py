@@ -689,9 +689,14 @@ def cmd_results(a: argparse.Namespace) -> int:
         return 2
     for n in skipped:
         print(f"indiquad results: {n} skipped ({TABLES[n].needs} is not installed); its entry is kept", file=sys.stderr)
-    doc = update([n for n in names if n not in skipped] if not a.no_fly else [], file, readme.parent, __version__)
-    text = readme.read_text(encoding="utf-8")
-    new = render_readme(text, doc)
+    try:
+        doc = update([n for n in names if n not in skipped] if not a.no_fly else [], file, readme.parent, __version__)
+        text = readme.read_text(encoding="utf-8")
+        new = render_readme(text, doc)
+    except (KeyError, FileNotFoundError) as e:
+        # A region without its table in the file, or a repository script missing beside the README.
+        print(f"indiquad results: error: {e.args[0] if e.args else e}", file=sys.stderr)
+        return 2
     readme.write_text(new, encoding="utf-8")
     changed = sum(regions(text)[k] != v for k, v in regions(new).items())
     print(f"wrote {file} ({len(doc['tables'])} tables) and {readme} ({len(regions(new))} regions, {changed} changed)")
