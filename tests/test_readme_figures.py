@@ -50,7 +50,7 @@ def test_table2_figures(law: str) -> None:
                               controller_options=opts) for s in SEEDS]) for c in paper.TABLE_II]
     cols = _table("table2", SEEDS)[law]
     for g, col, c in zip(got, cols, paper.TABLE_II):
-        want = col["metrics"]["rms_pos_err_m"]["mean"]
+        want = col["metrics"]["rms_pos_err_cm"]["mean"]
         assert g == pytest.approx(want, rel=REL), f"{law} {c.label}: {g:.3f} cm, results file {want}"
 
 
@@ -58,7 +58,7 @@ def test_table2_figures(law: str) -> None:
 def test_maneuver_figures(name: str) -> None:
     m = MANEUVERS[name]()
     got = _mean_rms_cm([dict(trajectory=m, seed=s, duration_s=m.lap_time_s + SETTLE_S) for s in SEEDS])
-    want = next(r for r in _table("maneuvers", SEEDS) if r["maneuver"] == name)["rms_pos_err_m"]["mean"]
+    want = next(r for r in _table("maneuvers", SEEDS) if r["maneuver"] == name)["metrics"]["rms_pos_err_cm"]["mean"]
     assert got == pytest.approx(want, rel=REL), f"{name}: {got:.3f} cm, results file {want}"
 
 
@@ -93,7 +93,7 @@ def test_race_figure() -> None:
     q = iq.Quadrotor.racer()
     tr = race(15.5, 2, quad=q)
     got = _mean_rms_cm([dict(trajectory=tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
-    want = _table("race", SEEDS)["metrics"]["rms_pos_err_m"]["mean"]
+    want = _table("race", SEEDS)["metrics"]["rms_pos_err_cm"]["mean"]
     assert got == pytest.approx(want, rel=REL), f"race: {got:.3f} cm, results file {want}"
 
 
@@ -285,4 +285,4 @@ def test_results_update_keeps_the_other_tables(tmp_path: pathlib.Path, monkeypat
     assert doc == results.load(file)
     assert doc["tables"]["kept"] == {"data": [1.0]}
     assert doc["tables"]["new"] == {"command": "c", "setup": {"seeds": [0]}, "data": [0.123456789], "indiquad_version": "9.9.9"}
-    assert results._r(0.123456789) == 0.1235 and results._r(math.nan) is None
+    assert results._r(0.123456789) == 0.123457 and results._r(math.nan) is None

@@ -48,8 +48,10 @@ from .trajectories import MANEUVERS, Lissajous, race
 
 #: Version of the file's layout; a reader refuses any other.
 SCHEMA_VERSION = 1
-#: Decimals kept of every figure in the file (the README prints two, the paired differences three).
-DECIMALS = 4
+#: Decimals kept of every figure in the file: the README prints two (three for the paired
+#: differences); six keep a rendered figure equal to the directly rounded one (at four, Table
+#: II's max error at ψ̇ = π/2, 1.884997 cm, was stored as 1.885 and printed as 1.89).
+DECIMALS = 6
 #: The results file and the README, relative to the working directory (the repository root).
 DEFAULT_FILE = "docs/results.json"
 DEFAULT_README = "README.md"
@@ -121,6 +123,19 @@ def _signed(x: float, decimals: int) -> str:
 # --- Table II: both attitude laws, the ideal plant, vehicles and rates ----------------------
 
 
+def _metrics(res: Sequence[FlightResult], rows: Sequence[str] | None = None) -> Data:
+    """Mean ± sd over the flights of ``res`` that finished of each Table II row (``rows``, by
+    default all), keyed by its :class:`~indiquad.paper.Table2Column` field, the printed unit
+    (``rms_pos_err_cm``, ``max_speed_m_s``, ...)."""
+    return {pkey: _stat(finished_values(res, key, scale)) for _, key, pkey, scale in paper.ROWS if rows is None or pkey in rows}
+
+
+def _diverged(res: Sequence[FlightResult]) -> int:
+    """How many of ``res`` did not finish."""
+    return len(res) - len(finished_values(res, "rms_pos_err_m"))
+
+
+
 def _fly_table2(seeds: Sequence[int], plant: Plant, what: str, **kw: Any) -> list[Data]:
     """One entry per Table II column: every row's mean ± sd over the flights that finished,
     the per-seed RMS position error [cm] (``None`` where a flight diverged) and the count."""
@@ -134,20 +149,27 @@ def _fly_table2(seeds: Sequence[int], plant: Plant, what: str, **kw: Any) -> lis
             "k_rad_s": c.k_rad_s,
             "yaw_rate_rad_s": _r(c.yaw_rate_rad_s),
             "flights": n,
-            "diverged": n - len(finished_values(col, "rms_pos_err_m")),
-            "metrics": {key: _stat(finished_values(col, key, scale)) for _, key, _, scale in paper.ROWS},
+            "diverged": _diverged(col),
+            "metrics": _metrics(col),
             "rms_pos_err_cm_per_seed": [_r(getattr(r, "rms_pos_err_m", math.nan) * 100.0) for r in col],
         })
     return out
 
 
+def _paired(a: Data, b: Data) -> Data:
+    """The paired difference a − b of two laws' per-seed RMS [cm] in one column: mean, sd and
+    on how many seeds a was lower."""
+    delta = np.array(a["rms_pos_err_cm_per_seed"], dtype=float) - np.array(b["rms_pos_err_cm_per_seed"], dtype=float)
+    return {**_stat(delta), "lower": int(np.sum(delta < 0))}
+
+
 def compute_table2() -> Data:
     plant = Plant.default()
+    laws = {law: _fly_table2(SEEDS_0_9, plant, f"Table II flights, {law} law", attitude=law) for law in ("quaternion", "euler")}
     return {"command": "indiquad table2 --seeds 10 [--attitude euler]",
             "setup": {"seeds": SEEDS_0_9, "plant": "realistic", "vehicle": "default", "rate_hz": 500.0, "laps": 1.0,
                       "attitude": ["quaternion", "euler"]},
-            "data": {law: _fly_table2(SEEDS_0_9, plant, f"Table II flights, {law} law", attitude=law)
-                     for law in ("quaternion", "euler")}}
+            "data": {**laws, "quaternion_minus_euler": [_paired(q, e) for q, e in zip(laws["quaternion"], laws["euler"])]}}
 
 
 def render_table2(t: Data) -> str:
@@ -155,8 +177,8 @@ def render_table2(t: Data) -> str:
     cols = t["data"]["quaternion"]
     headers = ["Table II row"] + [h for c in paper.TABLE_II for h in (f"{c.label} paper", "sim")]
     rows = []
-    for i, (label, key, pkey, _) in enumerate(paper.ROWS):
-        cells = [_pm(col["metrics"][key]) for col in cols]
+    for i, (label, _, pkey, _) in enumerate(paper.ROWS):
+        cells = [_pm(col["metrics"][pkey]) for col in cols]
         rows.append([_md(label)] + [x for c, cell in zip(paper.TABLE_II, cells)
                                     for x in (_paper_figure(getattr(c, pkey)), f"**{cell}**" if i == 0 else cell)])
     rows.append(["diverged flights"] + [x for col in cols for x in ("", f"{col['diverged']}/{col['flights']}")])
@@ -166,17 +188,12 @@ def render_table2(t: Data) -> str:
 def render_attitude_laws(t: Data) -> str:
     """README: the two attitude laws' RMS position error and their paired difference."""
     d = t["data"]
-    n = len(t["setup"]["seeds"])
     headers = [f"RMS ‖x − x_ref‖ [cm], seeds {t['setup']['seeds'][0]}–{t['setup']['seeds'][-1]}",
                *(_short(c) for c in paper.TABLE_II)]
-    rows: list[list[object]] = [["Euler law (CDC)", *(_pm(c["metrics"]["rms_pos_err_m"]) for c in d["euler"])],
-                                ["quaternion law (TCST form, Hopf heading)", *(_pm(c["metrics"]["rms_pos_err_m"]) for c in d["quaternion"])]]
-    diffs = []
-    for i, (q, e) in enumerate(zip(d["quaternion"], d["euler"])):
-        delta = np.array(q["rms_pos_err_cm_per_seed"], dtype=float) - np.array(e["rms_pos_err_cm_per_seed"], dtype=float)
-        better = int(np.sum(delta < 0))
-        what = f"{better}/{n} seeds better" if i == 0 else f"{better}/{n}"
-        diffs.append(f"{_signed(float(np.mean(delta)), 3)} ± {float(np.std(delta, ddof=1)):.3f} ({what})")
+    rows: list[list[object]] = [["Euler law (CDC)", *(_pm(c["metrics"]["rms_pos_err_cm"]) for c in d["euler"])],
+                                ["quaternion law (TCST form, Hopf heading)", *(_pm(c["metrics"]["rms_pos_err_cm"]) for c in d["quaternion"])]]
+    diffs = [f"{_signed(p['mean'], 3)} ± {p['sd']:.3f} ({p['lower']}/{p['n']}{' seeds better' if i == 0 else ''})"
+             for i, p in enumerate(d["quaternion_minus_euler"])]
     rows.append(["paired difference, quaternion − Euler", *diffs])
     return _table(headers, rows)
 
@@ -186,7 +203,7 @@ def compute_table2_ideal() -> Data:
     return {"command": "indiquad table2 --plant ideal --seeds 1 [--attitude euler]",
             "setup": {"seeds": [0], "plant": "ideal", "vehicle": "default", "rate_hz": 500.0, "laps": 1.0,
                       "attitude": ["quaternion", "euler"]},
-            "data": {law: [c["metrics"]["rms_pos_err_m"]["mean"] for c in _fly_table2([0], plant, f"ideal-plant flights, {law} law",
+            "data": {law: [c["metrics"]["rms_pos_err_cm"]["mean"] for c in _fly_table2([0], plant, f"ideal-plant flights, {law} law",
                                                                                        attitude=law)]
                      for law in ("quaternion", "euler")}}
 
@@ -209,7 +226,7 @@ def compute_vehicle_rate() -> Data:
     for vehicle, rate in VEHICLE_RATES:
         cols = _fly_table2(SEEDS_0_9, plant, f"Table II flights, {vehicle} at {rate:g} Hz", quad=Quadrotor.preset(vehicle), rate_hz=rate)
         rows.append({"vehicle": vehicle, "rate_hz": rate,
-                     "columns": [{"column": c["column"], "diverged": c["diverged"], "rms_pos_err_cm": c["metrics"]["rms_pos_err_m"]}
+                     "columns": [{"column": c["column"], "diverged": c["diverged"], "rms_pos_err_cm": c["metrics"]["rms_pos_err_cm"]}
                                  for c in cols]})
     return {"command": "indiquad table2 --seeds 10 --vehicle VEHICLE --rate RATE",
             "setup": {"seeds": SEEDS_0_9, "plant": "realistic", "attitude": "quaternion", "laps": 1.0,
@@ -231,7 +248,7 @@ def render_vehicle_rate(t: Data) -> str:
 # --- The race and the maneuvers --------------------------------------------------------------
 
 #: The race's rows: the Table II rows the README shows.
-RACE_ROWS = ("rms_pos_err_m", "max_pos_err_m", "rms_yaw_err_deg", "max_speed_m_s", "max_thrust_acc_m_s2")
+RACE_ROWS = ("rms_pos_err_cm", "max_pos_err_cm", "rms_yaw_err_deg", "max_speed_m_s", "max_thrust_acc_m_s2")
 RACE_SPEED_M_S = 15.5
 RACE_LAPS = 2
 
@@ -241,12 +258,10 @@ def compute_race() -> Data:
     tr = race(RACE_SPEED_M_S, RACE_LAPS, quad=q)
     res = fly_all([dict(trajectory=tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=paper.TCST_CONTROL_RATE_HZ) for s in SEEDS_0_9],
                   what="race flights")
-    scale = {key: sc for _, key, _, sc in paper.ROWS}
     return {"command": f"indiquad fly --vehicle racer --trajectory race --rate 2000 --speed {RACE_SPEED_M_S:g} --seed S",
             "setup": {"seeds": SEEDS_0_9, "plant": "realistic", "vehicle": "racer", "rate_hz": paper.TCST_CONTROL_RATE_HZ,
                       "speed_m_s": RACE_SPEED_M_S, "laps": RACE_LAPS, "attitude": "quaternion"},
-            "data": {"diverged": len(res) - len(finished_values(res, "rms_pos_err_m")),
-                     "metrics": {key: _stat(finished_values(res, key, scale[key])) for key in RACE_ROWS}}}
+            "data": {"diverged": _diverged(res), "metrics": _metrics(res, RACE_ROWS)}}
 
 
 def render_race(t: Data) -> str:
@@ -255,14 +270,14 @@ def render_race(t: Data) -> str:
     tcst = paper.TCST_3D
     headers = ["metric", f"TCST hardware ({tcst['max_speed_m_s']:g} m/s, {tcst['max_thrust_acc_m_s2'] / g:.1f} g)", "indiquad"]
     rows = []
-    for label, key, pkey, _ in paper.ROWS:
-        if key not in RACE_ROWS:
+    for label, _, pkey, _ in paper.ROWS:
+        if pkey not in RACE_ROWS:
             continue
-        s = t["data"]["metrics"][key]
+        s = t["data"]["metrics"][pkey]
         cell = _pm(s)
-        if key == "rms_pos_err_m":
+        if pkey == "rms_pos_err_cm":
             cell = f"**{cell}**"
-        elif key == "max_thrust_acc_m_s2":
+        elif pkey == "max_thrust_acc_m_s2":
             cell += f" ({s['mean'] / g:.1f} g)"
         ref = tcst.get(pkey)
         rows.append([_md(label), "" if ref is None else f"{ref:g}", cell])
@@ -281,6 +296,8 @@ def _repo_module(root: pathlib.Path, relpath: str) -> Any:
     return mod
 
 
+#: The Table II rows of the maneuver table.
+MANEUVER_ROWS = ("rms_pos_err_cm", "max_pos_err_cm", "rms_yaw_err_deg")
 #: The README's name of each maneuver of :data:`indiquad.trajectories.MANEUVERS`.
 MANEUVER_LABELS = {"loop": "loop", "roll": "barrel roll", "split-s": "split-S", "flip": "pitch flip", "flip-roll": "roll flip"}
 
@@ -307,9 +324,7 @@ def compute_maneuvers(root: pathlib.Path) -> Data:
         speed, tilt, lo, hi = envelope(m)
         rows.append({"maneuver": name, "params": _maneuver_params(name, m.params), "lap_s": _r(m.lap_time_s),
                      "peak_speed_m_s": _r(speed), "peak_tilt_deg": _r(tilt), "thrust_acc_min_m_s2": _r(lo), "thrust_acc_max_m_s2": _r(hi),
-                     "diverged": n - len(finished_values(flown, "rms_pos_err_m")),
-                     **{key: _stat(finished_values(flown, key, sc)) for key, sc in
-                        (("rms_pos_err_m", 100.0), ("max_pos_err_m", 100.0), ("rms_yaw_err_deg", 1.0))}})
+                     "diverged": _diverged(flown), "metrics": _metrics(flown, MANEUVER_ROWS)})
     return {"command": "python scripts/maneuvers_figure.py (indiquad fly --trajectory NAME --seed S)",
             "setup": {"seeds": SEEDS_0_9, "plant": "realistic", "vehicle": "default", "rate_hz": 500.0, "attitude": "quaternion",
                       "settle_s": SETTLE_S},
@@ -326,10 +341,11 @@ def render_maneuvers(t: Data) -> str:
                "max [cm]", "yaw RMS [deg]", "diverged"]
     rows = []
     for r in t["data"]:
-        rms = _pm(r["rms_pos_err_m"])
+        m = r["metrics"]
+        rms = _pm(m["rms_pos_err_cm"])
         rows.append([MANEUVER_LABELS[r["maneuver"]], r["params"], f"{r['lap_s']:.2f}", f"{r['peak_speed_m_s']:.2f}",
                      f"{r['peak_tilt_deg']:.1f}", f"{r['thrust_acc_min_m_s2']:.2f} – {r['thrust_acc_max_m_s2']:.2f}",
-                     f"**{rms}**" if r["maneuver"] in MANEUVER_TARGETS else rms, _pm(r["max_pos_err_m"]), _pm(r["rms_yaw_err_deg"]),
+                     f"**{rms}**" if r["maneuver"] in MANEUVER_TARGETS else rms, _pm(m["max_pos_err_cm"]), _pm(m["rms_yaw_err_deg"]),
                      f"{r['diverged']}/{len(t['setup']['seeds'])}"])
     return _table(headers, rows)
 
