@@ -42,24 +42,38 @@ def _mean_rms_cm(scenarios: list[dict[str, object]]) -> float:
     return float(np.mean([r.rms_pos_err_m for r in res])) * 100.0
 
 
+def _off_figures(scenarios: list[dict[str, object]], want: dict[str, Any], what: str) -> list[str]:
+    """Flies ``scenarios`` and compares the mean over them of every Table II row that the results
+    file's ``want`` (a table's ``metrics``: row → mean, sd) holds; returns the rows off by more
+    than 5 %."""
+    res = iq.simulate_many(scenarios, metrics_only=True)
+    got = {pkey: float(np.mean([getattr(r, key) for r in res])) * scale for _, key, pkey, scale in paper.ROWS}
+    assert set(want) <= set(got), (what, sorted(want))
+    return [f"{what} {k}: {got[k]:.3f}, results file {s['mean']}" for k, s in want.items() if got[k] != pytest.approx(s["mean"], rel=REL)]
+
+
 @pytest.mark.parametrize("law", ["euler", "quaternion"])
 def test_table2_figures(law: str) -> None:
-    """Table II's RMS position error per column (both attitude laws, seeds 0–9)."""
+    """Table II, both attitude laws, seeds 0–9: the mean of every row of every column."""
     opts = iq.ControllerOptions(attitude=law)
-    got = [_mean_rms_cm([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), seed=s, duration_s=6 * math.pi / c.k_rad_s,
-                              controller_options=opts) for s in SEEDS]) for c in paper.TABLE_II]
     cols = _table("table2", SEEDS)[law]
-    for g, col, c in zip(got, cols, paper.TABLE_II):
-        want = col["metrics"]["rms_pos_err_cm"]["mean"]
-        assert g == pytest.approx(want, rel=REL), f"{law} {c.label}: {g:.3f} cm, results file {want}"
+    assert [c["column"] for c in cols] == [c.label for c in paper.TABLE_II]
+    bad = []
+    for col, c in zip(cols, paper.TABLE_II):
+        assert len(col["metrics"]) == len(paper.ROWS) and col["diverged"] == 0
+        bad += _off_figures([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), seed=s, duration_s=6 * math.pi / c.k_rad_s,
+                                  controller_options=opts) for s in SEEDS], col["metrics"], f"{law} {c.label}")
+    assert not bad, bad
 
 
 @pytest.mark.parametrize("name", sorted(MANEUVERS))
 def test_maneuver_figures(name: str) -> None:
+    """The maneuvers, seeds 0–9: RMS and max position error and yaw RMS."""
     m = MANEUVERS[name]()
-    got = _mean_rms_cm([dict(trajectory=m, seed=s, duration_s=m.lap_time_s + SETTLE_S) for s in SEEDS])
-    want = next(r for r in _table("maneuvers", SEEDS) if r["maneuver"] == name)["metrics"]["rms_pos_err_cm"]["mean"]
-    assert got == pytest.approx(want, rel=REL), f"{name}: {got:.3f} cm, results file {want}"
+    want = next(r for r in _table("maneuvers", SEEDS) if r["maneuver"] == name)["metrics"]
+    assert "rms_pos_err_cm" in want
+    bad = _off_figures([dict(trajectory=m, seed=s, duration_s=m.lap_time_s + SETTLE_S) for s in SEEDS], want, name)
+    assert not bad, bad
 
 
 def test_vehicle_and_rate_table() -> None:
@@ -90,11 +104,13 @@ def test_ideal_plant_table2(law: str) -> None:
 
 
 def test_race_figure() -> None:
+    """The race (racer, 2 kHz, two laps at 15.5 m/s), seeds 0–9: every row of its table."""
     q = iq.Quadrotor.racer()
     tr = race(15.5, 2, quad=q)
-    got = _mean_rms_cm([dict(trajectory=tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
-    want = _table("race", SEEDS)["metrics"]["rms_pos_err_cm"]["mean"]
-    assert got == pytest.approx(want, rel=REL), f"race: {got:.3f} cm, results file {want}"
+    want = _table("race", SEEDS)["metrics"]
+    assert "rms_pos_err_cm" in want
+    bad = _off_figures([dict(trajectory=tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS], want, "race")
+    assert not bad, bad
 
 
 # --- The ablation, faults and sensitivity tables ---------------------------------------------

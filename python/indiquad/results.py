@@ -135,7 +135,6 @@ def _diverged(res: Sequence[FlightResult]) -> int:
     return len(res) - len(finished_values(res, "rms_pos_err_m"))
 
 
-
 def _fly_table2(seeds: Sequence[int], plant: Plant, what: str, **kw: Any) -> list[Data]:
     """One entry per Table II column: every row's mean ± sd over the flights that finished,
     the per-seed RMS position error [cm] (``None`` where a flight diverged) and the count."""
