@@ -409,7 +409,7 @@ def test_every_subcommand_is_registered_by_an_add_parser_function() -> None:
     in the module that holds the command otherwise; nothing else adds to the parser."""
     import argparse
 
-    from indiquad import cli, faults, sensitivity, sweep
+    from indiquad import cli, faults, results, sensitivity, sweep
 
     def names(register: Any) -> set[str]:
         sub = argparse.ArgumentParser().add_subparsers()
@@ -417,7 +417,7 @@ def test_every_subcommand_is_registered_by_an_add_parser_function() -> None:
         return set(sub.choices)
 
     registrars = [cli._add_fly, cli._add_table2, cli._add_ablation, cli._add_hover,
-                  sweep.add_parser, sensitivity.add_parser, faults.add_parser]
+                  sweep.add_parser, sensitivity.add_parser, faults.add_parser, results.add_parser]
     each = [names(r) for r in registrars]
     assert all(len(n) == 1 for n in each), each
     parser = cli.build_parser()
