@@ -258,7 +258,7 @@ impl<T: Real> ImuHistory<T> {
         let mut idx = self.head % HISTORY_LEN;
         let mut left = self.len;
         let step_back = |i: usize| (i + HISTORY_LEN - 1) % HISTORY_LEN;
-        while left > 0 && elapsed < age_s {
+        while left != 0 && elapsed < age_s {
             let e = &self.buf[idx];
             let end = crate::min_nn(elapsed + e.dt_s, age_s);
             let o = end - elapsed;
@@ -272,7 +272,7 @@ impl<T: Real> ImuHistory<T> {
             idx = step_back(idx);
             left -= 1;
         }
-        while left > 0 && elapsed < total {
+        while left != 0 && elapsed < total {
             let e = &self.buf[idx];
             let start = crate::max_nn(elapsed, age_s);
             let end = crate::min_nn(elapsed + e.dt_s, total);
@@ -559,6 +559,10 @@ mod tests {
         let mut z = DelayLine::<f64, 1>::new(0.0);
         assert!(!z.is_active());
         assert_eq!(z.step(&SVector::<f64, 1>::new(7.0))[0], 7.0);
+        // Before it has filled up, the line reads as if its first sample had always been there.
+        let mut fresh = DelayLine::<f64, 1>::new(2.5);
+        assert_eq!(fresh.step(&SVector::<f64, 1>::new(4.0))[0], 4.0);
+        assert_eq!(fresh.step(&SVector::<f64, 1>::new(5.0))[0], 4.0);
     }
 
     /// `span_s` is the sum of the interval lengths held, recomputed here from the entries

@@ -85,6 +85,22 @@ mod tests {
     use crate::kinematics::rotation_from_euler;
 
     #[test]
+    fn thrust_vector_model_is_eq2_without_f_ext() {
+        // a = g i_z + τ b_z (eq. (2), f_ext = 0), so (τ b_z)_c = a_c − g i_z: at rest, −g i_z
+        // (specific thrust upward in the z-down frame).
+        let g = 9.80665;
+        assert_eq!(
+            thrust_vector_model(&Vector3::zeros(), g),
+            Vector3::new(0.0, 0.0, -g)
+        );
+        let a_c = Vector3::new(1.0, -2.0, 0.5);
+        assert_eq!(
+            thrust_vector_model(&a_c, g),
+            Vector3::new(1.0, -2.0, 0.5 - g)
+        );
+    }
+
+    #[test]
     fn tilt_inverts_b_z() {
         for &(f, t, p) in &[
             (0.3_f64, -0.4_f64, 2.0_f64),

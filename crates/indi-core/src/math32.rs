@@ -252,6 +252,12 @@ mod tests {
             let ((s, c), (sn, cn)) = (sin_cos(x), sin_cos(-x));
             assert!(sn == -s && cn == c, "{x}: ({s}, {c}) vs ({sn}, {cn})");
         }
+        // The clamp keeps the kernel on its interval, where it is accurate: s² + c² = 1 also
+        // where the reduction is not exact.
+        for x in grid(6.5e3, 3e9, 20_000) {
+            let (s, c) = sin_cos(x);
+            assert!((s * s + c * c - 1.0).abs() < 1e-5, "{x}: {s} {c}");
+        }
     }
 
     #[test]
