@@ -56,6 +56,24 @@ def test_off_logs_nominal_estimates_and_on_learns_within_bounds() -> None:
     settle = on.time_s < 0.5  # the estimator waits for the filters to settle
     assert np.all(est[settle] == 1.0) and np.any(est[~settle] != 1.0)
     assert np.all(on.j_rz_scale_est == 1.0)  # J_rz is not estimated
+    # The motor time constants: the model's when off, and during the settling; bounded when on.
+    tau_m = iq.Quadrotor.default().motor_time_constant_s
+    assert np.all(off.motor_time_constant_est_s == tau_m)
+    tau = on.motor_time_constant_est_s
+    assert np.all(tau[settle] == tau_m) and np.any(tau[~settle] != tau_m)
+    assert np.all((tau >= 0.25 * tau_m) & (tau <= 2.0 * tau_m))
+
+
+def test_the_motor_time_constant_is_estimated_within_ten_percent() -> None:
+    # Issue 14 target: with the true tau_m x 1.5, the estimate within 10 %. Measured (end of
+    # the k = 0.9 lap, seeds 10-29, 80 motors): +0.5 +- 3.0 %, max 7.1 %, 80/80 within 10 %
+    # (x 1.0: +0.5 +- 2.9 %; x 0.5: +12.9 +- 2.9 %, 14/80, where the encoder's remaining delay
+    # weighs more). The mean is held to 2x its measured value.
+    tau = 1.5 * iq.Quadrotor.default().motor_time_constant_s
+    plant = iq.Plant.default().replace(motor_time_constant_factor=1.5)
+    err = np.array([f.motor_time_constant_est_s[-1] / tau - 1.0 for f in _fly_all(plant, ADAPT)])
+    assert np.all(np.abs(err) <= 0.10), err
+    assert abs(err.mean()) < 0.010, err.mean()
 
 
 def test_adaptive_beats_the_fixed_model_after_propeller_damage() -> None:

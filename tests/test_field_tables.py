@@ -37,7 +37,7 @@ def test_control_output_fields_are_its_getters_and_to_dict() -> None:
     m = iq.Measurement(np.zeros(3), np.zeros(3), np.eye(3), np.zeros(3), [0, 0, -9.80665], np.full(4, quad.hover_speed_rad_s()))
     out = c.step(m, iq.FlatOutput.hover())
     fields = iq.ControlOutput.FIELDS
-    assert isinstance(fields, tuple) and len(fields) == len(set(fields)) == 32
+    assert isinstance(fields, tuple) and len(fields) == len(set(fields)) == 33
     assert tuple(out.to_dict()) == fields
     getters = {n for n, v in vars(iq.ControlOutput).items() if not n.startswith("_") and n != "FIELDS" and not callable(v)}
     assert getters == set(fields) | {"saturated", "invalid_input"}

@@ -71,6 +71,7 @@ NOT_COMPARED = {
     "effectiveness_est": "adaptive INDI's estimate, off in these flights (1 throughout)",
     "torque_effectiveness_est": "adaptive INDI's estimate, off in these flights",
     "j_rz_scale_est": "adaptive INDI's estimate, off in these flights",
+    "motor_time_constant_est_s": "adaptive INDI's motor time constants, off in these flights (the model's tau_m)",
     "flatness_degenerate": "not compared by these flights",
     "dt_rejected": "these flights step at the nominal period only",
 }
@@ -648,7 +649,8 @@ def test_agreement_with_adaptive_indi(attitude):
         m, r = to_indiquad(meas, ref)
         out, exp = ctrl.step(m, r), refc.step(m, r)
         n_failsafe += bool(exp["failsafe"])
-        for name in ("effectiveness_est", "torque_effectiveness_est", "pwm", "motor_speed_cmd", "mu_ext_est"):
+        for name in ("effectiveness_est", "torque_effectiveness_est", "motor_time_constant_est_s", "pwm",
+                     "motor_speed_cmd", "mu_ext_est"):
             got, want = np.asarray(getattr(out, name), float), np.asarray(exp[name], float)
             if not np.allclose(got, want, rtol=RTOL, atol=ATOL):
                 problems.append(f"step {i} {name}: rust={got!r} ref={want!r}")
@@ -661,6 +663,27 @@ def test_agreement_with_adaptive_indi(attitude):
     assert_no_problems(problems)
     assert n_failsafe == 30 - 25 + 1, n_failsafe
     assert moved  # the sequence excites the estimator: the comparison is not of constants
+
+
+def test_agreement_of_the_motor_time_constants() -> None:
+    """The motor time-constant row (doc "Motor time constants") against the numpy reference, on
+    steps near the reference (mostly unsaturated, so that samples enter) long enough that the
+    estimate leaves the model's value (500 samples after the 250 settling steps), with one
+    invalid step and a saturated stretch freezing it on the way."""
+    quad, gains = indiquad.Quadrotor.default(), indiquad.Gains.default()
+    ctrl, refc = make_pair(quad, gains, adapt_effectiveness=True)
+    rng = np.random.default_rng(2718)
+    seq = make_sequence(rng, quad, 1400, 1.0 / 500.0, nan_steps=(900,), p_near=1.0)
+    problems, moved = [], False
+    for i, (meas, ref) in enumerate(seq):
+        m, r = to_indiquad(meas, ref)
+        out, exp = ctrl.step(m, r), refc.step(m, r)
+        got, want = np.asarray(out.motor_time_constant_est_s, float), exp["motor_time_constant_est_s"]
+        if not np.allclose(got, want, rtol=RTOL, atol=1e-12):
+            problems.append(f"step {i}: rust={got!r} ref={want!r}")
+        moved |= bool(np.any(got != quad.motor_time_constant_s))
+    assert_no_problems(problems)
+    assert moved, "the estimate never left the model's tau_m: the comparison was of constants"
 
 
 def test_every_output_field_is_classified():

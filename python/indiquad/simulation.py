@@ -275,6 +275,7 @@ class Flight:
     effectiveness_est: np.ndarray
     torque_effectiveness_est: np.ndarray
     j_rz_scale_est: np.ndarray
+    motor_time_constant_est_s: np.ndarray
     status_saturated_motors: np.ndarray
     status_pwm_saturated: np.ndarray
     status_newton_iterations: np.ndarray

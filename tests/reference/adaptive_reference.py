@@ -24,6 +24,11 @@ ROWS_PER_STEP = 2
 MIN_SCALE, MAX_SCALE = 0.25, 2.0
 SETTLE_STEPS = 250
 WINDOW = 32
+#: Motor time constants ("Motor time constants"): forgetting, gate [rad/s^2], samples before
+#: the first estimate.
+LAG_FORGETTING = 0.9995
+LAG_GATE = 300.0
+LAG_MIN_SAMPLES = 500.0
 
 
 def scaled_g1(g1: np.ndarray, eta: np.ndarray, zeta: np.ndarray) -> np.ndarray:
@@ -91,3 +96,39 @@ class ReferenceEstimator:
             self.row = (self.row + 1) % 4
             self.eta, self.p_a = self._rls(self.eta, self.p_a, phi, y, sigma)
         self.zeta = self.eta.copy()
+
+
+def speed_of_pwm(poly, zeta: np.ndarray) -> np.ndarray:
+    """p^-1(zeta) of the doc, per element: 0 at or below c0, else 2 dz / (c1 + sqrt(c1^2 + 4 c2 dz))."""
+    c0, c1, c2 = (float(c) for c in poly)
+    dz = np.asarray(zeta, float) - c0
+    pos = np.maximum(dz, 0.0)
+    return np.where(dz <= 0.0, 0.0, 2.0 * pos / (c1 + np.sqrt(c1 * c1 + 4.0 * c2 * pos)))
+
+
+class ReferenceMotorLag:
+    """The doc's motor time-constant row. ``delay`` and ``lowpass``: fresh instances of the
+    reference's alignment delay line (motor periods) and Butterworth-2 (4 channels)."""
+
+    def __init__(self, delay, lowpass, tau_m: float, pwm_poly) -> None:
+        self.delay, self.lowpass = delay, lowpass
+        self.tau_m, self.poly = float(tau_m), pwm_poly
+        self.last_pwm: np.ndarray | None = None
+        self.s_xy, self.s_yy, self.n = np.zeros(4), np.zeros(4), np.zeros(4)
+        self.tau = np.full(4, self.tau_m)
+
+    def step(self, w_f, w_f_dot, pwm, freeze: bool) -> None:
+        applied = np.asarray(pwm, float).copy() if self.last_pwm is None else self.last_pwm
+        self.last_pwm = np.asarray(pwm, float).copy()
+        u_f, _ = self.lowpass.step(self.delay.step(speed_of_pwm(self.poly, applied)))
+        if freeze or not (np.all(np.isfinite(w_f)) and np.all(np.isfinite(w_f_dot))):
+            return
+        for i in range(4):
+            x, y = u_f[i] - w_f[i], w_f_dot[i]
+            if abs(y) < LAG_GATE:
+                continue
+            self.s_xy[i] = LAG_FORGETTING * self.s_xy[i] + x * y
+            self.s_yy[i] = LAG_FORGETTING * self.s_yy[i] + y * y
+            self.n[i] = LAG_FORGETTING * self.n[i] + 1.0
+            if self.n[i] >= LAG_MIN_SAMPLES:
+                self.tau[i] = min(max(self.s_xy[i] / self.s_yy[i], MIN_SCALE * self.tau_m), MAX_SCALE * self.tau_m)

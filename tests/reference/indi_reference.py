@@ -651,6 +651,8 @@ class ReferenceController:
         self.k_i_omega = float(gains.k_i_omega)
 
         self.filter = ReferenceButterworth2(filter_cutoff_rad_s, rate_hz, channels=10)
+        self.filter_cutoff = float(filter_cutoff_rad_s)
+        self.tau_m = float(quad.motor_time_constant_s)
         self.reset()
 
     # ----------------------------------------------------------------------------------------
@@ -664,6 +666,9 @@ class ReferenceController:
         self.integrator = np.zeros(4)
         self.invalid_count = 0
         self.estimator = aref.ReferenceEstimator()
+        self.motor_lag = aref.ReferenceMotorLag(ReferenceDelay(self.align_periods),
+                                                ReferenceButterworth2(self.filter_cutoff, self.rate_hz, channels=4),
+                                                self.tau_m, self.pwm_poly)
         self.G1 = self.G1_nominal
         self.last_saturated = 0
         # last valid values (defaults before any valid value)
@@ -954,7 +959,12 @@ class ReferenceController:
             torque_effectiveness_est=self.estimator.zeta.copy(),
         )
         if self.adapt_effectiveness:
+            # "Motor time constants": after step 15, frozen as the adaptation row is (the
+            # previous step's saturation, the estimator's settling as this step left it).
+            self.motor_lag.step(w_f, w_f_dot, pwm, freeze=bool(mask) or failsafe or self.last_saturated != 0
+                                or self.estimator.settling > 0)
             self.last_saturated = out["saturated_motors"] | pwm_sat
+        out["motor_time_constant_est_s"] = self.motor_lag.tau.copy()
         return out
 
 

@@ -81,13 +81,24 @@ pub struct AdaptiveConfig<T> {
     /// Regression rows updated per control step, 1–4, in turn (μ_x, μ_y, T, μ_z): the cost of
     /// the estimator against how fast it learns.
     pub rows_per_step: u8,
+    /// Estimate each motor's time constant too ([`crate::motor_lag`]; reported in
+    /// `ControlOutput::motor_time_constant_est_s`, not used by the law). On the Cortex-M4F it
+    /// costs about 280 instructions per step (5 390 against 5 106 with adaptation on).
+    pub estimate_motor_lag: bool,
+    /// Forgetting factor λ_τ of the motor time-constant estimate ([`crate::motor_lag`]) per
+    /// sample, 0 < λ_τ ≤ 1.
+    pub motor_lag_forgetting: T,
+    /// Excitation gate of the motor time-constant estimate: a motor's sample enters only when
+    /// |ω̇_f| ≥ this \[rad/s²\] (> 0).
+    pub motor_lag_gate_rad_s2: T,
 }
 
 impl<T: Real> AdaptiveConfig<T> {
     /// λ = 0.9998 (memory 5000 updates, 5 s at 500 Hz with two exciting rows per step),
     /// P₀ = 0.02, trace(P) ≤ 0.08, σ_T = 2·10⁻² N, σ_μ = 10⁻³ N·m, σ_yaw = 10⁻² N·m, gate 1, at
     /// most 4·10⁻³ per update, two rows per step, scales in \[0.25, 2\], 250 settling steps
-    /// (0.5 s at 500 Hz), W = 32.
+    /// (0.5 s at 500 Hz), W = 32; motor time constants estimated with λ_τ = 0.9995 and a gate of
+    /// 300 rad/s².
     /// Chosen on the tuning seeds 0–2 (k = 0.9 lap with and without 30 % damage, 60 s hover);
     /// reported figures use held-out seeds.
     pub fn default_settings() -> Self {
@@ -105,6 +116,9 @@ impl<T: Real> AdaptiveConfig<T> {
             settle_steps: 250,
             window_steps: 32,
             rows_per_step: 2,
+            estimate_motor_lag: true,
+            motor_lag_forgetting: c::<T>(0.9995),
+            motor_lag_gate_rad_s2: c::<T>(300.0),
         }
     }
 
@@ -123,6 +137,14 @@ impl<T: Real> AdaptiveConfig<T> {
         check::positive("adaptive.sigma_moment_nm", self.sigma_moment_nm)?;
         check::positive("adaptive.sigma_yaw_nm", self.sigma_yaw_nm)?;
         check::positive("adaptive.max_step", self.max_step)?;
+        check::positive("adaptive.motor_lag_gate_rad_s2", self.motor_lag_gate_rad_s2)?;
+        check::positive("adaptive.motor_lag_forgetting", self.motor_lag_forgetting)?;
+        if self.motor_lag_forgetting > T::one() {
+            return Err(ConfigError::OutOfRange {
+                param: "adaptive.motor_lag_forgetting",
+                value: check::to_f64(self.motor_lag_forgetting),
+            });
+        }
         if !(1..=4).contains(&self.rows_per_step) {
             return Err(ConfigError::OutOfRange {
                 param: "adaptive.rows_per_step",
@@ -226,6 +248,11 @@ impl<T: Real> EffectivenessEstimator<T> {
     /// The settings.
     pub fn config(&self) -> &AdaptiveConfig<T> {
         &self.config
+    }
+
+    /// Still in the settling steps after construction (no update yet).
+    pub fn settling(&self) -> bool {
+        self.settling > 0
     }
 
     /// The current estimate.
@@ -512,6 +539,65 @@ mod tests {
             let full = want_theta[i] - theta0[i];
             assert!((d[i] - full.clamp(-1e-3, 1e-3)).abs() < 1e-15, "{d} {full}");
         }
+    }
+
+    #[test]
+    fn a_non_finite_signal_skips_the_step_and_learning_resumes() {
+        // Each signal non-finite in turn (the others finite) at step 1000 of a damaged vehicle:
+        // that step changes nothing, and the estimator still finds the damage afterwards.
+        let t = Truth {
+            eta: Vector4::new(0.7, 1.0, 1.0, 1.0),
+            zeta: Vector4::new(0.7, 1.0, 1.0, 1.0),
+            ..intact()
+        };
+        for which in 0..5 {
+            let q = Quadrotor::<f64>::paper_default();
+            let mut g1 = *q.g1();
+            for r in [0, 1, 2, 3] {
+                g1[(r, 0)] *= 0.7;
+            }
+            let g2 = *q.g2();
+            let cfg = AdaptiveConfig {
+                settle_steps: 0,
+                ..AdaptiveConfig::default_settings()
+            };
+            let mut est = EffectivenessEstimator::new(cfg).unwrap();
+            let w_h = q.hover_speed_rad_s(9.80665);
+            let (mut rng, mut w) = (Rng(7), Vector4::repeat(w_h));
+            let gyro = Vector3::new(0.2, -0.1, 0.5);
+            for k in 0..4000 {
+                let wd = Vector4::from_fn(|_, _| 1000.0 * rng.next());
+                w = (w + wd * 0.002).map(|x| x.clamp(w_h - 60.0, w_h + 60.0));
+                let mut s = signals(&q, &g1, &g2, &w, &wd, &gyro, &t, &mut rng);
+                if k == 1000 {
+                    match which {
+                        0 => s.omega_f[1] = f64::NAN,
+                        1 => s.omega_dot_f[2] = f64::INFINITY,
+                        2 => s.gyro_f[0] = f64::NAN,
+                        3 => s.gyro_dot_f[1] = f64::NAN,
+                        _ => s.accel_f[2] = f64::NAN,
+                    }
+                    let before = est;
+                    est.step(&q, &s, false);
+                    assert_eq!(est.estimate(), before.estimate(), "signal {which}");
+                    continue;
+                }
+                est.step(&q, &s, false);
+            }
+            let eta = est.estimate().thrust_scale;
+            assert!((eta[0] - 0.7).abs() < 0.03, "signal {which}: {eta}");
+        }
+    }
+
+    #[test]
+    fn an_unexciting_row_changes_nothing() {
+        // ‖φ‖ below gate · σ: no update and no forgetting.
+        let cfg = AdaptiveConfig::default_settings();
+        let (mut theta, mut p) = (Vector4::new(1.0, 0.9, 1.1, 1.0), Matrix4::identity() * 0.02);
+        let (theta0, p0) = (theta, p);
+        let phi = Vector4::new(1e-4, 0.0, 0.0, 0.0); // ‖φ‖ = 1e-4 < 1 × σ = 1e-2
+        rls_update(&mut theta, &mut p, &phi, 0.5, 1e-2, &cfg);
+        assert_eq!((theta, p), (theta0, p0));
     }
 
     #[test]

@@ -55,6 +55,8 @@ pub mod latency;
 pub mod linear_accel;
 pub mod math32;
 pub mod motor;
+#[cfg(feature = "adaptive")]
+pub mod motor_lag;
 pub mod pipeline;
 pub mod position;
 pub mod quaternion;

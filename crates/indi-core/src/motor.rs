@@ -127,6 +127,27 @@ mod tests {
             m.step(&q, 0.002, &wc, &wm, 0.002, true);
         }
         assert!((m.integral()[0] - 0.9).abs() < 1e-12, "{}", m.integral()[0]);
+        // A duty below ζ_min is output as ζ_min, flagged.
+        let mut fresh = MotorSpeedControl::default();
+        let out = fresh.step(&q, 0.002, &wc, &wc, 0.002, true);
+        assert_eq!(out.pwm, Vector4::repeat(0.1));
+        assert_eq!(out.saturated, 0b1111);
+    }
+
+    #[test]
+    fn a_negative_error_winds_the_integrator_down() {
+        // ω faster than commanded, output inside its range: the integrator decreases.
+        let q = Quadrotor::paper_default();
+        let mut m = MotorSpeedControl::default();
+        let (wc, wm, ki) = (Vector4::repeat(1400.0), Vector4::repeat(1450.0), 0.002);
+        for _ in 0..10 {
+            m.step(&q, ki, &wc, &wm, 0.002, true);
+        }
+        assert!(
+            (m.integral()[0] + 10.0 * ki * 50.0 * 0.002).abs() < 1e-12,
+            "{}",
+            m.integral()[0]
+        );
     }
 
     #[test]
@@ -163,6 +184,7 @@ mod tests {
         let i_sat = m.integral()[0];
         let out = m.step(&q, ki, &wc, &Vector4::zeros(), 0.002, true);
         assert_eq!(out.saturated, 0b1111);
+        assert_eq!(out.pwm, Vector4::repeat(1.0)); // ζ_max
         assert_eq!(m.integral()[0], i_sat);
         assert!(q.pwm_of_speed(1400.0) + i_sat <= 1.0 + ki * 1400.0 * 0.002);
     }

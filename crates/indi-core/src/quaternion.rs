@@ -205,6 +205,28 @@ mod tests {
     }
 
     #[test]
+    fn tcst_error_angles_are_the_rotation_vector() {
+        // q = [cos(θ/2), sin(θ/2) n]: eq. (27) gives θ n.
+        let n = Vector3::new(0.36_f64, -0.48, 0.8);
+        for theta in [1e-9_f64, 0.3, 1.7, 3.0] {
+            let (s, c) = (0.5 * theta).sin_cos();
+            let e = tcst_error_angles(&[c, s * n.x, s * n.y, s * n.z]);
+            assert!((e - n * theta).norm() < 1e-12, "θ {theta}: {e}");
+        }
+    }
+
+    #[test]
+    fn tcst_error_angles_take_the_shorter_rotation() {
+        // q and −q are the same rotation: the same error angles.
+        let q = [-0.6_f64, 0.48, -0.36, 0.528];
+        let n: f64 = q.iter().map(|x| x * x).sum::<f64>().sqrt();
+        let q = q.map(|x| x / n);
+        let (a, b) = (tcst_error_angles(&q), tcst_error_angles(&q.map(|x| -x)));
+        assert!((a - b).norm() < 1e-12, "{a} vs {b}");
+        assert!(a.norm() < core::f64::consts::PI + 1e-12);
+    }
+
+    #[test]
     fn upside_down_error_is_finite() {
         let e = tilt_twist_error(
             &Matrix3::identity(),

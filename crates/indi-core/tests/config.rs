@@ -78,16 +78,14 @@ fn latency_plus_velocity_lag_must_fit_the_history() {
     let Err(e) = with(0.6 * span, 0.6 * span) else {
         panic!("sum beyond the span accepted")
     };
-    assert!(
-        matches!(
-            e,
-            ConfigError::OutOfRange {
-                param: "mocap_latency_s",
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    // The error reports the sum that did not fit.
+    match e {
+        ConfigError::OutOfRange {
+            param: "mocap_latency_s",
+            value,
+        } => assert!((value - 1.2 * span).abs() < 1e-12, "{value}"),
+        other => panic!("{other:?}"),
+    }
     assert!(with(1.01 * span, 0.0).is_err() && with(0.0, 1.01 * span).is_err());
 }
 
@@ -107,15 +105,13 @@ fn the_alignment_delay_must_fit_its_delay_line() {
     let Err(e) = with(0.040, 0.010) else {
         panic!("15 periods accepted")
     };
-    assert!(
-        matches!(
-            e,
-            ConfigError::OutOfRange {
-                param: "imu_delay_s",
-                ..
-            }
-        ),
-        "{e:?}"
-    );
+    // The error reports the difference that did not fit.
+    match e {
+        ConfigError::OutOfRange {
+            param: "imu_delay_s",
+            value,
+        } => assert!((value - 0.030).abs() < 1e-12, "{value}"),
+        other => panic!("{other:?}"),
+    }
     assert!(with(0.001, 0.031).is_err());
 }

@@ -88,6 +88,21 @@ fn a_negative_mocap_age_is_flagged_not_propagated() {
     assert!(out.status.latency_uncompensated);
     assert_eq!(out.position_est_m, m.position_m);
     assert_eq!(out.velocity_est_m_s, m.velocity_m_s);
+    // At 50 Hz the history spans more than 1 s: a negative age must still not be propagated
+    // (by any stand-in horizon that would fit).
+    let mut cfg = ControllerConfig::default_for_rate(50.0);
+    cfg.filter_cutoff_rad_s = 100.0;
+    cfg.mocap_latency_s = 0.018;
+    assert!(indi_core::latency::history_span_s(50.0) > 1.0);
+    let mut c = controller(cfg);
+    let mut m = measurement(&q);
+    for _ in 0..80 {
+        c.step(&m, &reference(Vector3::zeros()));
+    }
+    m.mocap_age_s = -0.005;
+    let out = c.step(&m, &reference(Vector3::zeros()));
+    assert!(out.status.latency_uncompensated);
+    assert_eq!(out.position_est_m, m.position_m);
 }
 
 /// The tilt part of Ω_ref against the thrust vector's kinematics, in closed form: the body z

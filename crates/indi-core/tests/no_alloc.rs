@@ -273,6 +273,18 @@ fn controller_state_size() {
     // The whole state (vehicle model, gains, configuration, filters, integrators, held inputs,
     // the 64-interval IMU history of the latency compensation and the two alignment delay
     // lines) fits in 4 KiB in f32: a few percent of a flight computer's RAM. The history alone
-    // is 64 × 8 scalars = 2 KiB; the state without it was 824 bytes.
-    assert!(s32 <= 4096, "Controller<f32> grew to {s32} bytes");
+    // is 64 × 8 scalars = 2 KiB; the state without it was 824 bytes. Measured 3640 bytes on a
+    // 64-bit host (3612 on the 32-bit Cortex-M).
+    // With the `adaptive` feature (not the firmware's configuration) the estimators add the
+    // RLS state and, for the motor time constants, a filter bank and a delay line: 4360 bytes
+    // measured on the host, held to 4.5 KiB.
+    let budget = if cfg!(feature = "adaptive") {
+        4608
+    } else {
+        4096
+    };
+    assert!(
+        s32 <= budget,
+        "Controller<f32> grew to {s32} bytes (budget {budget})"
+    );
 }

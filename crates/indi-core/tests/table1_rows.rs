@@ -356,3 +356,25 @@ fn design_tilt_frequency_meets_both_sensitivity_bounds() {
         "{a} {b}: the two bounds must differ here for the min to mean anything"
     );
 }
+
+/// Eq. (14)'s τ_ref on the Hopf chart: the specific thrust of the reference, negative upward,
+/// at least τ_min in magnitude.
+#[test]
+fn hopf_reference_thrust_is_negative_upward() {
+    use indi_core::hopf::{reference, Chart, Heading};
+    let hd = Heading {
+        chart: Chart::North,
+        psi_rad: 0.3,
+        psi_dot_rad_s: 0.0,
+        psi_ddot_rad_s2: 0.0,
+    };
+    let z = Vector3::<f64>::zeros();
+    // a_ref − g i_z at hover (t_ref = −g i_z) and tilted.
+    let r = reference(&Vector3::new(0.0, 0.0, -9.80665), &z, &z, &hd, 1.0);
+    assert!((r.tau_ref + 9.80665).abs() < 1e-12, "{}", r.tau_ref);
+    let t = Vector3::new(3.0, -4.0, -12.0);
+    let r = reference(&t, &z, &z, &hd, 1.0);
+    assert!((r.tau_ref + 13.0).abs() < 1e-12, "{}", r.tau_ref);
+    // Free fall: clamped to −τ_min.
+    assert_eq!(reference(&z, &z, &z, &hd, 1.0).tau_ref, -1.0);
+}

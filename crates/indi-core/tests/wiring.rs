@@ -287,6 +287,29 @@ fn adaptation_learns_unless_the_motors_saturate() {
             mocap_age_s: 0.0,
         }
     };
+    // An invalid input channel (held at its last value) freezes the estimator for that step.
+    {
+        let mut c = controller(cfg);
+        let r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.7);
+        let mut prev = c.step(&exciting(0), &r);
+        let mut moved_on_valid = false;
+        for k in 1..400 {
+            let mut m = exciting(k);
+            let invalid = k % 7 == 0;
+            if invalid {
+                m.gyro_rad_s[1] = f64::NAN;
+            }
+            let out = c.step(&m, &r);
+            if invalid {
+                assert_eq!(out.status.invalid_inputs, channel::GYRO);
+                assert_eq!(out.effectiveness_est, prev.effectiveness_est, "step {k}");
+            } else {
+                moved_on_valid |= out.effectiveness_est != prev.effectiveness_est;
+            }
+            prev = out;
+        }
+        assert!(moved_on_valid, "the estimator never learnt");
+    }
     for up_m_s2 in [0.0, 100.0] {
         let mut c = controller(cfg);
         let mut r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.7);
@@ -310,4 +333,109 @@ fn adaptation_learns_unless_the_motors_saturate() {
             assert!(frozen_steps > 200, "{frozen_steps} frozen steps");
         }
     }
+}
+
+/// The motor time constants are reported, not used: with their estimate switched off every other
+/// output is bit for bit the same, and the estimate stays at the model's τ_m.
+#[cfg(feature = "adaptive")]
+#[test]
+fn the_motor_time_constant_estimate_does_not_feed_back() {
+    use indi_core::adaptive::AdaptiveConfig;
+    let q = Quadrotor::paper_default();
+    let with = |estimate_motor_lag: bool| ControllerConfig {
+        adapt_effectiveness: true,
+        adaptive: AdaptiveConfig {
+            estimate_motor_lag,
+            ..AdaptiveConfig::default_settings()
+        },
+        ..ControllerConfig::default_for_rate(500.0)
+    };
+    let (mut on, mut off) = (controller(with(true)), controller(with(false)));
+    let tau_m = q.params().motor_time_constant_s;
+    let w = q.hover_speed_rad_s(G);
+    let r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.7);
+    let mut moved = false;
+    for k in 0..1500 {
+        // Level at the reference, with the motors, gyro and accelerometer moving (unsaturated).
+        let t = k as f64 * 0.3;
+        let m = Measurement {
+            position_m: r.position_m,
+            velocity_m_s: Vector3::zeros(),
+            rotation: Rotation3::from_euler_angles(0.0, 0.0, 0.7).into_inner(),
+            gyro_rad_s: Vector3::new(0.1 * (1.1 * t).sin(), 0.1 * (0.7 * t).cos(), 0.0),
+            accel_m_s2: Vector3::new(0.0, 0.0, -G + 0.5 * (0.9 * t).sin()),
+            motor_speeds_rad_s: Vector4::from_fn(|i, _| {
+                w * (1.0 + 0.05 * (t + i as f64 * 1.7).sin())
+            }),
+            mocap_age_s: 0.0,
+        };
+        let (a, mut b) = (on.step(&m, &r), off.step(&m, &r));
+        assert_eq!(b.motor_time_constant_est_s, Vector4::repeat(tau_m));
+        moved |= a.motor_time_constant_est_s != b.motor_time_constant_est_s;
+        b.motor_time_constant_est_s = a.motor_time_constant_est_s;
+        assert_eq!(a, b, "step {k}");
+    }
+    assert!(
+        moved,
+        "the estimate never moved: the comparison was of constants"
+    );
+}
+
+/// Eq. (31) at steady state, through the whole LPF row (alignment delay lines and filters):
+/// with constant gyro, accelerometer and motor speeds, Ω̇_f → 0 and
+/// μ_ext = −μ_f + Ω × JΩ with μ_f the moment rows of G1 ω² (closed form from the model). Each
+/// gyro axis reaches its own filter channel, with and without an alignment delay.
+#[test]
+fn eq31_at_steady_state_sees_each_gyro_axis() {
+    let q = Quadrotor::paper_default();
+    let w = Vector4::new(1300.0, 1420.0, 1380.0, 1450.0);
+    let gyro = Vector3::new(0.4, -0.3, 0.2);
+    let j = q.inertia();
+    let mu_f = (q.g1() * w.component_mul(&w))
+        .fixed_rows::<3>(0)
+        .into_owned();
+    let want = -mu_f + gyro.cross(&(j * gyro));
+    for (imu_delay_s, encoder_delay_s) in [(0.0, 0.0), (0.0, 0.004), (0.003, 0.0)] {
+        let mut cfg = ControllerConfig::default_for_rate(500.0);
+        cfg.imu_delay_s = imu_delay_s;
+        cfg.encoder_delay_s = encoder_delay_s;
+        let mut c = controller(cfg);
+        let m = Measurement {
+            position_m: Vector3::new(0.0, 0.0, -1.0),
+            velocity_m_s: Vector3::zeros(),
+            rotation: Matrix3::identity(),
+            gyro_rad_s: gyro,
+            accel_m_s2: Vector3::new(0.0, 0.0, -G),
+            motor_speeds_rad_s: w,
+            mocap_age_s: 0.0,
+        };
+        let r = FlatOutput::hover(Vector3::new(0.0, 0.0, -1.0), 0.0);
+        let mut out = c.step(&m, &r);
+        for _ in 0..400 {
+            out = c.step(&m, &r);
+        }
+        let e = (out.mu_ext_est_nm - want).norm();
+        assert!(
+            e < 1e-9 * want.norm(),
+            "delays {imu_delay_s} {encoder_delay_s}: {} vs {want}",
+            out.mu_ext_est_nm
+        );
+    }
+}
+
+/// The motor-speed channel's plausibility limit is 10 ω_max: a reading above ω_max (an
+/// encoder glitch, or a motor briefly over speed) is still a measurement; ten times it is not.
+#[test]
+fn motor_speeds_are_refused_only_beyond_ten_times_the_maximum() {
+    let q = Quadrotor::paper_default();
+    let w_max = q.omega_bounds().1;
+    let mut c = controller(ControllerConfig::default_for_rate(500.0));
+    let mut m = busy_measurement(&q, 0);
+    m.motor_speeds_rad_s[2] = 3.0 * w_max;
+    assert_eq!(c.step(&m, &moving_reference(0)).status.invalid_inputs, 0);
+    m.motor_speeds_rad_s[2] = 10.5 * w_max;
+    assert_eq!(
+        c.step(&m, &moving_reference(1)).status.invalid_inputs,
+        channel::MOTORS
+    );
 }

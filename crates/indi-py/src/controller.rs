@@ -395,6 +395,8 @@ control_output! {
         torque_effectiveness_est: v4 = |o| o.torque_effectiveness_est;
         /// ĵ: estimated scale on J_rz.
         j_rz_scale_est: scalar = |o| o.j_rz_scale_est;
+        /// τ̂_m [s]: estimated time constant per motor (adaptive INDI; reported, not used).
+        motor_time_constant_est_s: v4 = |o| o.motor_time_constant_est_s;
         /// x̂ [m]: the motion-capture position propagated over its age (latency compensation).
         position_est: v3 = |o| o.position_est_m;
         /// v̂ [m/s]: the motion-capture velocity propagated over its age.

@@ -89,6 +89,8 @@ macro_rules! flight_columns {
             torque_effectiveness_est: [f64; 4],
             /// Estimated scale on J_rz.
             j_rz_scale_est: f64,
+            /// Estimated motor time constant τ_m per motor \[s\] (the model's without adaptation).
+            motor_time_constant_est_s: [f64; 4],
 
             /// Status: motors at a speed bound in eq. (34) (bit i = motor i+1).
             status_saturated_motors: u8,

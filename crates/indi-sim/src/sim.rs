@@ -532,6 +532,8 @@ impl Recorder for Flight {
         log.torque_effectiveness_est
             .push(v4(&out.torque_effectiveness_est));
         log.j_rz_scale_est.push(out.j_rz_scale_est);
+        log.motor_time_constant_est_s
+            .push(v4(&out.motor_time_constant_est_s));
         let s = &out.status;
         log.status_saturated_motors.push(s.saturated_motors);
         log.status_pwm_saturated.push(s.pwm_saturated);

@@ -11,6 +11,8 @@ pub use crate::flatness::FlatOutput;
 use crate::hopf::HeadingChart;
 use crate::latency::{DelayLine, ImuHistory};
 use crate::motor::MotorSpeedControl;
+#[cfg(feature = "adaptive")]
+use crate::motor_lag::MotorLagEstimator;
 use crate::{c, ConfigError, Features, Gains, Quadrotor, Real};
 
 mod rows;
@@ -296,6 +298,11 @@ pub struct ControlOutput<T> {
     /// Estimated scale j on J_rz (G2, eq. (7); not estimated, always 1).
     #[cfg(feature = "adaptive")]
     pub j_rz_scale_est: T,
+    /// Estimated time constant τ_m of each motor \[s\] ([`crate::motor_lag`]; reported, not
+    /// used by the law; the model's τ_m unless [`ControllerConfig::adapt_effectiveness`]).
+    /// Feature `adaptive`.
+    #[cfg(feature = "adaptive")]
+    pub motor_time_constant_est_s: Vector4<T>,
     /// Status flags.
     pub status: Status<T>,
 }
@@ -367,6 +374,9 @@ pub struct Controller<T: Real> {
     /// recovers the nominal model from the parameters).
     #[cfg(feature = "adaptive")]
     adaptive: EffectivenessEstimator<T>,
+    /// Adaptive INDI: the motor time constants (reported only).
+    #[cfg(feature = "adaptive")]
+    motor_lag: MotorLagEstimator<T>,
     /// Motor and PWM saturation bits of the previous step (freezes the estimator).
     #[cfg(feature = "adaptive")]
     last_saturated: u8,
@@ -454,6 +464,12 @@ impl<T: Real> Controller<T> {
             heading: HeadingChart::default(),
             #[cfg(feature = "adaptive")]
             adaptive: EffectivenessEstimator::new(config.adaptive)?,
+            #[cfg(feature = "adaptive")]
+            motor_lag: MotorLagEstimator::new(
+                coeffs,
+                (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
+                quad.params().motor_time_constant_s,
+            ),
             #[cfg(feature = "adaptive")]
             last_saturated: 0,
         })
@@ -594,6 +610,9 @@ impl<T: Real> Controller<T> {
         let pwm = self.motor_row(&inv, &m, dt_step, !failsafe);
         #[cfg(feature = "adaptive")]
         if self.config.adapt_effectiveness {
+            if self.config.adaptive.estimate_motor_lag {
+                self.motor_lag_row(&lpf, &pwm.pwm, invalid != 0 || failsafe);
+            }
             self.last_saturated = inv.saturated | pwm.saturated;
         }
         #[cfg(feature = "adaptive")]
@@ -638,6 +657,8 @@ impl<T: Real> Controller<T> {
             torque_effectiveness_est: est.torque_scale,
             #[cfg(feature = "adaptive")]
             j_rz_scale_est: est.j_rz_scale,
+            #[cfg(feature = "adaptive")]
+            motor_time_constant_est_s: *self.motor_lag.estimate_s(),
             status: Status {
                 saturated_motors: inv.saturated,
                 pwm_saturated: pwm.saturated,

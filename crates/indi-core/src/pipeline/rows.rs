@@ -144,6 +144,28 @@ impl<T: Real> Controller<T> {
             .with_rotor_scales(&self.adaptive.estimate().thrust_scale);
     }
 
+    /// Motor time constants ([`crate::motor_lag`], feature `adaptive`): one update on the
+    /// motor row's filtered speeds and the previous step's PWM, frozen like the adaptation row
+    /// (invalid input, failsafe, the previous step's saturation, settling); `pwm` is this
+    /// step's, kept for the next update.
+    #[cfg(feature = "adaptive")]
+    pub(super) fn motor_lag_row(&mut self, lpf: &Filtered<T>, pwm: &Vector4<T>, freeze: bool) {
+        let cfg = self.adaptive.config();
+        let (lambda, gate) = (cfg.motor_lag_forgetting, cfg.motor_lag_gate_rad_s2);
+        let bounds = (cfg.min_scale, cfg.max_scale);
+        let frozen = freeze || self.last_saturated != 0 || self.adaptive.settling();
+        self.motor_lag.step(
+            &self.quad,
+            &lpf.omega_f,
+            &lpf.omega_dot_f,
+            pwm,
+            frozen,
+            lambda,
+            gate,
+            bounds,
+        );
+    }
+
     /// Position row, eqs. (16), (17).
     pub(super) fn position_row(
         &self,
