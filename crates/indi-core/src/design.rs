@@ -155,18 +155,24 @@ fn loops(w: f64, tau: f64, t: &LoopTiming, wt: f64) -> (Cx, Cx) {
     (l_att, l_indi)
 }
 
-/// Peak sensitivity of the two loops over 0.1–2000 rad/s (log grid, 600 points); NaN-free
-/// inputs give finite results, an unstable-looking point gives ∞.
-fn peaks(tau: f64, t: &LoopTiming, wt: f64) -> (f64, f64) {
-    let (mut m_att, mut m_indi) = (0.0f64, 0.0f64);
-    let n = 600;
+/// Points of the frequency grid of [`peaks`].
+const GRID_POINTS: usize = 600;
+
+/// Point `i` of the log grid from 0.1 to 2000 rad/s, both ends included (`GRID_POINTS` points).
+fn grid_rad_s(i: usize) -> f64 {
     let (lo, hi) = (
         <f64 as nalgebra::ComplexField>::ln(0.1),
         <f64 as nalgebra::ComplexField>::ln(2000.0),
     );
-    for i in 0..n {
-        let w = <f64 as nalgebra::ComplexField>::exp(lo + (hi - lo) * i as f64 / (n - 1) as f64);
-        let (l_att, l_indi) = loops(w, tau, t, wt);
+    <f64 as nalgebra::ComplexField>::exp(lo + (hi - lo) * i as f64 / (GRID_POINTS - 1) as f64)
+}
+
+/// Peak sensitivity of the two loops over 0.1–2000 rad/s (log grid, 600 points); NaN-free
+/// inputs give finite results, an unstable-looking point gives ∞.
+fn peaks(tau: f64, t: &LoopTiming, wt: f64) -> (f64, f64) {
+    let (mut m_att, mut m_indi) = (0.0f64, 0.0f64);
+    for i in 0..GRID_POINTS {
+        let (l_att, l_indi) = loops(grid_rad_s(i), tau, t, wt);
         let sens = |x: Cx| {
             let d = ONE.add(x).abs();
             if d > 1e-12 {
@@ -233,6 +239,15 @@ pub fn design_poles<T: Real>(quad: &Quadrotor<T>, g_m_s2: T, t: &LoopTiming) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_frequency_grid_spans_its_band_in_equal_log_steps() {
+        assert!((grid_rad_s(0) - 0.1).abs() < 1e-15);
+        assert!((grid_rad_s(GRID_POINTS - 1) - 2000.0).abs() < 1e-9);
+        let r = grid_rad_s(1) / grid_rad_s(0);
+        assert!((grid_rad_s(300) / grid_rad_s(299) - r).abs() < 1e-12);
+        assert!((r.powi(GRID_POINTS as i32 - 1) - 20_000.0).abs() < 1e-6);
+    }
 
     #[test]
     fn loops_at_the_filter_cutoff_match_the_closed_form() {

@@ -132,6 +132,11 @@ mod tests {
         let out = fresh.step(&q, 0.002, &wc, &wc, 0.002, true);
         assert_eq!(out.pwm, Vector4::repeat(0.1));
         assert_eq!(out.saturated, 0b1111);
+        // At ζ_min a negative error would only wind further down: the integrator holds.
+        for _ in 0..100 {
+            fresh.step(&q, 0.002, &wc, &Vector4::repeat(200.0), 0.002, true);
+        }
+        assert_eq!(*fresh.integral(), Vector4::zeros());
     }
 
     #[test]
