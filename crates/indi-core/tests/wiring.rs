@@ -254,6 +254,23 @@ fn the_feedback_limit_of_eq17_is_wired() {
     }
 }
 
+/// On the hover reference at (0.3, −0.2, −1) m, heading 0.7 rad, level and at rest, but with the
+/// motors, gyro and accelerometer moving: what the estimators learn from without saturating.
+#[cfg(feature = "adaptive")]
+fn exciting_measurement(q: &Quadrotor<f64>, k: usize) -> Measurement<f64> {
+    let t = k as f64 * 0.3;
+    let w = q.hover_speed_rad_s(G);
+    Measurement {
+        position_m: Vector3::new(0.3, -0.2, -1.0),
+        velocity_m_s: Vector3::zeros(),
+        rotation: Rotation3::from_euler_angles(0.0, 0.0, 0.7).into_inner(),
+        gyro_rad_s: Vector3::new(0.1 * (1.1 * t).sin(), 0.1 * (0.7 * t).cos(), 0.0),
+        accel_m_s2: Vector3::new(0.0, 0.0, -G + 0.5 * (0.9 * t).sin()),
+        motor_speeds_rad_s: Vector4::from_fn(|i, _| w * (1.0 + 0.05 * (t + i as f64 * 1.7).sin())),
+        mocap_age_s: 0.0,
+    }
+}
+
 /// Adaptive INDI freezes after a step in which the motors saturated (the previous step's
 /// saturation bits), and learns otherwise: the same exciting measurements, with a reference the
 /// motors can follow and with one they cannot (10 g up).
@@ -271,22 +288,7 @@ fn adaptation_learns_unless_the_motors_saturate() {
         },
         ..ControllerConfig::default_for_rate(500.0)
     };
-    let w = q.hover_speed_rad_s(G);
-    let exciting = |k: usize| {
-        let t = k as f64 * 0.3;
-        // On the reference, level and at rest, but with motors, gyro and accelerometer moving.
-        Measurement {
-            position_m: Vector3::new(0.3, -0.2, -1.0),
-            velocity_m_s: Vector3::zeros(),
-            rotation: Rotation3::from_euler_angles(0.0, 0.0, 0.7).into_inner(),
-            gyro_rad_s: Vector3::new(0.1 * (1.1 * t).sin(), 0.1 * (0.7 * t).cos(), 0.0),
-            accel_m_s2: Vector3::new(0.0, 0.0, -G + 0.5 * (0.9 * t).sin()),
-            motor_speeds_rad_s: Vector4::from_fn(|i, _| {
-                w * (1.0 + 0.05 * (t + i as f64 * 1.7).sin())
-            }),
-            mocap_age_s: 0.0,
-        }
-    };
+    let exciting = |k: usize| exciting_measurement(&q, k);
     // An invalid input channel (held at its last value) freezes the estimator for that step.
     {
         let mut c = controller(cfg);
@@ -352,23 +354,10 @@ fn the_motor_time_constant_estimate_does_not_feed_back() {
     };
     let (mut on, mut off) = (controller(with(true)), controller(with(false)));
     let tau_m = q.params().motor_time_constant_s;
-    let w = q.hover_speed_rad_s(G);
     let r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.7);
     let mut moved = false;
     for k in 0..1500 {
-        // Level at the reference, with the motors, gyro and accelerometer moving (unsaturated).
-        let t = k as f64 * 0.3;
-        let m = Measurement {
-            position_m: r.position_m,
-            velocity_m_s: Vector3::zeros(),
-            rotation: Rotation3::from_euler_angles(0.0, 0.0, 0.7).into_inner(),
-            gyro_rad_s: Vector3::new(0.1 * (1.1 * t).sin(), 0.1 * (0.7 * t).cos(), 0.0),
-            accel_m_s2: Vector3::new(0.0, 0.0, -G + 0.5 * (0.9 * t).sin()),
-            motor_speeds_rad_s: Vector4::from_fn(|i, _| {
-                w * (1.0 + 0.05 * (t + i as f64 * 1.7).sin())
-            }),
-            mocap_age_s: 0.0,
-        };
+        let m = exciting_measurement(&q, k);
         let (a, mut b) = (on.step(&m, &r), off.step(&m, &r));
         assert_eq!(b.motor_time_constant_est_s, Vector4::repeat(tau_m));
         moved |= a.motor_time_constant_est_s != b.motor_time_constant_est_s;
