@@ -124,13 +124,7 @@ impl<T: Real> AdaptiveConfig<T> {
 
     /// Finite, positive values, λ ∈ (0, 1], min_scale < 1 < max_scale.
     pub fn validate(&self) -> Result<(), ConfigError> {
-        check::positive("adaptive.forgetting", self.forgetting)?;
-        if self.forgetting > T::one() {
-            return Err(ConfigError::OutOfRange {
-                param: "adaptive.forgetting",
-                value: check::to_f64(self.forgetting),
-            });
-        }
+        check::unit_fraction("adaptive.forgetting", self.forgetting)?;
         check::positive("adaptive.initial_covariance", self.initial_covariance)?;
         check::positive("adaptive.max_covariance_trace", self.max_covariance_trace)?;
         check::positive("adaptive.sigma_thrust_n", self.sigma_thrust_n)?;
@@ -138,13 +132,7 @@ impl<T: Real> AdaptiveConfig<T> {
         check::positive("adaptive.sigma_yaw_nm", self.sigma_yaw_nm)?;
         check::positive("adaptive.max_step", self.max_step)?;
         check::positive("adaptive.motor_lag_gate_rad_s2", self.motor_lag_gate_rad_s2)?;
-        check::positive("adaptive.motor_lag_forgetting", self.motor_lag_forgetting)?;
-        if self.motor_lag_forgetting > T::one() {
-            return Err(ConfigError::OutOfRange {
-                param: "adaptive.motor_lag_forgetting",
-                value: check::to_f64(self.motor_lag_forgetting),
-            });
-        }
+        check::unit_fraction("adaptive.motor_lag_forgetting", self.motor_lag_forgetting)?;
         if !(1..=4).contains(&self.rows_per_step) {
             return Err(ConfigError::OutOfRange {
                 param: "adaptive.rows_per_step",
@@ -381,16 +369,7 @@ mod tests {
     use super::*;
     use nalgebra::Matrix4;
 
-    /// A deterministic uniform(−1, 1) sequence (xorshift).
-    struct Rng(u64);
-    impl Rng {
-        fn next(&mut self) -> f64 {
-            self.0 ^= self.0 << 13;
-            self.0 ^= self.0 >> 7;
-            self.0 ^= self.0 << 17;
-            (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-        }
-    }
+    use crate::TestRng as Rng;
 
     struct Truth {
         eta: Vector4<f64>,
@@ -433,7 +412,7 @@ mod tests {
         let mut w = Vector4::repeat(w_h);
         let gyro = Vector3::new(0.2, -0.1, 0.5);
         for _ in 0..n {
-            let wd = Vector4::from_fn(|_, _| amp * 50.0 * rng.next());
+            let wd = Vector4::from_fn(|_, _| amp * 50.0 * rng.uniform());
             w += wd * 0.002;
             w = w.map(|x| x.clamp(w_h - 3.0 * amp, w_h + 3.0 * amp));
             let s = signals(&q, &g1, &g2, &w, &wd, &gyro, t, &mut rng);
@@ -457,13 +436,13 @@ mod tests {
         let j = q.inertia();
         let mu = Vector3::new(wr[0], wr[1], wr[2]) + t.mu_ext;
         let gyro_dot = q.inertia_inv() * (mu - gyro.cross(&(j * gyro)))
-            + Vector3::from_fn(|_, _| t.noise * rng.next());
+            + Vector3::from_fn(|_, _| t.noise * rng.uniform());
         FilteredSignals {
             omega_f: *w,
             omega_dot_f: *wd,
             gyro_f: *gyro,
             gyro_dot_f: gyro_dot,
-            accel_f: Vector3::new(0.0, 0.0, wr[3] / q.mass_kg() + t.noise * rng.next()),
+            accel_f: Vector3::new(0.0, 0.0, wr[3] / q.mass_kg() + t.noise * rng.uniform()),
         }
     }
 
@@ -566,7 +545,7 @@ mod tests {
             let (mut rng, mut w) = (Rng(7), Vector4::repeat(w_h));
             let gyro = Vector3::new(0.2, -0.1, 0.5);
             for k in 0..4000 {
-                let wd = Vector4::from_fn(|_, _| 1000.0 * rng.next());
+                let wd = Vector4::from_fn(|_, _| 1000.0 * rng.uniform());
                 w = (w + wd * 0.002).map(|x| x.clamp(w_h - 60.0, w_h + 60.0));
                 let mut s = signals(&q, &g1, &g2, &w, &wd, &gyro, &t, &mut rng);
                 if k == 1000 {
@@ -644,7 +623,7 @@ mod tests {
         let gyro = Vector3::new(0.2, -0.1, 0.5);
         let t = intact();
         for _ in 0..6000 {
-            let wd = Vector4::from_fn(|_, _| 1000.0 * rng.next());
+            let wd = Vector4::from_fn(|_, _| 1000.0 * rng.uniform());
             w += wd * 0.002;
             w = w.map(|x| x.clamp(w_h - 60.0, w_h + 60.0));
             let s = signals(&q, &g1, &g2, &w, &wd, &gyro, &t, &mut rng);
@@ -838,9 +817,60 @@ mod tests {
                 },
                 "adaptive.rows_per_step",
             ),
+            (
+                AdaptiveConfig {
+                    motor_lag_forgetting: 1.0 + 1e-9,
+                    ..d
+                },
+                "adaptive.motor_lag_forgetting",
+            ),
+            (
+                AdaptiveConfig {
+                    motor_lag_forgetting: 0.0,
+                    ..d
+                },
+                "adaptive.motor_lag_forgetting",
+            ),
+            (
+                AdaptiveConfig {
+                    motor_lag_gate_rad_s2: 0.0,
+                    ..d
+                },
+                "adaptive.motor_lag_gate_rad_s2",
+            ),
+            (
+                AdaptiveConfig {
+                    motor_lag_gate_rad_s2: f64::INFINITY,
+                    ..d
+                },
+                "adaptive.motor_lag_gate_rad_s2",
+            ),
         ] {
             assert_eq!(EffectivenessEstimator::new(cfg).unwrap_err().param(), name);
         }
         assert!(EffectivenessEstimator::new(AdaptiveConfig::<f32>::default_settings()).is_ok());
+        // λ = 1 (no forgetting) is the closed end of 0 < λ ≤ 1, for both forgetting factors.
+        let no_forgetting = AdaptiveConfig {
+            forgetting: 1.0,
+            motor_lag_forgetting: 1.0,
+            ..d
+        };
+        assert!(EffectivenessEstimator::new(no_forgetting).is_ok());
+        // Above 1 is OutOfRange and carries the value; 0 is NonPositive.
+        let err = EffectivenessEstimator::new(AdaptiveConfig {
+            motor_lag_forgetting: 1.5,
+            ..d
+        })
+        .unwrap_err();
+        assert!(matches!(
+            err,
+            ConfigError::OutOfRange { value, .. } if value == 1.5
+        ));
+        let err = EffectivenessEstimator::new(AdaptiveConfig {
+            forgetting: 0.0,
+            ..d
+        })
+        .unwrap_err();
+        assert!(matches!(err, ConfigError::NonPositive { .. }));
     }
 }

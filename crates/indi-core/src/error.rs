@@ -185,6 +185,20 @@ pub(crate) mod check {
         }
     }
 
+    /// 0 < x ≤ 1 (forgetting factors): non-positive or non-finite as in [`positive`], above 1
+    /// [`ConfigError::OutOfRange`].
+    pub fn unit_fraction<T: Real>(param: &'static str, x: T) -> Result<T, ConfigError> {
+        positive(param, x)?;
+        if x <= T::one() {
+            Ok(x)
+        } else {
+            Err(ConfigError::OutOfRange {
+                param,
+                value: to_f64(x),
+            })
+        }
+    }
+
     /// Every element non-negative (diagonal gain vectors).
     pub fn non_negative_all<T: Real>(param: &'static str, v: &[T]) -> Result<(), ConfigError> {
         for &x in v {

@@ -624,20 +624,14 @@ mod tests {
         // through every attitude, flown through the chart state at 1 kHz in f64 and f32: the
         // feed-forward stays finite and |Ω_ref| ≤ √5 ‖ḃ‖ + |ψ̇_c| (on the active chart
         // 1 + b'₃ ≥ 0.5, so the twist rate is at most 2‖ḃ‖).
-        let mut seed = 0x2545_f491_4f6c_dd1du64;
-        let mut rnd = || {
-            seed ^= seed << 13;
-            seed ^= seed >> 7;
-            seed ^= seed << 17;
-            (seed >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::TestRng(0x2545_f491_4f6c_dd1d);
         let mut switches = 0;
         for _case in 0..24 {
             let amp: [[f64; 3]; 3] =
-                core::array::from_fn(|_| core::array::from_fn(|_| 12.0 * rnd()));
-            let freq: [f64; 3] = core::array::from_fn(|_| 0.5 + 2.5 * rnd().abs());
-            let phase: [f64; 3] = core::array::from_fn(|_| 3.0 * rnd());
-            let yaw_rate = 2.0 * rnd();
+                core::array::from_fn(|_| core::array::from_fn(|_| 12.0 * rng.uniform()));
+            let freq: [f64; 3] = core::array::from_fn(|_| 0.5 + 2.5 * rng.uniform().abs());
+            let phase: [f64; 3] = core::array::from_fn(|_| 3.0 * rng.uniform());
+            let yaw_rate = 2.0 * rng.uniform();
             let f = |t: f64, n: i32| {
                 let mut v = Vector3::zeros();
                 for k in 0..3 {

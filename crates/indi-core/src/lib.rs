@@ -230,3 +230,18 @@ where
 {
     m.iter().fold(T::zero(), |acc, &x| max_nn(x.abs(), acc))
 }
+
+/// Unit-test noise: a deterministic uniform \[−1, 1) sequence (xorshift64 with shifts 13, 7,
+/// 17; the top 53 bits scaled), so that a failure is reproducible. The seed must be non-zero.
+#[cfg(test)]
+pub(crate) struct TestRng(pub u64);
+
+#[cfg(test)]
+impl TestRng {
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 << 13;
+        self.0 ^= self.0 >> 7;
+        self.0 ^= self.0 << 17;
+        (self.0 >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    }
+}

@@ -21,9 +21,10 @@
 //! samples have entered.
 use nalgebra::Vector4;
 
+use crate::adaptive::AdaptiveConfig;
 use crate::filter::{Butterworth2Coeffs, FilterBank};
 use crate::latency::DelayLine;
-use crate::{c, Quadrotor, Real};
+use crate::{c, max_nn, min_nn, Quadrotor, Real};
 
 /// Samples (counted with the forgetting, `n ← λ_τ n + 1`) before τ̂ leaves the model's value: a
 /// ratio of a few noisy samples is not an estimate (500: 1 s of exciting samples at 500 Hz).
@@ -66,9 +67,10 @@ impl<T: Real> MotorLagEstimator<T> {
 
     /// One step: `omega_f`, `omega_dot_f` of the motor row (aligned, filtered), `pwm` the PWM this
     /// step outputs (applied until the next step), `freeze` as for the effectiveness
-    /// (saturation, failsafe, invalid input, settling). `forgetting` λ_τ, `gate` on |ω̇_f|
-    /// \[rad/s²\], bounds as scales of the model's τ_m.
-    #[allow(clippy::too_many_arguments)]
+    /// (saturation, failsafe, invalid input, settling). From `cfg`: λ_τ
+    /// ([`AdaptiveConfig::motor_lag_forgetting`]), the gate on |ω̇_f|
+    /// ([`AdaptiveConfig::motor_lag_gate_rad_s2`]) and the bounds of Π as scales of the model's
+    /// τ_m ([`AdaptiveConfig::min_scale`], [`AdaptiveConfig::max_scale`]).
     pub fn step(
         &mut self,
         q: &Quadrotor<T>,
@@ -76,9 +78,7 @@ impl<T: Real> MotorLagEstimator<T> {
         omega_dot_f: &Vector4<T>,
         pwm: &Vector4<T>,
         freeze: bool,
-        forgetting: T,
-        gate: T,
-        bounds: (T, T),
+        cfg: &AdaptiveConfig<T>,
     ) {
         // u of the interval that just ended: the previous step's PWM (this step's on the first).
         let applied = self.last_pwm.unwrap_or(*pwm);
@@ -92,6 +92,8 @@ impl<T: Real> MotorLagEstimator<T> {
             return;
         }
         let tau_m = q.params().motor_time_constant_s;
+        let (forgetting, gate) = (cfg.motor_lag_forgetting, cfg.motor_lag_gate_rad_s2);
+        let (lo, hi) = (cfg.min_scale * tau_m, cfg.max_scale * tau_m);
         let min_samples = c::<T>(MIN_SAMPLES);
         for i in 0..4 {
             let (x, y) = (u_f[i] - omega_f[i], omega_dot_f[i]);
@@ -104,15 +106,9 @@ impl<T: Real> MotorLagEstimator<T> {
             if self.n[i] < min_samples {
                 continue;
             }
+            // Finite: a sample entered, so S_yy ≥ gate² > 0 (the gate is validated positive).
             let t = self.s_xy[i] / self.s_yy[i];
-            let (lo, hi) = (bounds.0 * tau_m, bounds.1 * tau_m);
-            self.tau_s[i] = if t >= lo && t <= hi {
-                t
-            } else if t > hi {
-                hi
-            } else {
-                lo
-            };
+            self.tau_s[i] = max_nn(min_nn(t, hi), lo);
         }
     }
 }
@@ -128,36 +124,22 @@ mod tests {
         let q = Quadrotor::<f64>::paper_default();
         let coeffs = Butterworth2Coeffs::new(crate::FILTER_CUTOFF_RAD_S, 500.0).unwrap();
         let mut est = MotorLagEstimator::new(coeffs, 0.0, q.params().motor_time_constant_s);
+        let cfg = AdaptiveConfig::default_settings();
         let mut lpf = FilterBank::<f64, 4>::new(coeffs);
         let (dt, sub) = (0.002, 10);
         let mut zeta = Vector4::repeat(0.5);
         let mut w = zeta.map(|z| q.speed_of_pwm(z));
-        let mut s = 0x9e37_79b9_7f4a_7c15_u64;
-        let mut uniform = || {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut rng = crate::TestRng(0x9e37_79b9_7f4a_7c15);
         for _ in 0..steps {
             let z_prev = zeta;
-            zeta = zeta.map(|z| (z + 0.02 * uniform()).clamp(0.3, 0.7));
+            zeta = zeta.map(|z| (z + 0.02 * rng.uniform()).clamp(0.3, 0.7));
             // The PWM of the previous step drives the motor until this step's measurement.
             let u = z_prev.map(|z| q.speed_of_pwm(z));
             for _ in 0..sub {
                 w += (u - w) * (dt / sub as f64 / tau_true_s);
             }
             let (w_f, w_dot_f) = lpf.step(&w.map(f64::round));
-            est.step(
-                &q,
-                &w_f,
-                &w_dot_f,
-                &zeta,
-                freeze,
-                0.9995,
-                300.0,
-                (0.25, 2.0),
-            );
+            est.step(&q, &w_f, &w_dot_f, &zeta, freeze, &cfg);
         }
         *est.estimate_s()
     }
@@ -183,21 +165,13 @@ mod tests {
         let nominal = q.params().motor_time_constant_s;
         let coeffs = Butterworth2Coeffs::new(crate::FILTER_CUTOFF_RAD_S, 500.0).unwrap();
         let fresh = || MotorLagEstimator::new(coeffs, 0.0, nominal);
+        let cfg = AdaptiveConfig::default_settings();
         let pwm = Vector4::repeat(0.5);
         let w = Vector4::repeat(q.speed_of_pwm(0.5) - 10.0);
         // |ω̇_f| = 299 rad/s < the 300 gate, for 2000 steps: nothing enters.
         let mut e = fresh();
         for _ in 0..2000 {
-            e.step(
-                &q,
-                &w,
-                &Vector4::repeat(299.0),
-                &pwm,
-                false,
-                0.9995,
-                300.0,
-                (0.25, 2.0),
-            );
+            e.step(&q, &w, &Vector4::repeat(299.0), &pwm, false, &cfg);
         }
         assert_eq!(*e.estimate_s(), Vector4::repeat(nominal));
         // A non-finite ω_f or ω̇_f (the other finite) skips the step: here, every step.
@@ -210,7 +184,7 @@ mod tests {
                 } else {
                     wd[2] = f64::INFINITY;
                 }
-                e.step(&q, &wf, &wd, &pwm, false, 0.9995, 300.0, (0.25, 2.0));
+                e.step(&q, &wf, &wd, &pwm, false, &cfg);
             }
             assert_eq!(*e.estimate_s(), Vector4::repeat(nominal), "{bad}");
         }

@@ -32,7 +32,7 @@ use crate::sim::scenario_from_py;
 struct Job {
     scenario: Scenario,
     /// A copy of the native trajectory.
-    trajectory: NativeTrajectory,
+    trajectory: NativeTrajectory<'static>,
     duration_s: Option<f64>,
     seed: u64,
 }
@@ -81,7 +81,7 @@ impl Job {
         };
         Ok(Job {
             scenario: scenario_from_py(py, &quad, &gains, &plant, rate_hz, options.as_ref())?,
-            trajectory: native,
+            trajectory: native.into_owned(),
             duration_s,
             seed,
         })

@@ -1,5 +1,5 @@
 //! `indiquad._core.Controller` and `ControlOutput`.
-use indi_core::{ControllerConfig, FlatOutput, Gains, Measurement};
+use indi_core::{ControllerConfig, FlatOutput, Gains, Measurement, Quadrotor};
 use nalgebra::Vector3;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -118,6 +118,23 @@ fn attitude_name(a: indi_core::AttitudeLaw) -> &'static str {
     }
 }
 
+/// What a core controller is built from, converted once for `Controller.__new__` and for a
+/// simulated flight (`scenario_from_py` in `sim.rs`): the quadrotor, the gains and the
+/// configuration of [`config_from_py`].
+pub fn controller_parts_from_py(
+    py: Python<'_>,
+    quad: &Bound<'_, PyAny>,
+    gains: &Bound<'_, PyAny>,
+    rate_hz: f64,
+    options: Option<&Bound<'_, PyDict>>,
+) -> PyResult<(Quadrotor<f64>, Gains<f64>, ControllerConfig<f64>)> {
+    Ok((
+        quad_from_py(py, quad)?,
+        gains_from_py(py, gains)?,
+        config_from_py(py, rate_hz, options)?,
+    ))
+}
+
 /// Builds a core controller configuration: `rate_hz` plus an options mapping with any of the
 /// fields of [`option_fields`], `features` and `attitude` ("quaternion" or "euler"); missing
 /// or `None`: the core's default.
@@ -188,9 +205,7 @@ impl Controller {
         rate_hz: f64,
         options: Option<&Bound<'_, PyDict>>,
     ) -> PyResult<Self> {
-        let q = quad_from_py(py, quad)?;
-        let g: Gains<f64> = gains_from_py(py, gains)?;
-        let c = config_from_py(py, rate_hz, options)?;
+        let (q, g, c) = controller_parts_from_py(py, quad, gains, rate_hz, options)?;
         let inner = indi_core::Controller::new(q, g, c).map_err(|e| config_error(py, "", e))?;
         Ok(Controller { inner })
     }

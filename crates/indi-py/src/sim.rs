@@ -6,10 +6,9 @@ use indi_sim::Scenario;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::controller::config_from_py;
+use crate::controller::controller_parts_from_py;
 use crate::errors::sim_error;
 use crate::flight::flight_to_dict;
-use crate::model::{gains_from_py, quad_from_py};
 use crate::native::NativeTrajectory;
 use crate::plant::plant_from_py;
 use crate::trajectory::PyTrajectory;
@@ -24,10 +23,9 @@ pub fn scenario_from_py(
     rate_hz: f64,
     options: Option<&Bound<'_, PyDict>>,
 ) -> PyResult<Scenario> {
-    let quad = quad_from_py(py, quad)?;
-    let gains = gains_from_py(py, gains)?;
+    let (quad, gains, mut controller) =
+        controller_parts_from_py(py, quad, gains, rate_hz, options)?;
     let spec = plant_from_py(py, plant)?;
-    let mut controller = config_from_py(py, rate_hz, options)?;
     controller.gravity_m_s2 = spec.options.gravity_m_s2;
     Ok(Scenario {
         quad,

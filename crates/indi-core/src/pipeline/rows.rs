@@ -150,20 +150,10 @@ impl<T: Real> Controller<T> {
     /// step's, kept for the next update.
     #[cfg(feature = "adaptive")]
     pub(super) fn motor_lag_row(&mut self, lpf: &Filtered<T>, pwm: &Vector4<T>, freeze: bool) {
-        let cfg = self.adaptive.config();
-        let (lambda, gate) = (cfg.motor_lag_forgetting, cfg.motor_lag_gate_rad_s2);
-        let bounds = (cfg.min_scale, cfg.max_scale);
         let frozen = freeze || self.last_saturated != 0 || self.adaptive.settling();
-        self.motor_lag.step(
-            &self.quad,
-            &lpf.omega_f,
-            &lpf.omega_dot_f,
-            pwm,
-            frozen,
-            lambda,
-            gate,
-            bounds,
-        );
+        let cfg = self.adaptive.config();
+        self.motor_lag
+            .step(&self.quad, &lpf.omega_f, &lpf.omega_dot_f, pwm, frozen, cfg);
     }
 
     /// Position row, eqs. (16), (17).
