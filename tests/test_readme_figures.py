@@ -113,6 +113,34 @@ def test_race_figure() -> None:
     assert not bad, bad
 
 
+def test_race_variants_and_racer_hover() -> None:
+    """The README's figures beside the race table (seeds 0–9, RMS position error): the Euler
+    law, snap feed-forward off, forward yaw, the IMU at 2 kHz with the default gains and with
+    gains designed for its 2 ms delay; and the racer's 5 s hover at 2 kHz (seed 0)."""
+    q = iq.Quadrotor.racer()
+    tr = race(15.5, 2, quad=q)
+    imu = iq.Plant.default().replace(imu_rate_hz=2000.0)
+    flown = {
+        "euler": dict(trajectory=tr, controller_options=iq.ControllerOptions(attitude="euler")),
+        "snap-feedforward-off": dict(trajectory=tr, features=iq.Features(snap_feedforward=False)),
+        "forward-yaw": dict(trajectory=race(15.5, 2, quad=q, yaw="forward")),
+        "imu-2khz": dict(trajectory=tr, plant=imu),
+        "imu-2khz-designed": dict(trajectory=tr, plant=imu, gains=iq.Gains.from_poles(q, **iq.Gains.design_poles(q, rate_hz=2000.0,
+                                                                                                               imu_delay_s=0.002))),
+    }
+    want = _table("race-variants", SEEDS)
+    assert set(want) == {*flown, "racer-hover"}, sorted(want)
+    bad = []
+    for name, v in flown.items():
+        got = _mean_rms_cm([dict(v, quad=q, seed=s, duration_s=v["trajectory"].lap_time_s, rate_hz=2000.0) for s in SEEDS])
+        if want[name]["diverged"] != 0 or got != pytest.approx(want[name]["rms_pos_err_cm"]["mean"], rel=REL):
+            bad.append(f"{name}: {got:.3f} cm, results file {want[name]}")
+    hover = _mean_rms_cm([dict(trajectory=iq.trajectories.Hover(), quad=q, seed=0, duration_s=5.0, rate_hz=2000.0)])
+    if hover != pytest.approx(want["racer-hover"]["rms_pos_err_cm"]["mean"], rel=REL):
+        bad.append(f"racer hover: {hover:.3f} cm, results file {want['racer-hover']}")
+    assert not bad, bad
+
+
 # --- The ablation, faults and sensitivity tables ---------------------------------------------
 # Each test re-flies its table and compares every figure with the results file's cell. A cell
 # marked † (a flight with max error ≥ 25 cm: the vehicle lost the reference) is chaotic, not a

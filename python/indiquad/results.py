@@ -39,12 +39,12 @@ from . import faults as F
 from . import paper
 from . import sensitivity as S
 from ._argtypes import RawDescriptionHelpFormatter
-from ._model import STANDARD_GRAVITY_M_S2, Quadrotor
+from ._model import STANDARD_GRAVITY_M_S2, Features, Gains, Quadrotor
 from ._progress import Progress
 from .controller import ControllerOptions
 from .simulation import Plant
 from .sweep import ABLATIONS, SETTLE_S, FlightResult, ablation, finished_values, fly_all, pm, table2_scenarios
-from .trajectories import MANEUVERS, Lissajous, race
+from .trajectories import MANEUVERS, Hover, Lissajous, race
 
 #: Version of the file's layout; a reader refuses any other.
 SCHEMA_VERSION = 1
@@ -281,6 +281,59 @@ def render_race(t: Data) -> str:
         ref = tcst.get(pkey)
         rows.append([_md(label), "" if ref is None else f"{ref:g}", cell])
     return _table(headers, rows)
+
+
+#: The variants of the race that the README states beside its table (the bullets under it):
+#: name → what is flown instead of the race's default (seeds 0–9, RMS position error).
+RACE_VARIANTS = ("euler", "snap-feedforward-off", "forward-yaw", "imu-2khz", "imu-2khz-designed")
+#: The racer's hover at 2 kHz stated under the vehicle × rate table: seed and duration [s].
+RACER_HOVER_SEED, RACER_HOVER_S = 0, 5.0
+
+
+def _race_variant(name: str, q: Quadrotor) -> dict[str, Any]:
+    """The :func:`indiquad.simulate` arguments (beside quad, seed, rate, duration) of the race
+    variant ``name`` of :data:`RACE_VARIANTS`."""
+    tr = race(RACE_SPEED_M_S, RACE_LAPS, quad=q)
+    imu_2khz = Plant.default().replace(imu_rate_hz=2000.0)
+    if name == "euler":
+        return dict(trajectory=tr, controller_options=ControllerOptions(attitude="euler"))
+    if name == "snap-feedforward-off":
+        return dict(trajectory=tr, features=Features(snap_feedforward=False))
+    if name == "forward-yaw":
+        return dict(trajectory=race(RACE_SPEED_M_S, RACE_LAPS, quad=q, yaw="forward"))
+    if name == "imu-2khz":
+        return dict(trajectory=tr, plant=imu_2khz)
+    if name == "imu-2khz-designed":
+        return dict(trajectory=tr, plant=imu_2khz, gains=Gains.from_poles(q, **Gains.design_poles(q, rate_hz=2000.0, imu_delay_s=0.002)))
+    raise ValueError(f"unknown race variant {name!r}; one of {RACE_VARIANTS}")
+
+
+def compute_race_variants() -> Data:
+    q = Quadrotor.racer()
+    rate = paper.TCST_CONTROL_RATE_HZ
+    data: Data = {}
+    for name in RACE_VARIANTS:
+        v = _race_variant(name, q)
+        res = fly_all([dict(v, quad=q, seed=s, duration_s=v["trajectory"].lap_time_s, rate_hz=rate) for s in SEEDS_0_9],
+                      what=f"race flights, {name}")
+        data[name] = {"diverged": _diverged(res), "rms_pos_err_cm": _metrics(res, ("rms_pos_err_cm",))["rms_pos_err_cm"]}
+    hover = fly_all([dict(trajectory=Hover(), quad=q, seed=RACER_HOVER_SEED, duration_s=RACER_HOVER_S, rate_hz=rate)],
+                    what="racer hover")
+    data["racer-hover"] = {"diverged": _diverged(hover), "rms_pos_err_cm": _metrics(hover, ("rms_pos_err_cm",))["rms_pos_err_cm"]}
+    return {"command": "see README \"The race\" (each variant's code) and indiquad fly --vehicle racer --trajectory hover --rate 2000",
+            "setup": {"seeds": SEEDS_0_9, "plant": "realistic", "vehicle": "racer", "rate_hz": rate, "speed_m_s": RACE_SPEED_M_S,
+                      "laps": RACE_LAPS, "variants": list(RACE_VARIANTS),
+                      "racer_hover": {"seed": RACER_HOVER_SEED, "duration_s": RACER_HOVER_S}},
+            "data": data}
+
+
+def _race_variant_cell(name: str) -> Callable[[Data], str]:
+    def render(t: Data) -> str:
+        s = t["data"][name]["rms_pos_err_cm"]
+        return f"{s['mean']:.2f}" if name == "racer-hover" else _pm(s)
+
+    render.__doc__ = f"README: the race variant {name!r}, RMS position error [cm] (mean ± sd), inline."
+    return render
 
 
 def _repo_module(root: pathlib.Path, relpath: str) -> Any:
@@ -566,6 +619,7 @@ TABLES: dict[str, Table] = {t.name: t for t in (
     Table("table2-ideal", "Table II in the ideal plant, seed 0, both laws", lambda _root: compute_table2_ideal()),
     Table("vehicle-rate", "Table II RMS for {default, racer} × {500 Hz, 2 kHz}", lambda _root: compute_vehicle_rate()),
     Table("race", "the racer's race at 2 kHz", lambda _root: compute_race()),
+    Table("race-variants", "the race's variants and the racer's hover at 2 kHz", lambda _root: compute_race_variants()),
     Table("maneuvers", "the maneuvers through inverted flight", compute_maneuvers),
     Table("ablation", "the ablation, seeds 0–1", lambda _root: compute_ablation()),
     Table("faults", "the fault table, seeds 0–2", lambda _root: compute_faults()),
@@ -581,6 +635,8 @@ REGIONS: dict[str, Region] = {r.name: r for r in (
     Region("ideal-euler", "table2-ideal", _ideal("euler"), inline=True),
     Region("vehicle-rate", "vehicle-rate", render_vehicle_rate),
     Region("race", "race", render_race),
+    *(Region(f"race-{n}" if n != "racer-hover" else n, "race-variants", _race_variant_cell(n), inline=True)
+      for n in (*RACE_VARIANTS, "racer-hover")),
     Region("maneuvers", "maneuvers", render_maneuvers),
     Region("ablation", "ablation", render_ablation),
     Region("faults", "faults", render_faults),
