@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 import indiquad
-from indiquad import cli
+from indiquad import cli, results
 from indiquad.controller import ControllerOptions
 from indiquad.errors import ArgumentTypeError, InfeasibleTrajectoryError, OutOfRangeError, ParameterError
 from indiquad._rotation import rotations_wxyz
@@ -179,7 +179,7 @@ def test_the_docs_figure_script_draws_every_maneuver(tmp_path: pathlib.Path) -> 
     r = subprocess.run([sys.executable, str(script), str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     rows = [line for line in r.stdout.splitlines() if line.startswith("| ") and "maneuver" not in line]
-    assert sorted(row.split("|")[1].strip() for row in rows) == sorted(MANEUVERS)
+    assert sorted(row.split("|")[1].strip() for row in rows) == sorted(results.MANEUVER_LABELS[n] for n in MANEUVERS)
     assert (tmp_path / "maneuvers.png").stat().st_size > 10_000
 
 

@@ -51,7 +51,7 @@ class ReferenceEstimator:
 
     @staticmethod
     def _rls(theta, p, phi, y, sigma):
-        if float(phi @ phi) < (GATE * sigma) ** 2 or not np.isfinite(y):
+        if float(phi @ phi) <= (GATE * sigma) ** 2 or not np.isfinite(y):
             return theta, p
         pphi = p @ phi
         den = FORGETTING * sigma**2 + float(phi @ pphi)

@@ -21,7 +21,8 @@
 //! `k = P φ / (λ σ² + φᵀ P φ)`, `θ ← Π(θ + clamp(k (y − φᵀ θ), ±max_step))`, `P ← (P − k φᵀ P) / λ`
 //!
 //! bounded as follows: the update (and the forgetting) runs only when the regressor is
-//! exciting (`‖φ‖ ≥ excitation · σ`); P is scaled down whenever its trace exceeds
+//! exciting (`‖φ‖ > excitation · σ`: with `excitation = 0` still not for φ = 0, which carries no
+//! information and would only inflate P by 1/λ); P is scaled down whenever its trace exceeds
 //! `max_covariance_trace`; one update moves no scale by more than `max_step` (a single
 //! outlying increment cannot throw the model); Π clamps every scale to \[min_scale, max_scale\]
 //! (positive, so the signs of G1 are kept); and the estimator is frozen (no update, the
@@ -61,7 +62,7 @@ pub struct AdaptiveConfig<T> {
     pub sigma_moment_nm: T,
     /// σ of one yaw-row output (the moment increment less the G2 reaction) \[N·m\].
     pub sigma_yaw_nm: T,
-    /// Excitation gate: update a row only if ‖φ‖ ≥ this × σ.
+    /// Excitation gate: update a row only if ‖φ‖ > this × σ (never for φ = 0).
     pub excitation: T,
     /// Lower bound of every scale (fraction of nominal, > 0: signs kept).
     pub min_scale: T,
@@ -327,7 +328,7 @@ fn rls_update<T: Real, const N: usize>(
     cfg: &AdaptiveConfig<T>,
 ) {
     let gate = cfg.excitation * sigma;
-    if phi.norm_squared() < gate * gate || !y.is_finite() {
+    if phi.norm_squared() <= gate * gate || !y.is_finite() {
         return;
     }
     let lambda = cfg.forgetting;
@@ -454,6 +455,35 @@ mod tests {
             mu_ext: Vector3::zeros(),
             noise: 0.0,
         }
+    }
+
+    /// A turning vehicle: the gyroscopic moment Ω × JΩ changes from step to step (Ω = (3 sin t,
+    /// 3 cos t, 2) rad/s, so the x/y components of Ω × JΩ swing by ±(J_z − J_x)·6 N·m). It is part
+    /// of the measured moment μ = J Ω̇ + Ω × JΩ of eq. (31); left out, or with its sign flipped,
+    /// its increments read as effectiveness changes.
+    #[test]
+    fn the_gyroscopic_moment_of_a_turning_vehicle_is_not_learnt() {
+        let q = Quadrotor::<f64>::paper_default();
+        let cfg = AdaptiveConfig {
+            settle_steps: 0,
+            ..AdaptiveConfig::default_settings()
+        };
+        let mut est = EffectivenessEstimator::new(cfg).unwrap();
+        let (g1, g2) = (*q.g1(), *q.g2());
+        let w_h = q.hover_speed_rad_s(9.80665);
+        let mut rng = Rng(3);
+        let mut w = Vector4::repeat(w_h);
+        for k in 0..3000 {
+            let t = k as f64 * 0.002;
+            let gyro = Vector3::new(3.0 * t.sin(), 3.0 * t.cos(), 2.0);
+            let wd = Vector4::from_fn(|_, _| 1000.0 * rng.uniform());
+            w += wd * 0.002;
+            w = w.map(|x| x.clamp(w_h - 60.0, w_h + 60.0));
+            let s = signals(&q, &g1, &g2, &w, &wd, &gyro, &intact(), &mut rng);
+            est.step(&q, &s, false);
+        }
+        let e = est.estimate().thrust_scale;
+        assert!((e - Vector4::repeat(1.0)).abs().max() < 0.01, "{e}");
     }
 
     #[test]
@@ -651,6 +681,47 @@ mod tests {
         let e = fly(&t, 2000, 20.0, 7).estimate();
         assert!((e.thrust_scale - t.eta).abs().max() < 1e-6, "{e:?}");
         assert!((e.torque_scale - t.zeta).abs().max() < 1e-6, "{e:?}");
+    }
+
+    /// With the gate at 0 a zero regressor still does not update (no forgetting of P on a
+    /// sample without information); any non-zero one does.
+    #[test]
+    fn a_zero_regressor_never_updates_even_with_the_gate_off() {
+        // P starts below the trace bound, so that an inflation by 1/λ would show.
+        let cfg = AdaptiveConfig {
+            excitation: 0.0,
+            initial_covariance: 0.01,
+            ..AdaptiveConfig::<f64>::default_settings()
+        };
+        let p0 = SMatrix::<f64, 4, 4>::identity() * cfg.initial_covariance;
+        let (mut theta, mut p) = (SVector::<f64, 4>::repeat(1.0), p0);
+        for _ in 0..10 {
+            rls_update(&mut theta, &mut p, &SVector::zeros(), 0.5, 1e-3, &cfg);
+        }
+        assert_eq!((theta, p), (SVector::repeat(1.0), p0));
+        let phi = SVector::<f64, 4>::new(1e-6, 0.0, 0.0, 0.0);
+        rls_update(&mut theta, &mut p, &phi, 0.0, 1e-3, &cfg);
+        assert!(p != p0 && theta[0] < 1.0, "{theta} {p}");
+    }
+
+    /// The covariance bound scales P back to exactly `max_covariance_trace` (not below it). A
+    /// regressor along one parameter only: P shrinks there and grows by 1/λ per update in the
+    /// other three, whose trace passes the bound after ln(4/3)/(1 − λ) ≈ 1440 updates.
+    #[test]
+    fn the_trace_bound_scales_the_covariance_back_to_the_bound() {
+        let cfg = AdaptiveConfig::<f64>::default_settings();
+        let p0 = SMatrix::<f64, 4, 4>::identity() * cfg.initial_covariance;
+        let (mut theta, mut p) = (SVector::<f64, 4>::repeat(1.0), p0);
+        let phi = SVector::<f64, 4>::new(0.0, 2e-3, 0.0, 0.0);
+        for _ in 0..3000 {
+            rls_update(&mut theta, &mut p, &phi, 2e-3, 1e-3, &cfg);
+        }
+        assert!(p[(0, 0)] > 1.2 * p0[(0, 0)], "{p}");
+        assert!(
+            (p.trace() / cfg.max_covariance_trace - 1.0).abs() < 1e-12,
+            "{}",
+            p.trace()
+        );
     }
 
     #[test]

@@ -370,6 +370,37 @@ fn the_motor_time_constant_estimate_does_not_feed_back() {
     );
 }
 
+/// The motor time constants are frozen while the effectiveness estimator settles after
+/// construction: with 1400 settling steps of exciting measurements the estimate stays at the
+/// model's τ_m throughout (it moves within 1500 steps when settling takes the default 250), and
+/// it moves once settling is over.
+#[cfg(feature = "adaptive")]
+#[test]
+fn the_motor_time_constants_are_frozen_while_settling() {
+    use indi_core::adaptive::AdaptiveConfig;
+    let q = Quadrotor::paper_default();
+    let mut c = controller(ControllerConfig {
+        adapt_effectiveness: true,
+        adaptive: AdaptiveConfig {
+            settle_steps: 1400,
+            ..AdaptiveConfig::default_settings()
+        },
+        ..ControllerConfig::default_for_rate(500.0)
+    });
+    let tau_m = Vector4::repeat(q.params().motor_time_constant_s);
+    let r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.7);
+    for k in 0..1400 {
+        let out = c.step(&exciting_measurement(&q, k), &r);
+        assert_eq!(out.motor_time_constant_est_s, tau_m, "step {k}");
+    }
+    let moved = (1400..3000).any(|k| {
+        c.step(&exciting_measurement(&q, k), &r)
+            .motor_time_constant_est_s
+            != tau_m
+    });
+    assert!(moved, "the estimate never moved after settling");
+}
+
 /// Eq. (31) at steady state, through the whole LPF row (alignment delay lines and filters):
 /// with constant gyro, accelerometer and motor speeds, Ω̇_f → 0 and
 /// μ_ext = −μ_f + Ω × JΩ with μ_f the moment rows of G1 ω² (closed form from the model). Each
