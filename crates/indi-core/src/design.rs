@@ -274,6 +274,39 @@ mod tests {
         assert!((l_indi.im + t_att / r2).abs() < 1e-12, "{l_indi:?}");
     }
 
+    /// A delay d in the IMU path multiplies the attitude loop by exactly e^{−jωd} (cos ωd,
+    /// −sin ωd), and the actuation delay plus the half sample of a rate does the same.
+    #[test]
+    fn a_delay_turns_the_attitude_loop_by_omega_d() {
+        let none = LoopTiming {
+            rate_hz: f64::INFINITY,
+            imu_delay_s: 0.0,
+            actuator_delay_s: 0.0,
+            ..LoopTiming::typical(500.0)
+        };
+        let (w, d, tau, wt) = (20.0, 0.006, 0.03, 14.0);
+        let base = loops(w, tau, &none, wt).0;
+        for t in [
+            LoopTiming {
+                imu_delay_s: d,
+                ..none
+            },
+            LoopTiming {
+                actuator_delay_s: d - 0.001,
+                rate_hz: 500.0,
+                ..none
+            },
+        ] {
+            let (c, s) = (libm::cos(w * d), libm::sin(w * d));
+            let want = Cx::new(base.re * c + base.im * s, base.im * c - base.re * s);
+            let got = loops(w, tau, &t, wt).0;
+            assert!(
+                (got.re - want.re).abs() < 1e-12 && (got.im - want.im).abs() < 1e-12,
+                "{got:?} vs {want:?}"
+            );
+        }
+    }
+
     #[test]
     fn slower_motors_and_longer_delays_give_slower_gains() {
         let q = Quadrotor::paper_default();

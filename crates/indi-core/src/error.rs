@@ -187,6 +187,7 @@ pub(crate) mod check {
 
     /// 0 < x ≤ 1 (forgetting factors): non-positive or non-finite as in [`positive`], above 1
     /// [`ConfigError::OutOfRange`].
+    #[cfg(feature = "adaptive")]
     pub fn unit_fraction<T: Real>(param: &'static str, x: T) -> Result<T, ConfigError> {
         positive(param, x)?;
         if x <= T::one() {

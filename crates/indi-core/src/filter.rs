@@ -174,6 +174,23 @@ mod tests {
     use super::*;
     use nalgebra::Vector1;
 
+    /// After `reset` the next sample starts the filter at rest on it (y = u, ẏ = 0), as the
+    /// first sample after construction does; without it the old state carries on.
+    #[test]
+    fn reset_restarts_at_rest_on_the_next_sample() {
+        let coeffs = Butterworth2Coeffs::new(crate::FILTER_CUTOFF_RAD_S, 500.0).unwrap();
+        let mut f = FilterBank::<f64, 2>::new(coeffs);
+        for _ in 0..50 {
+            f.step(&nalgebra::Vector2::new(10.0, -4.0));
+        }
+        let u = nalgebra::Vector2::new(3.0, 7.0);
+        let mut carried = f.clone();
+        f.reset();
+        assert_eq!(f.step(&u), (u, nalgebra::Vector2::zeros()));
+        let (y, _) = carried.step(&u);
+        assert!((y - u).abs().min() > 1.0, "{y}");
+    }
+
     /// Steady-state gain and phase of the filter at `f_hz`, by least-squares fit of its
     /// response to a long sinusoid (independent of the realisation's algebra).
     fn measured_response(wc: f64, rate: f64, f_hz: f64) -> (f64, f64) {

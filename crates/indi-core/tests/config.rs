@@ -115,3 +115,77 @@ fn the_alignment_delay_must_fit_its_delay_line() {
     }
     assert!(with(0.001, 0.031).is_err());
 }
+
+/// Every refusal's message names the parameter and carries the offending values (what a user
+/// reads in the Python exception); the texts are fixed here, independently of `param()`.
+#[test]
+fn every_config_error_message_names_the_parameter_and_the_value() {
+    use ConfigError as E;
+    let cases: [(E, &str); 9] = [
+        (
+            E::NonFinite {
+                param: "a",
+                value: f64::NAN,
+            },
+            "a must be finite, got NaN",
+        ),
+        (
+            E::NonPositive {
+                param: "b",
+                value: -2.0,
+            },
+            "b must be > 0, got -2",
+        ),
+        (
+            E::Negative {
+                param: "c",
+                value: -0.5,
+            },
+            "c must be >= 0, got -0.5",
+        ),
+        (
+            E::BoundsOrder {
+                param: "d",
+                lower: 3.0,
+                upper: 1.0,
+            },
+            "d: lower bound 3 must be < upper bound 1",
+        ),
+        (
+            E::NotSymmetric {
+                param: "e",
+                asymmetry: 0.25,
+            },
+            "e must be symmetric, max |J - J^T| = 0.25",
+        ),
+        (
+            E::NotPositiveDefinite { param: "f" },
+            "f must be positive definite",
+        ),
+        (
+            E::AboveNyquist {
+                param: "g",
+                cutoff_rad_s: 2000.0,
+                nyquist_rad_s: 1570.5,
+            },
+            "g = 2000 rad/s must be below the Nyquist frequency 1570.5 rad/s",
+        ),
+        (
+            E::NotMonotonic {
+                param: "h",
+                at: 150.0,
+            },
+            "h: p(omega) must increase over the motor speed range, dp/domega <= 0 at 150 rad/s",
+        ),
+        (
+            E::OutOfRange {
+                param: "i",
+                value: 1.5,
+            },
+            "i is out of range: 1.5",
+        ),
+    ];
+    for (e, want) in cases {
+        assert_eq!(e.to_string(), want);
+    }
+}

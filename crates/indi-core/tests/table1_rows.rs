@@ -378,3 +378,57 @@ fn hopf_reference_thrust_is_negative_upward() {
     // Free fall: clamped to −τ_min.
     assert_eq!(reference(&z, &z, &z, &hd, 1.0).tau_ref, -1.0);
 }
+
+/// Eqs. (28)–(30) of the Euler (CDC) law against the rotation itself, not against S and Ṡ: a
+/// rotation R(t) = R₀ exp([Ω t + ½ Ω̇_c t²]×) has body rate Ω and body angular acceleration Ω̇_c
+/// at t = 0, so the ZYX angles of R(t) (nalgebra's `euler_angles`, built as R_z R_y R_x), by
+/// central differences, must give ξ̇ = ξ̇_f and ξ̈ = ξ̈_c; and ξ̈_c must be
+/// K_ξ wrap(ξ_c − ξ) + K_ξ̇ (ξ̇_ref − ξ̇) + ξ̈_ref with that ξ̇ (the heading error wraps across ±π).
+#[test]
+fn euler_law_commands_the_angular_acceleration_that_gives_xi_ddot_c() {
+    use indi_core::attitude::angular_accel_command;
+    use nalgebra::Rotation3;
+    let xi = Vector3::new(0.4, -0.3, -3.0);
+    let omega = Vector3::new(0.7, -1.1, 0.9);
+    let xi_c = Vector3::new(0.35, -0.2, 3.0);
+    let (xi_ref_dot, xi_ref_ddot) = (Vector3::new(0.2, 0.5, -0.4), Vector3::new(1.5, -2.0, 0.8));
+    let (k_xi, k_xi_dot) = (
+        Vector3::new(196.0, 180.0, 49.0),
+        Vector3::new(28.0, 26.0, 14.0),
+    );
+    let cmd = angular_accel_command(
+        &k_xi,
+        &k_xi_dot,
+        &xi_c,
+        &xi_ref_dot,
+        &xi_ref_ddot,
+        &xi,
+        &omega,
+    );
+    let r0 = Rotation3::from_euler_angles(xi.x, xi.y, xi.z);
+    let angles = |t: f64| {
+        let r = r0 * Rotation3::new(omega * t + cmd.omega_dot_c * (0.5 * t * t));
+        let (a, b, c) = r.euler_angles();
+        Vector3::new(a, b, c)
+    };
+    let h = 1e-4;
+    let (before, now, after) = (angles(-h), angles(0.0), angles(h));
+    assert!((now - xi).norm() < 1e-12);
+    let xi_dot = (after - before) / (2.0 * h);
+    let xi_ddot = (after - 2.0 * now + before) / (h * h);
+    assert!(
+        (cmd.xi_dot_f - xi_dot).norm() < 1e-6,
+        "{} vs {xi_dot}",
+        cmd.xi_dot_f
+    );
+    assert!(
+        (cmd.xi_ddot_c - xi_ddot).norm() < 1e-3,
+        "{} vs {xi_ddot}",
+        cmd.xi_ddot_c
+    );
+    let err = Vector3::new(-0.05, 0.1, 6.0 - 2.0 * core::f64::consts::PI);
+    assert!((cmd.error - err).norm() < 1e-12, "{}", cmd.error);
+    let u = k_xi.component_mul(&err) + k_xi_dot.component_mul(&(xi_ref_dot - xi_dot));
+    assert!((cmd.u - u).norm() < 1e-3, "{} vs {u}", cmd.u);
+    assert!((cmd.xi_ddot_c - (u + xi_ref_ddot)).norm() < 1e-3);
+}
