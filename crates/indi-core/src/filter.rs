@@ -184,7 +184,7 @@ mod tests {
             f.step(&nalgebra::Vector2::new(10.0, -4.0));
         }
         let u = nalgebra::Vector2::new(3.0, 7.0);
-        let mut carried = f.clone();
+        let mut carried = f;
         f.reset();
         assert_eq!(f.step(&u), (u, nalgebra::Vector2::zeros()));
         let (y, _) = carried.step(&u);
