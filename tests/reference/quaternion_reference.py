@@ -159,6 +159,9 @@ class ReferenceHeading:
 
     def step(self, b_ref, b_dot, psi, psi_dot, psi_ddot, dt):
         if np.all(np.isfinite(b_ref)) and np.all(np.isfinite(b_dot)) and math.isfinite(psi) and math.isfinite(dt):
+            # The blend over the step that ends here, on its chart; then the switch.
+            self.o_dot += dt * self._acc()
+            self.o += dt * self.o_dot
             to_south = (not self.south) and b_ref[2] < -SWITCH_B3
             to_north = self.south and b_ref[2] > SWITCH_B3
             if to_south or to_north:
@@ -176,8 +179,6 @@ class ReferenceHeading:
                 # Omega_ref,z continuous: the offset rate takes up the charts' twist-rate difference.
                 self.o_dot += self._twist_rate(self.south, b_ref, b_dot) - self._twist_rate(not self.south, b_ref, b_dot)
                 self.south = not self.south
-            self.o_dot += dt * self._acc()
-            self.o += dt * self.o_dot
         return psi + self.o, psi_dot + self.o_dot, psi_ddot + self._acc()
 
 

@@ -239,6 +239,12 @@ impl<T: Real> HeadingChart<T> {
             && psi.is_finite()
             && dt_s.is_finite()
         {
+            // Semi-implicit Euler of o'' = −2ω o' − ω²(o − target) over the step that ends here,
+            // on the chart that held over it; a switch then applies at its end (integrated
+            // after the switch, the new rate would turn R_c by Δt times the twist-rate
+            // difference within that one step: a one-step spike of up to 2‖ḃ‖ in its rate).
+            self.offset_rate_rad_s += dt_s * self.offset_acc();
+            self.offset_rad += dt_s * self.offset_rate_rad_s;
             if next != self.chart {
                 // δ with R_z(δ) = R_N(b'')ᵀ P''ᵀ P' R_N(b'): compare the first column.
                 let (old, _) = attitude(self.chart, b_ref, T::zero(), T::one());
@@ -257,9 +263,6 @@ impl<T: Real> HeadingChart<T> {
                 };
                 self.chart = next;
             }
-            // Semi-implicit Euler of o'' = −2ω o' − ω²(o − target).
-            self.offset_rate_rad_s += dt_s * self.offset_acc();
-            self.offset_rad += dt_s * self.offset_rate_rad_s;
         }
         Heading {
             chart: self.chart,

@@ -432,3 +432,130 @@ fn euler_law_commands_the_angular_acceleration_that_gives_xi_ddot_c() {
     assert!((cmd.u - u).norm() < 1e-3, "{} vs {u}", cmd.u);
     assert!((cmd.xi_ddot_c - (u + xi_ref_ddot)).norm() < 1e-3);
 }
+
+/// Eq. (13) with a yaw acceleration: ξ̈_ref (and Ω̇_ref) are the time derivatives of ξ̇_ref (and
+/// Ω_ref) along a reference whose heading accelerates, ψ = 0.2 + 0.4 sin 1.3t, and whose
+/// acceleration varies (central differences of `reference` at t ± h). Eq. (36)'s constant yaw
+/// rate leaves ψ̈ = 0, so this is the case that sees the w ψ̈ term.
+#[test]
+fn flatness_feedforward_includes_the_yaw_acceleration() {
+    use indi_core::flatness::{reference, FlatOutput};
+    let at = |t: f64| {
+        let mut r = FlatOutput::hover(Vector3::new(0.0, 0.0, -1.0), 0.2 + 0.4 * (1.3 * t).sin());
+        r.yaw_rate_rad_s = 0.4 * 1.3 * (1.3 * t).cos();
+        r.yaw_acc_rad_s2 = -0.4 * 1.69 * (1.3 * t).sin();
+        r.acceleration_m_s2 = Vector3::new(t.sin(), 0.5 * (2.0 * t).cos(), 0.3 * (3.0 * t).sin());
+        r.jerk_m_s3 = Vector3::new(t.cos(), -(2.0 * t).sin(), 0.9 * (3.0 * t).cos());
+        r.snap_m_s4 = Vector3::new(-t.sin(), -2.0 * (2.0 * t).cos(), -2.7 * (3.0 * t).sin());
+        reference(&r, 9.80665, 1.0, true, true)
+    };
+    let (t, h) = (0.7, 1e-5);
+    let (now, before, after) = (at(t), at(t - h), at(t + h));
+    assert!(now.xi_ref_ddot[2].abs() > 0.5, "{}", now.xi_ref_ddot);
+    let xi_ddot = (after.xi_ref_dot - before.xi_ref_dot) / (2.0 * h);
+    let omega_dot = (after.omega_ref - before.omega_ref) / (2.0 * h);
+    assert!(
+        (now.xi_ref_ddot - xi_ddot).norm() < 1e-6,
+        "{} vs {xi_ddot}",
+        now.xi_ref_ddot
+    );
+    assert!(
+        (now.omega_ref_dot - omega_dot).norm() < 1e-6,
+        "{} vs {omega_dot}",
+        now.omega_ref_dot
+    );
+}
+
+/// The `degenerate` flag of eqs. (10)–(15): raised at a roll of ±90° (cos φ = 0, where the
+/// ZYX chart of the Euler law is singular), not at hover nor at a 60° roll.
+#[test]
+fn flatness_flags_a_ninety_degree_roll_as_degenerate() {
+    use indi_core::flatness::{reference_at, FlatOutput};
+    let r = FlatOutput::hover(Vector3::zeros(), 0.0);
+    let g = 9.80665;
+    let flag = |t: Vector3<f64>| reference_at(&t, &r, 1.0, true, true).degenerate;
+    assert!(!flag(Vector3::new(0.0, 0.0, -g)));
+    let s60 = 60f64.to_radians().sin_cos();
+    assert!(!flag(Vector3::new(0.0, g * s60.0, -g * s60.1)));
+    assert!(flag(Vector3::new(0.0, g, 0.0)));
+    assert!(flag(Vector3::new(0.0, -g, 0.0)));
+}
+
+/// The heading chart across a switch, against the attitude it commands: b_ref sweeps its tilt
+/// through 120° (north → south) while its azimuth turns, so the two charts' twist rates differ.
+/// The commanded attitude R_c = `attitude(chart, b, ψ_c)` must turn continuously (its body rate
+/// from consecutive R_c has no step at the switch: the offset rate jumps by the difference of
+/// the twist rates), and the returned ψ̇_c, ψ̈_c must be the derivatives of the returned ψ_c.
+#[test]
+fn heading_chart_keeps_the_commanded_body_rate_continuous_through_a_switch() {
+    use indi_core::hopf::{attitude, Chart, HeadingChart};
+    use nalgebra::Matrix3;
+    let dt = 1e-3;
+    let mut h = HeadingChart::<f64>::default();
+    let b_at = |t: f64| {
+        let (a, ad) = ((100.0 + 40.0 * t).to_radians(), 40f64.to_radians());
+        let (b, bd) = (0.5 + 2.0 * t, 2.0);
+        let v = Vector3::new(a.sin() * b.cos(), a.sin() * b.sin(), a.cos());
+        let v_dot = Vector3::new(
+            ad * a.cos() * b.cos() - bd * a.sin() * b.sin(),
+            ad * a.cos() * b.sin() + bd * a.sin() * b.cos(),
+            -ad * a.sin(),
+        );
+        (v, v_dot)
+    };
+    let (mut rots, mut heads, mut charts) = (Vec::new(), Vec::new(), Vec::new());
+    for k in 0..=1000 {
+        let t = k as f64 * dt;
+        let (b, b_dot) = b_at(t);
+        let hd = h.step(&b, &b_dot, 0.3 * t + 0.2 * t * t, 0.3 + 0.4 * t, 0.4, dt);
+        let (sp, cp) = hd.psi_rad.sin_cos();
+        rots.push(attitude(hd.chart, &b, sp, cp).0);
+        heads.push(hd);
+        charts.push(hd.chart);
+    }
+    let switch = charts
+        .iter()
+        .position(|&c| c == Chart::South)
+        .expect("no switch");
+    assert!(switch > 400 && switch < 600, "switch at step {switch}");
+    // Body rates of R_c between consecutive steps, and their largest step-to-step change.
+    let rate = |a: &Matrix3<f64>, b: &Matrix3<f64>| {
+        let m = a.transpose() * b;
+        Vector3::new(
+            m[(2, 1)] - m[(1, 2)],
+            m[(0, 2)] - m[(2, 0)],
+            m[(1, 0)] - m[(0, 1)],
+        ) / (2.0 * dt)
+    };
+    let w: Vec<_> = rots.windows(2).map(|p| rate(&p[0], &p[1])).collect();
+    let jump = |k: usize| (w[k] - w[k - 1]).norm();
+    // The offset rate enters ψ_c one step later: the two rates after the switch.
+    let across = jump(switch).max(jump(switch + 1));
+    let elsewhere = (2..w.len())
+        .filter(|&k| k != switch && k != switch + 1)
+        .map(jump)
+        .fold(0.0, f64::max);
+    eprintln!("body-rate steps: {across} at the switch, {elsewhere} elsewhere");
+    assert!(
+        across < 3.0 * elsewhere + 1e-3,
+        "{across} at the switch, {elsewhere} elsewhere"
+    );
+    // ψ̇_c and ψ̈_c are the derivatives of ψ_c, in the differences that the chart's
+    // semi-implicit Euler makes exact (o_k − o_{k−1} = Δt o'_k, o'_{k+1} − o'_k = Δt o''_k; the
+    // input ψ = 0.3t + 0.2t² adds 0.2Δt to the backward difference), away from the switch, where
+    // ψ_c jumps by the chart change δ.
+    for k in (1..1000_usize).filter(|&k| k.abs_diff(switch) > 1) {
+        let psi_dot = (heads[k].psi_rad - heads[k - 1].psi_rad) / dt;
+        let psi_ddot = (heads[k + 1].psi_dot_rad_s - heads[k].psi_dot_rad_s) / dt;
+        assert!(
+            (heads[k].psi_dot_rad_s - psi_dot).abs() < 1e-3,
+            "step {k}: {} vs {psi_dot}",
+            heads[k].psi_dot_rad_s
+        );
+        assert!(
+            (heads[k].psi_ddot_rad_s2 - psi_ddot).abs() < 1e-3,
+            "step {k}: {} vs {psi_ddot}",
+            heads[k].psi_ddot_rad_s2
+        );
+    }
+}
