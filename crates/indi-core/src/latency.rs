@@ -457,6 +457,28 @@ mod tests {
         for rate in [250.0, 500.0, 1000.0, 2000.0] {
             assert!((history_span_s(rate) - 0.224f64).abs() < 1e-12, "{rate}");
         }
+        // Above 3.76 kHz more than 16 periods fit into an entry; the span counts 16 (the
+        // documented cap: less than the history holds, never more).
+        for rate in [4000.0, 8000.0, 16000.0] {
+            let want = (HISTORY_LEN - AGE_MARGIN) as f64 * 16.0 / rate;
+            assert!((history_span_s(rate) - want).abs() < 1e-12, "{rate}");
+            let mut h = ImuHistory::<f64>::new();
+            let z = Vector3::zeros();
+            for _ in 0..40 * HISTORY_LEN {
+                h.step(
+                    1.0 / rate,
+                    &z,
+                    &z,
+                    G,
+                    &z,
+                    &z,
+                    &Matrix3::identity(),
+                    0.0,
+                    0.0,
+                );
+            }
+            assert!(h.span_s > history_span_s(rate), "{rate}: {}", h.span_s);
+        }
     }
 
     /// An entry holds as many intervals as fit into [`MERGE_SPAN_S`]: one at 250 Hz, two at
