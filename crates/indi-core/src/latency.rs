@@ -367,6 +367,70 @@ mod tests {
 
     const G: f64 = 9.80665;
 
+    /// An age inside the oldest interval (whose start attitude has left the history): the
+    /// attitude is the oldest held one, off by less than Ω × that interval (250 Hz, yaw rate
+    /// 2 rad/s, age = span − 1 ms: 3 ms short, 6 mrad), not the newest or a blend with it.
+    #[test]
+    fn an_age_in_the_oldest_interval_takes_the_oldest_attitude() {
+        let (dt, w) = (0.004, Vector3::new(0.0, 0.0, 2.0));
+        let z = Vector3::zeros();
+        let gspec = Vector3::new(0.0, 0.0, -G);
+        let mut h = ImuHistory::<f64>::new();
+        for _ in 0..3 * HISTORY_LEN {
+            h.step(dt, &w, &gspec, G, &z, &z, &Matrix3::identity(), 0.01, 0.0);
+        }
+        let age = HISTORY_LEN as f64 * dt - 0.001;
+        let p = h.step(dt, &w, &gspec, G, &z, &z, &Matrix3::identity(), age, 0.0);
+        assert!(!p.uncompensated);
+        let yaw = p.rotation[(1, 0)].atan2(p.rotation[(0, 0)]);
+        // 1e-5: the first-order quaternion steps (`delta_q`) leave 2.7e-6 rad over the 63
+        // intervals; the wrong attitudes are ≥ 6e-3 rad away.
+        assert!((yaw - 2.0 * (age - 0.003)).abs() < 1e-5, "{yaw}");
+    }
+
+    /// A step that cannot be compensated (a NaN age) still records its interval's acceleration,
+    /// in the newest entry: the constant motion of `propagates_constant_motion_exactly`, with
+    /// the sample of the steps 30–34 unusable, propagates exactly again from step 35 on, over a
+    /// window that covers those steps.
+    #[test]
+    fn an_uncompensated_step_still_records_its_acceleration() {
+        let dt = 0.002;
+        let a = Vector3::new(1.0, -2.0, 0.5);
+        let z = Vector3::zeros();
+        let mut h = ImuHistory::<f64>::new();
+        let spec = a - Vector3::new(0.0, 0.0, G);
+        let (x0, v0) = (Vector3::new(0.3, 0.1, -1.0), Vector3::new(2.0, 0.0, -0.5));
+        let (age, lag) = (0.013, 0.007);
+        for k in 0..40 {
+            let t = k as f64 * dt;
+            let (tp, tv) = (t - age, t - age - lag);
+            let x_m = x0 + v0 * tp + a * (0.5 * tp * tp);
+            let v_m = v0 + a * tv;
+            let bad = (30..35).contains(&k);
+            let used_age = if bad { f64::NAN } else { age };
+            let p = h.step(
+                dt,
+                &z,
+                &spec,
+                G,
+                &x_m,
+                &v_m,
+                &Matrix3::identity(),
+                used_age,
+                lag,
+            );
+            // (Until the history spans age + lag, every step is uncompensated.)
+            if k >= 20 {
+                assert_eq!(p.uncompensated, bad, "step {k}");
+            }
+            if k >= 35 {
+                let x_true = x0 + v0 * t + a * (0.5 * t * t);
+                assert!((p.position_m - x_true).norm() < 1e-12, "step {k}");
+                assert!((p.velocity_m_s - (v0 + a * t)).norm() < 1e-12, "step {k}");
+            }
+        }
+    }
+
     /// Constant body rate and constant inertial acceleration: the propagation must be exact for
     /// the position and velocity, and the attitude must be the rotation by Ω h.
     #[test]
