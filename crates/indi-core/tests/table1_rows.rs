@@ -559,3 +559,18 @@ fn heading_chart_keeps_the_commanded_body_rate_continuous_through_a_switch() {
         );
     }
 }
+
+/// Eq. (18) in closed form: a vehicle of mass m at rest (a_f = 0) whose filtered thrust balances
+/// gravity and an external force F, τ_f b_z = −g i_z − F/m, measures f̂_ext = F (in newtons: m
+/// ≠ 1 here, so a missing or inverted mass shows).
+#[test]
+fn eq18_external_force_of_a_vehicle_held_against_a_force() {
+    use indi_core::linear_accel::external_force;
+    let (m, g): (f64, f64) = (1.3, 9.80665);
+    let force = Vector3::new(0.5, -0.2, 0.3);
+    let thrust_vector = -Vector3::z() * g - force / m;
+    let tau_f = -thrust_vector.norm();
+    let b_z = thrust_vector / tau_f;
+    let f = external_force(m, &Vector3::zeros(), tau_f, &b_z, g);
+    assert!((f - force).norm() < 1e-12, "{f}");
+}
