@@ -114,6 +114,28 @@ fn the_alignment_delay_must_fit_its_delay_line() {
         other => panic!("{other:?}"),
     }
     assert!(with(0.001, 0.031).is_err());
+    // Exactly DELAY_LEN − 2 = 14 periods fit (at 256 Hz the product is exact in binary).
+    let at_256 = |periods: f64| {
+        let mut cfg = ControllerConfig::default_for_rate(256.0);
+        cfg.imu_delay_s = periods / 256.0;
+        try_new(cfg)
+    };
+    assert!(at_256(14.0).is_ok());
+    assert!(at_256(14.0 + 1.0 / 64.0).is_err());
+}
+
+/// The Newton tolerance defaults to 1e-10 in f64 and 1e-5 in f32 (what f32 can reach on a
+/// residual of order one).
+#[test]
+fn the_default_newton_tolerance_follows_the_precision() {
+    assert_eq!(
+        ControllerConfig::<f64>::default_for_rate(500.0).newton_tol,
+        1e-10
+    );
+    assert_eq!(
+        ControllerConfig::<f32>::default_for_rate(500.0).newton_tol,
+        1e-5
+    );
 }
 
 /// Every refusal's message names the parameter and carries the offending values (what a user

@@ -574,3 +574,24 @@ fn eq18_external_force_of_a_vehicle_held_against_a_force() {
     let f = external_force(m, &Vector3::zeros(), tau_f, &b_z, g);
     assert!((f - force).norm() < 1e-12, "{f}");
 }
+
+/// The swing part of the tilt-prioritised error is the rotation vector that swings the body z
+/// axis onto d = Rᵀ b_c: here d is made by turning i_z by `tilt` about a horizontal axis, so
+/// the error must be `tilt · axis` (x, y; no twist when x_c is the swung body x axis), for a
+/// tilt of 0.4 rad and of 5·10⁻⁸ rad (the small-angle branch, where α/‖d_xy‖ is replaced by 1).
+#[test]
+fn swing_error_is_the_rotation_vector_onto_the_commanded_axis() {
+    use indi_core::quaternion::tilt_twist_error;
+    use nalgebra::Rotation3;
+    let rot = Rotation3::from_euler_angles(0.2, -0.1, 0.6);
+    let axis = nalgebra::Unit::new_normalize(Vector3::new(0.6, -0.8, 0.0));
+    for tilt in [0.4f64, 5e-8] {
+        let swing = Rotation3::from_axis_angle(&axis, tilt);
+        let b_c = rot * swing * Vector3::z();
+        let x_c = rot * swing * Vector3::x();
+        let e = tilt_twist_error(rot.matrix(), &b_c, &x_c, true);
+        let want = axis.into_inner() * tilt;
+        // Relative 1e-8: R Rᵀ rounds d_xy by ~1e-16 absolute, 2e-9 of the small tilt.
+        assert!((e - want).norm() < 1e-8 * tilt, "{tilt}: {e} vs {want}");
+    }
+}

@@ -401,6 +401,33 @@ fn the_motor_time_constants_are_frozen_while_settling() {
     assert!(moved, "the estimate never moved after settling");
 }
 
+/// An invalid input channel freezes the motor time constants as it freezes the effectiveness,
+/// also when the failsafe is far off: with the gyro NaN on every step (held, so the motor row
+/// stays exciting) and 10⁶ invalid steps allowed before the failsafe, the estimate stays at the
+/// model's τ_m for the 1500 steps in which it moves with a valid gyro.
+#[cfg(feature = "adaptive")]
+#[test]
+fn an_invalid_channel_freezes_the_motor_time_constants() {
+    use indi_core::adaptive::AdaptiveConfig;
+    let q = Quadrotor::paper_default();
+    let mut c = controller(ControllerConfig {
+        adapt_effectiveness: true,
+        max_invalid_steps: 1_000_000,
+        adaptive: AdaptiveConfig::default_settings(),
+        ..ControllerConfig::default_for_rate(500.0)
+    });
+    let tau_m = Vector4::repeat(q.params().motor_time_constant_s);
+    let r = FlatOutput::hover(Vector3::new(0.3, -0.2, -1.0), 0.7);
+    for k in 0..1500 {
+        let mut m = exciting_measurement(&q, k);
+        m.gyro_rad_s.y = f64::NAN;
+        let out = c.step(&m, &r);
+        assert_eq!(out.status.invalid_inputs, channel::GYRO, "step {k}");
+        assert!(!out.status.failsafe, "step {k}");
+        assert_eq!(out.motor_time_constant_est_s, tau_m, "step {k}");
+    }
+}
+
 /// Eq. (31) at steady state, through the whole LPF row (alignment delay lines and filters):
 /// with constant gyro, accelerometer and motor speeds, Ω̇_f → 0 and
 /// μ_ext = −μ_f + Ω × JΩ with μ_f the moment rows of G1 ω² (closed form from the model). Each

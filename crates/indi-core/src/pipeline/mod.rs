@@ -377,9 +377,9 @@ pub struct Controller<T: Real> {
     /// Adaptive INDI: the motor time constants (reported only).
     #[cfg(feature = "adaptive")]
     motor_lag: MotorLagEstimator<T>,
-    /// Motor and PWM saturation bits of the previous step (freezes the estimator).
+    /// A motor speed or PWM was at a bound in the previous step (freezes the estimators).
     #[cfg(feature = "adaptive")]
-    last_saturated: u8,
+    last_saturated: bool,
 }
 
 /// Non-finite components to zero: a compare and a select per component, with no branch and no
@@ -471,7 +471,7 @@ impl<T: Real> Controller<T> {
                 quad.params().motor_time_constant_s,
             ),
             #[cfg(feature = "adaptive")]
-            last_saturated: 0,
+            last_saturated: false,
         })
     }
 
@@ -613,7 +613,7 @@ impl<T: Real> Controller<T> {
             if self.config.adaptive.estimate_motor_lag {
                 self.motor_lag_row(&lpf, &pwm.pwm, invalid != 0 || failsafe);
             }
-            self.last_saturated = inv.saturated | pwm.saturated;
+            self.last_saturated = inv.saturated != 0 || pwm.saturated != 0;
         }
         #[cfg(feature = "adaptive")]
         let est = self.adaptive.estimate();

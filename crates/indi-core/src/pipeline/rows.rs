@@ -138,7 +138,7 @@ impl<T: Real> Controller<T> {
             accel_f: lpf.a_f_body,
         };
         self.adaptive
-            .step(&self.quad, &s, freeze || self.last_saturated != 0);
+            .step(&self.quad, &s, freeze || self.last_saturated);
         self.quad = self
             .quad
             .with_rotor_scales(&self.adaptive.estimate().thrust_scale);
@@ -150,7 +150,7 @@ impl<T: Real> Controller<T> {
     /// step's, kept for the next update.
     #[cfg(feature = "adaptive")]
     pub(super) fn motor_lag_row(&mut self, lpf: &Filtered<T>, pwm: &Vector4<T>, freeze: bool) {
-        let frozen = freeze || self.last_saturated != 0 || self.adaptive.settling();
+        let frozen = freeze || self.last_saturated || self.adaptive.settling();
         let cfg = self.adaptive.config();
         self.motor_lag
             .step(&self.quad, &lpf.omega_f, &lpf.omega_dot_f, pwm, frozen, cfg);
