@@ -486,3 +486,45 @@ fn motor_speeds_are_refused_only_beyond_ten_times_the_maximum() {
         channel::MOTORS
     );
 }
+
+/// With linear INDI off the thrust direction is the model's (eq. 20 as `a_c − g i_z`), also
+/// when `measured_thrust_direction` is on (it refines the incremental law only): a different
+/// accelerometer reading then changes neither the thrust vector nor the attitude command (the
+/// f̂_ext feed-forward, which reads the accelerometer, is off here).
+#[test]
+fn without_linear_indi_the_accelerometer_does_not_steer_the_attitude() {
+    let q = Quadrotor::paper_default();
+    let mut cfg = ControllerConfig::default_for_rate(500.0);
+    cfg.features.linear_indi = false;
+    cfg.features.flatness_with_f_ext = false;
+    assert!(cfg.features.measured_thrust_direction);
+    let (mut a, mut b) = (controller(cfg), controller(cfg));
+    for k in 0..50 {
+        let m = busy_measurement(&q, k);
+        let mut m_off = m;
+        m_off.accel_m_s2 += Vector3::new(2.0, -1.0, 0.5);
+        let (oa, ob) = (
+            a.step(&m, &moving_reference(k)),
+            b.step(&m_off, &moving_reference(k)),
+        );
+        assert_eq!(
+            oa.thrust_vector_cmd_m_s2, ob.thrust_vector_cmd_m_s2,
+            "step {k}"
+        );
+        assert_eq!(oa.attitude_cmd, ob.attitude_cmd, "step {k}");
+    }
+}
+
+/// The heading chart follows the reference's own thrust vector a_ref − g i_z: a reference
+/// accelerating at (5, 0, 15) m/s² (down, faster than gravity) points the body z axis 136°
+/// from down, beyond the 120° switch, so the quaternion law's chart is the south one.
+#[test]
+fn the_heading_chart_follows_the_reference_thrust_vector() {
+    use indi_core::hopf::Chart;
+    let q = Quadrotor::paper_default();
+    let mut c = controller(ControllerConfig::default_for_rate(500.0));
+    let mut r = FlatOutput::hover(Vector3::new(0.0, 0.0, -1.0), 0.0);
+    r.acceleration_m_s2 = Vector3::new(5.0, 0.0, 15.0);
+    c.step(&busy_measurement(&q, 0), &r);
+    assert_eq!(c.heading().chart(), Chart::South);
+}
