@@ -147,3 +147,81 @@ fn rope_pull_is_felt_by_the_accelerometer() {
     }
     assert!(p.specific_force_body_m_s2().x.abs() < 1e-12); // measured 0; rounding margin
 }
+
+/// The RK4 tableau in time: the stages sit at t, t + h/2 (twice) and t + h with weights 1, 2, 2,
+/// 1 (/6). A force switched on only over a window that contains one set of stages adds exactly
+/// those stages' share of h·F/m to the velocity of one step: (2 + 2)/6 for a window around the
+/// midpoint, 1/6 for one around t + h, 1/6 for one around t (motors off, ideal plant; the
+/// difference to the same step without the force).
+#[test]
+fn rk4_stages_sample_a_force_at_t_the_midpoint_and_t_plus_h() {
+    use indi_sim::dynamics::HeldInputs;
+    let (h, f) = (0.01, Vector3::new(3.0, -1.0, 2.0));
+    let x0 = PlantState::at_rest();
+    let u = HeldInputs {
+        omega_ss_rad_s: Vector4::zeros(),
+        wind_m_s: Vector3::zeros(),
+    };
+    let step = |window: Option<(f64, f64)>| {
+        let mut o = PlantOptions::ideal();
+        if let Some((a, b)) = window {
+            o.disturbances.push(Disturbance::rope_pull(a, b, f));
+        }
+        let p = plant(&o, x0);
+        (
+            p.dynamics().rk4_step(0.0, &x0, &u, h).velocity_m_s,
+            p.dynamics().params.mass_kg,
+        )
+    };
+    let (v0, m) = step(None);
+    for (window, share) in [
+        ((0.3 * h, 0.7 * h), 4.0 / 6.0),
+        ((0.9 * h, 2.0 * h), 1.0 / 6.0),
+        ((-1.0, 0.1 * h), 1.0 / 6.0),
+    ] {
+        let (v, _) = step(Some(window));
+        let want = f * (share * h / m);
+        assert!(
+            (v - v0 - want).norm() < 1e-15,
+            "{window:?}: {} vs {want}",
+            v - v0
+        );
+    }
+}
+
+/// The aerodynamic coefficients are checked when a plant is built: a negative or non-finite one
+/// is refused by its name (each field of `AeroOptions` in turn).
+#[test]
+fn bad_aero_coefficients_are_refused_by_name() {
+    use indi_sim::SimError;
+    type Set = fn(&mut PlantOptions);
+    let cases: [(Set, &str); 5] = [
+        (
+            |o| o.aero.rotor_drag_per_s.y = -0.1,
+            "aero.rotor_drag_per_s",
+        ),
+        (|o| o.aero.body_cd_a_m2 = f64::NAN, "aero.body_cd_a_m2"),
+        (
+            |o| o.aero.drag_plate_cd_a_m2 = -1.0,
+            "aero.drag_plate_cd_a_m2",
+        ),
+        (
+            |o| o.aero.air_density_kg_m3 = -1.2,
+            "aero.air_density_kg_m3",
+        ),
+        (
+            |o| o.aero.moment_damping_nm_s_rad.z = f64::INFINITY,
+            "aero.moment_damping_nm_s_rad",
+        ),
+    ];
+    for (set, name) in cases {
+        let mut o = PlantOptions::default();
+        set(&mut o);
+        let q = Quadrotor::paper_default();
+        let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
+        match Plant::new(p, &o, q.params(), PlantState::at_rest(), 1) {
+            Err(SimError::InvalidArgument { name: got, .. }) => assert_eq!(got, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
+}
