@@ -54,6 +54,12 @@ fn lap_time_is_6_pi_over_k() {
     // Measured exactly equal; 1e-12 is a rounding margin.
     assert!((l.lap_time_s().unwrap() - 6.0 * PI / 1.125).abs() < 1e-12);
     assert_eq!(Hover::new(Vector3::zeros(), 0.0).lap_time_s(), None);
+    // The accessors return what was built.
+    let l = Lissajous::new(0.7, 0.3, 1.2, 0.4).unwrap();
+    assert_eq!(
+        (l.k(), l.yaw_rate(), l.r_xy(), l.r_z()),
+        (0.7, 0.3, 1.2, 0.4)
+    );
 }
 
 #[test]
@@ -191,6 +197,25 @@ fn refuses_infeasible_and_broken_trajectories() {
         ),
         "{e}"
     );
+    // A jump in one component alone (y, at t = 0.4 s) is found, reported at its time (within
+    // one check interval) with its size.
+    struct JumpY;
+    impl Trajectory for JumpY {
+        fn flat_output(&self, t: f64) -> FlatOutput<f64> {
+            FlatOutput::hover(Vector3::new(0.0, if t < 0.4 { 0.0 } else { 0.3 }, 0.0), 0.0)
+        }
+    }
+    match check_feasibility(&JumpY, &q, 9.80665, 1.0, &lim).unwrap_err() {
+        SimError::Discontinuous {
+            field: "position_m",
+            t_s,
+            mismatch,
+        } => {
+            assert!(t_s > 0.39 && t_s < 0.41, "{t_s}");
+            assert!((mismatch - 0.3).abs() < 1e-12, "{mismatch}");
+        }
+        e => panic!("{e}"),
+    }
     // Yaw wrapping by 2π is not a discontinuity.
     struct Wrapped;
     impl Trajectory for Wrapped {

@@ -324,3 +324,21 @@ fn thrust_axis_derivatives_match_central_differences() {
         assert!((c.b_z.norm() - 1.0).abs() < 2e-15 && c.b_z.dot(&c.b_z_rate).abs() < 5e-15);
     }
 }
+
+/// The lap is hover to hover: `lap_time_s` is the duration, the reference is at rest (zero
+/// velocity and acceleration) there and moving at mid-lap.
+#[test]
+fn the_lap_ends_in_hover() {
+    use indi_sim::Trajectory;
+    for kind in KINDS {
+        let m = turned(kind);
+        let t = m.lap_time_s().expect("a maneuver has a lap");
+        assert_eq!(t, m.duration_s());
+        let end = m.flat_output(t);
+        assert!(
+            end.velocity_m_s.norm() < 1e-9 && end.acceleration_m_s2.norm() < 1e-9,
+            "{kind:?}"
+        );
+        assert!(m.flat_output(0.5 * t).velocity_m_s.norm() > 1.0, "{kind:?}");
+    }
+}
