@@ -225,4 +225,13 @@ mod tests {
         assert_eq!(m.rms_speed_m_s, 1.0);
         assert_eq!(m.max_thrust_acc_m_s2, 0.0);
     }
+
+    #[test]
+    fn the_accumulator_counts_its_rows() {
+        let mut acc = MetricsAccumulator::new(9.81);
+        assert!(acc.is_empty() && acc.len() == 0);
+        let z = [0.0; 3];
+        acc.push(&z, &[0.1, 0.0, 0.0], 0.0, 0.0, &z, &z);
+        assert!(!acc.is_empty() && acc.len() == 1);
+    }
 }
