@@ -157,3 +157,60 @@ fn moment_is_refused() {
         &lim
     ));
 }
+
+/// The chart-free checks 6–7 (`limit_tilt = false`) against the Euler-angle ones on Table II
+/// references, where both apply (tilt below 30°): the body-rate estimate √(‖ḃ_z‖² + ψ̇²) and the
+/// worst-direction moment bound must track the exact central-difference values. Measured: rate
+/// 0.80 / 0.99 / 0.95 and moment usage 1.054 / 1.032 / 0.977 of the Euler-angle values for
+/// (k, ψ̇) = (0.9, π), (1.125, 0), (0.9, 1.5); bounds [0.75, 1.05] and [0.9, 1.1] (the rate
+/// estimate takes the body yaw rate as ψ̇, which at ψ̇ = π misses 20 %).
+#[test]
+fn chart_free_rates_and_moments_track_the_euler_angle_checks() {
+    use indi_sim::Lissajous;
+    let q = Quadrotor::paper_default();
+    for (k, yaw_rate) in [(0.9, std::f64::consts::PI), (1.125, 0.0), (0.9, 1.5)] {
+        let l = Lissajous::paper(k, yaw_rate).unwrap();
+        let lim = FeasibilityLimits::default();
+        let lap = 6.0 * std::f64::consts::PI / k;
+        let euler = check_feasibility(&l, &q, 9.80665, lap, &lim).unwrap();
+        let free = FeasibilityLimits {
+            limit_tilt: false,
+            ..lim
+        };
+        let chart_free = check_feasibility(&l, &q, 9.80665, lap, &free).unwrap();
+        let rate = chart_free.peak_body_rate_rad_s / euler.peak_body_rate_rad_s;
+        let usage = chart_free.peak_moment_usage / euler.peak_moment_usage;
+        assert!(
+            (0.75..=1.05).contains(&rate),
+            "k {k}, ψ̇ {yaw_rate}: rate ratio {rate}"
+        );
+        assert!(
+            (0.9..=1.1).contains(&usage),
+            "k {k}, ψ̇ {yaw_rate}: usage ratio {usage}"
+        );
+    }
+    // An inertia off the body axes (products of inertia 10 % of J_x) takes the eigenvalue bound
+    // ½(λ_max − λ_min)‖Ω‖² of the gyroscopic moment, more conservative: measured 1.30 of the
+    // Euler-angle usage at (0.9, π); bounds [1.0, 1.6].
+    let mut p = *q.params();
+    let jxy = 0.1 * p.inertia_kg_m2[(0, 0)];
+    p.inertia_kg_m2[(0, 1)] = jxy;
+    p.inertia_kg_m2[(1, 0)] = jxy;
+    let tilted = Quadrotor::new(p).unwrap();
+    let l = Lissajous::paper(0.9, std::f64::consts::PI).unwrap();
+    let lap = 6.0 * std::f64::consts::PI / 0.9;
+    let lim = FeasibilityLimits::default();
+    let euler = check_feasibility(&l, &tilted, 9.80665, lap, &lim).unwrap();
+    let free = FeasibilityLimits {
+        limit_tilt: false,
+        ..lim
+    };
+    let usage = check_feasibility(&l, &tilted, 9.80665, lap, &free)
+        .unwrap()
+        .peak_moment_usage
+        / euler.peak_moment_usage;
+    assert!(
+        (1.0..=1.6).contains(&usage),
+        "off-axis inertia: usage ratio {usage}"
+    );
+}
