@@ -226,3 +226,61 @@ fn metrics_only_divergence_reports_the_metrics_up_to_the_stop() {
         .unwrap_err();
     assert!(e.to_string().contains("specific thrust"), "{e}");
 }
+
+/// The yaw metrics measure the flown heading against the reference's: a hover started 0.2 rad
+/// off in yaw (ideal plant) shows that offset as its largest yaw error, under both attitude
+/// laws (each defines yaw its own way: ZYX, or the Hopf heading with the chart offset).
+#[test]
+fn a_start_off_in_yaw_shows_in_the_yaw_metrics() {
+    use indi_core::AttitudeLaw;
+    for law in [AttitudeLaw::Euler, AttitudeLaw::Quaternion] {
+        let mut s = Scenario::default();
+        s.plant = indi_sim::PlantOptions::ideal();
+        s.plant.initial_yaw_offset_rad = 0.2;
+        s.controller.attitude = law;
+        let m = s
+            .simulate_metrics(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.0), Some(2.0), 0)
+            .unwrap();
+        assert!(
+            (m.max_yaw_err_deg - 0.2f64.to_degrees()).abs() < 0.05,
+            "{law:?}: {}",
+            m.max_yaw_err_deg
+        );
+    }
+}
+
+/// The tilt limit (80°) guards the Euler law's singularity only: a loop (180° of tilt) is
+/// refused before flight under the Euler law and flown under the quaternion law.
+#[test]
+fn the_tilt_limit_applies_to_the_euler_law_only() {
+    use indi_core::AttitudeLaw;
+    use indi_sim::{Maneuver, ManeuverKind, ManeuverParams};
+    let m = Maneuver::new(
+        ManeuverKind::Loop,
+        ManeuverParams::default_for(ManeuverKind::Loop),
+    )
+    .unwrap();
+    let mut s = Scenario::default();
+    s.controller.attitude = AttitudeLaw::Euler;
+    match s.simulate_metrics(&m, None, 0) {
+        Err(SimError::Infeasible { quantity, .. }) => assert_eq!(quantity, "tilt (deg)"),
+        other => panic!("{other:?}"),
+    }
+    s.controller.attitude = AttitudeLaw::Quaternion;
+    assert!(s.simulate_metrics(&m, None, 0).is_ok());
+}
+
+/// A controller rate given in the plant options must equal the controller's to within
+/// rounding (10⁻¹² relative): 10⁻¹³ off is the same rate, 10⁻⁶ off is refused.
+#[test]
+fn the_plant_and_controller_rates_must_agree_to_rounding() {
+    let l = Lissajous::paper(0.9, 0.0).unwrap();
+    let mut s = Scenario::default();
+    s.plant.controller_rate_hz = Some(500.0 * (1.0 + 1e-13));
+    assert!(s.simulate_metrics(&l, Some(0.1), 0).is_ok());
+    s.plant.controller_rate_hz = Some(500.0 * (1.0 + 1e-6));
+    assert!(matches!(
+        s.simulate_metrics(&l, Some(0.1), 0),
+        Err(SimError::RateMismatch { .. })
+    ));
+}

@@ -234,3 +234,30 @@ fn refuses_infeasible_and_broken_trajectories() {
         })
     ));
 }
+
+/// A polynomial that ends moving: at its last break it is still the last segment (velocity
+/// 1 m/s, yaw rate 0.5 rad/s), and only after it does it hold the end point at rest.
+#[test]
+fn a_polynomial_is_its_last_segment_at_the_end_and_holds_after_it() {
+    use indi_sim::Polynomial;
+    let p = Polynomial::new(
+        vec![0.0, 2.0],
+        vec![[vec![0.0, 1.0], vec![0.0], vec![-1.0], vec![0.0, 0.5]]],
+    )
+    .unwrap();
+    let end = p.flat_output(2.0);
+    assert_eq!(
+        (end.position_m.x, end.velocity_m_s.x, end.yaw_rate_rad_s),
+        (2.0, 1.0, 0.5)
+    );
+    let after = p.flat_output(2.5);
+    assert_eq!(
+        (
+            after.position_m.x,
+            after.velocity_m_s.x,
+            after.yaw_rad,
+            after.yaw_rate_rad_s
+        ),
+        (2.0, 0.0, 1.0, 0.0)
+    );
+}

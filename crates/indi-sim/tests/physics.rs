@@ -225,3 +225,27 @@ fn bad_aero_coefficients_are_refused_by_name() {
         }
     }
 }
+
+/// `set_state` replaces the state (the time stays); the battery draws more current while the
+/// motors hold hover than at rest (battery sag on).
+#[test]
+fn set_state_replaces_the_state_and_the_battery_draws_current_in_hover() {
+    let q = Quadrotor::paper_default();
+    let w_h = q.hover_speed_rad_s(9.80665);
+    let mut o = PlantOptions::ideal();
+    o.battery_sag = true;
+    let mut p = plant(&o, PlantState::at_rest());
+    let mut s = PlantState::at_rest();
+    s.position_m = Vector3::new(1.0, 2.0, -3.0);
+    s.motor_speed_rad_s = Vector4::repeat(w_h);
+    p.set_state(s);
+    assert_eq!(p.state().position_m, s.position_m);
+    let pwm = Vector4::repeat(q.pwm_of_speed(w_h));
+    for _ in 0..100 {
+        p.step(&pwm);
+    }
+    let mut rest = plant(&o, PlantState::at_rest());
+    rest.step(&Vector4::zeros());
+    let (hover, idle) = (p.battery_current_a(), rest.battery_current_a());
+    assert!(hover > idle + 1.0, "hover {hover} A, at rest {idle} A");
+}

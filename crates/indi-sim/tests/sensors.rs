@@ -225,3 +225,23 @@ fn suite_accelerometer_reads_the_true_specific_force() {
     let drag = 0.40 * 5.0 + 0.5 * 1.225 * 0.02 * 25.0 / p.mass_kg;
     assert!((a.x + drag).abs() < 1e-9, "{a}");
 }
+
+/// The suite reports the rotor-harmonic vibration it uses: present with the default IMU
+/// (2 m/s² RMS), absent when both amplitudes are 0.
+#[test]
+fn the_suite_reports_its_vibration() {
+    let q = Quadrotor::paper_default();
+    let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
+    let mut o = PlantOptions::default();
+    let plant = Plant::new(p, &o, q.params(), PlantState::at_rest(), 0).unwrap();
+    assert!(SensorSuite::new(&o, 0, &plant)
+        .unwrap()
+        .vibration()
+        .is_some());
+    o.imu.vibration_accel_m_s2 = 0.0;
+    o.imu.vibration_gyro_rad_s = 0.0;
+    assert!(SensorSuite::new(&o, 0, &plant)
+        .unwrap()
+        .vibration()
+        .is_none());
+}

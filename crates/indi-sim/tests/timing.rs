@@ -619,3 +619,20 @@ fn new_timing_fields_are_validated_by_name() {
         })
     ));
 }
+
+/// The mean hold age of a sensor whose rate does not divide the plant's (333 Hz at 1 kHz, a
+/// cycle of 1000 plant steps), against integer arithmetic: at plant step j the newest sample is
+/// k = ⌊333 j / 1000⌋, taken at step ⌈1000 k / 333⌉, so its age is j − ⌈1000 k / 333⌉ ms.
+#[test]
+fn mean_hold_age_of_an_incommensurate_rate_is_the_cycle_mean() {
+    let (r, n) = (333u64, 1000u64);
+    let total: u64 = (0..n)
+        .map(|j| {
+            let k = j * r / 1000;
+            j - (k * 1000).div_ceil(r)
+        })
+        .sum();
+    let want = total as f64 / n as f64 * 1e-3;
+    let got = indi_sim::timing::mean_hold_age_s(333.0, 1000.0, 1000.0);
+    assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+}
