@@ -229,7 +229,8 @@ mod tests {
     #[test]
     fn the_accumulator_counts_its_rows() {
         let mut acc = MetricsAccumulator::new(9.81);
-        assert!(acc.is_empty() && acc.len() == 0);
+        assert!(acc.is_empty());
+        assert_eq!(acc.len(), 0);
         let z = [0.0; 3];
         acc.push(&z, &[0.1, 0.0, 0.0], 0.0, 0.0, &z, &z);
         assert!(!acc.is_empty() && acc.len() == 1);
