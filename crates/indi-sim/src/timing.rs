@@ -162,4 +162,33 @@ mod tests {
         assert!((m - 0.0185).abs() < 5e-5, "{m}");
         assert!((mean_quantised_jittered_delay_s(0.018, 0.0, 0.001) - 0.018).abs() < 1e-15);
     }
+
+    /// Off the step grid (18.3 ms ± 1 ms at 1 ms steps) the mean depends on the weights: against
+    /// the closed form Σ_k k Δt P(bin k) of the normal truncated to ±3σ, with Φ from the
+    /// Abramowitz–Stegun erf 7.1.26 (error < 1.5·10⁻⁷).
+    #[test]
+    fn jittered_latency_off_the_grid_matches_the_normal_bins() {
+        let erf = |x: f64| {
+            let t = 1.0 / (1.0 + 0.327_591_1 * x.abs());
+            let y = 1.0
+                - t * (0.254_829_592
+                    + t * (-0.284_496_736
+                        + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))))
+                    * (-x * x).exp();
+            y.copysign(x)
+        };
+        let phi = |z: f64| 0.5 * (1.0 + erf(z / core::f64::consts::SQRT_2));
+        let (l, s, dt) = (0.0183, 0.001, 0.001);
+        let (lo, hi) = (l - 3.0 * s, l + 3.0 * s);
+        let mut mean = 0.0;
+        for k in 1..100 {
+            let (a, b) = (((k - 1) as f64 * dt).max(lo), (k as f64 * dt).min(hi));
+            if b > a {
+                mean += k as f64 * dt * (phi((b - l) / s) - phi((a - l) / s));
+            }
+        }
+        mean /= phi(3.0) - phi(-3.0);
+        let m = mean_quantised_jittered_delay_s(l, s, dt);
+        assert!((m - mean).abs() < 1e-8, "{m} vs {mean}");
+    }
 }

@@ -234,8 +234,10 @@ fn metrics_only_divergence_reports_the_metrics_up_to_the_stop() {
 fn a_start_off_in_yaw_shows_in_the_yaw_metrics() {
     use indi_core::AttitudeLaw;
     for law in [AttitudeLaw::Euler, AttitudeLaw::Quaternion] {
-        let mut s = Scenario::default();
-        s.plant = indi_sim::PlantOptions::ideal();
+        let mut s = Scenario {
+            plant: indi_sim::PlantOptions::ideal(),
+            ..Scenario::default()
+        };
         s.plant.initial_yaw_offset_rad = 0.2;
         s.controller.attitude = law;
         let m = s

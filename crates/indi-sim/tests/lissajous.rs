@@ -261,3 +261,12 @@ fn a_polynomial_is_its_last_segment_at_the_end_and_holds_after_it() {
         (2.0, 0.0, 1.0, 0.0)
     );
 }
+
+/// A boxed trajectory is the trajectory: its flat output and lap time pass through.
+#[test]
+fn a_boxed_trajectory_passes_everything_through() {
+    let l = Lissajous::paper(0.9, 0.5).unwrap();
+    let b: Box<dyn Trajectory> = Box::new(l);
+    assert_eq!(b.lap_time_s(), l.lap_time_s());
+    assert_eq!(b.flat_output(1.3), l.flat_output(1.3));
+}

@@ -245,3 +245,58 @@ fn the_suite_reports_its_vibration() {
         .vibration()
         .is_none());
 }
+
+/// The rotor-harmonic vibration has the RMS it is given on every axis: four rotors at hover
+/// speed whose angles advance at slightly different rates (so that the four sinusoids are
+/// incoherent), averaged over 200 s: 2 m/s² and 0.05 rad/s per axis within 1 %.
+#[test]
+fn vibration_has_its_rms_on_every_axis() {
+    use indi_sim::sensors::Vibration;
+    let w_h = 800.0;
+    let v = Vibration::new(2.0, 0.05, w_h, f64::INFINITY, 3).unwrap();
+    let (mut sa, mut sg, n) = (Vector3::<f64>::zeros(), Vector3::<f64>::zeros(), 400_000);
+    for k in 0..n {
+        let t = k as f64 * 5e-4;
+        let angle = Vector4::from_fn(|i, _| (1.0 + 0.013 * i as f64) * 37.0 * t);
+        let (g, a) = v.at(&angle, &Vector4::repeat(w_h));
+        sa += a.component_mul(&a);
+        sg += g.component_mul(&g);
+    }
+    let (ra, rg) = (
+        (sa / n as f64).map(f64::sqrt),
+        (sg / n as f64).map(f64::sqrt),
+    );
+    assert!((ra / 2.0).add_scalar(-1.0).abs().max() < 0.01, "{ra}");
+    assert!((rg / 0.05).add_scalar(-1.0).abs().max() < 0.01, "{rg}");
+}
+
+/// A delay is quantised up to whole plant steps with a 10⁻⁹ s tolerance: 2 ms + 10⁻¹⁰ s is 2 steps
+/// of 1 ms, 2 ms + 10⁻⁸ s is 3.
+#[test]
+fn delays_quantise_up_with_a_nanosecond_tolerance() {
+    use indi_sim::sensors::delay::quantised_delay_s;
+    assert_eq!(quantised_delay_s(0.002 + 1e-10, 0.001), 0.002);
+    assert_eq!(quantised_delay_s(0.002 + 1e-8, 0.001), 0.003);
+}
+
+/// The discrete noise σ of the IMU is its density × √(rate/2) (white noise band-limited at
+/// Nyquist), and 0 with the noise off.
+#[test]
+fn imu_noise_sigma_is_the_density_over_the_nyquist_band() {
+    use indi_sim::sensors::{Imu, ImuOptions};
+    let o = ImuOptions::default();
+    let imu = Imu::new(&o, 400.0, true, false, 0).unwrap();
+    let want = (
+        o.gyro_noise_density_rad_s_sqrt_hz * 200f64.sqrt(),
+        o.accel_noise_density_m_s2_sqrt_hz * 200f64.sqrt(),
+    );
+    assert!(
+        (imu.sigmas().0 - want.0).abs() < 1e-15 && (imu.sigmas().1 - want.1).abs() < 1e-15,
+        "{:?} vs {want:?}",
+        imu.sigmas()
+    );
+    assert_eq!(
+        Imu::new(&o, 400.0, false, false, 0).unwrap().sigmas(),
+        (0.0, 0.0)
+    );
+}
