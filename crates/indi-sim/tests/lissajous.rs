@@ -270,3 +270,24 @@ fn a_boxed_trajectory_passes_everything_through() {
     assert_eq!(b.lap_time_s(), l.lap_time_s());
     assert_eq!(b.flat_output(1.3), l.flat_output(1.3));
 }
+
+/// The start on the reference under the Euler law: its Ω̇_ref (one-sided differences of step
+/// 10⁻⁴ s) is the derivative of the reference body rate, checked by central differences of step
+/// 10⁻³ s at t = 1.3 s on eq. (36) (k = 0.9, ψ̇ = π), to 10⁻³ of its size.
+#[test]
+fn the_euler_start_state_has_the_reference_angular_acceleration() {
+    use indi_core::AttitudeLaw;
+    use indi_sim::{reference_state, state_on_reference, Perturbation, PlantParams};
+    let q = Quadrotor::paper_default();
+    let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
+    let l = Lissajous::paper(0.9, PI).unwrap();
+    let (g, t, h) = (9.80665, 1.3, 1e-3);
+    let (_, w_dot) =
+        state_on_reference(&l, t, &p, g, nalgebra::Vector4::zeros(), AttitudeLaw::Euler);
+    let rate = |s: f64| reference_state(&l.flat_output(s), g).body_rate_rad_s;
+    let want = (rate(t + h) - rate(t - h)) / (2.0 * h);
+    assert!(
+        (w_dot - want).norm() < 1e-3 * want.norm(),
+        "{w_dot} vs {want}"
+    );
+}

@@ -300,3 +300,28 @@ fn imu_noise_sigma_is_the_density_over_the_nyquist_band() {
         (0.0, 0.0)
     );
 }
+
+/// The mocap reports the latency it uses: the configured latency and jitter with mocap latency
+/// on (the realistic default: 18 ms), and no latency with it off.
+#[test]
+fn the_mocap_reports_its_latency() {
+    let q = Quadrotor::paper_default();
+    let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
+    let mut o = PlantOptions::default();
+    let plant = Plant::new(p, &o, q.params(), PlantState::at_rest(), 0).unwrap();
+    let on = SensorSuite::new(&o, 0, &plant).unwrap();
+    assert_eq!(
+        on.mocap().latency_s(),
+        (o.mocap.latency_s, o.mocap.latency_jitter_s)
+    );
+    assert!(o.mocap.latency_s > 0.01);
+    o.mocap_latency = false;
+    assert_eq!(
+        SensorSuite::new(&o, 0, &plant)
+            .unwrap()
+            .mocap()
+            .latency_s()
+            .0,
+        0.0
+    );
+}
