@@ -84,7 +84,7 @@ pub struct AdaptiveConfig<T> {
     pub rows_per_step: u8,
     /// Estimate each motor's time constant too ([`crate::motor_lag`]; reported in
     /// `ControlOutput::motor_time_constant_est_s`, not used by the law). On the Cortex-M4F it
-    /// costs about 280 instructions per step (5 398 against 5 118 with adaptation on).
+    /// costs about 280 instructions per step (5 394 against 5 118 with adaptation on).
     pub estimate_motor_lag: bool,
     /// Forgetting factor λ_τ of the motor time-constant estimate ([`crate::motor_lag`]) per
     /// sample, 0 < λ_τ ≤ 1.
