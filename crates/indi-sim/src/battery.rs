@@ -254,6 +254,27 @@ mod tests {
         assert_eq!(cell_ocv_v(-1.0), 3.3);
     }
 
+    /// Past the maximum power transfer (P > e²/4R₀) the pack gives what it can: I = e/2R₀, the
+    /// terminal voltage e/2 (at the first step, before any polarisation).
+    #[test]
+    fn past_the_maximum_power_the_current_is_e_over_two_r0() {
+        let o = BatteryOptions::default();
+        let mut b = Battery::new(o, true, 15.6).unwrap();
+        let e = o.cells as f64 * cell_ocv_v(o.initial_soc);
+        b.advance(1e9, 1e-3);
+        let r0 = o.internal_resistance_ohm;
+        assert!(
+            (b.current_a() - e / (2.0 * r0)).abs() < 1e-9 * e / r0,
+            "{}",
+            b.current_a()
+        );
+        assert!(
+            (b.voltage_v() - 0.5 * e).abs() < 1e-9 * e,
+            "{}",
+            b.voltage_v()
+        );
+    }
+
     #[test]
     fn voltage_sags_a_few_percent_in_an_aggressive_flight() {
         let mut b = Battery::new(BatteryOptions::default(), true, 15.6).unwrap();

@@ -249,3 +249,23 @@ fn set_state_replaces_the_state_and_the_battery_draws_current_in_hover() {
     let (hover, idle) = (p.battery_current_a(), rest.battery_current_a());
     assert!(hover > idle + 1.0, "hover {hover} A, at rest {idle} A");
 }
+
+/// A state is finite only if every field is: a NaN in any one of them makes it non-finite.
+#[test]
+fn a_nan_in_any_field_makes_the_state_non_finite() {
+    let ok = PlantState::at_rest();
+    assert!(ok.is_finite());
+    let cases: [fn(&mut PlantState); 6] = [
+        |s| s.position_m.x = f64::NAN,
+        |s| s.velocity_m_s.y = f64::NAN,
+        |s| s.attitude.w = f64::NAN,
+        |s| s.body_rate_rad_s.z = f64::INFINITY,
+        |s| s.motor_speed_rad_s[2] = f64::NAN,
+        |s| s.rotor_angle_rad[3] = f64::NAN,
+    ];
+    for (i, set) in cases.iter().enumerate() {
+        let mut s = ok;
+        set(&mut s);
+        assert!(!s.is_finite(), "field {i}");
+    }
+}
