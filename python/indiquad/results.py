@@ -320,7 +320,8 @@ def compute_race_variants() -> Data:
     hover = fly_all([dict(trajectory=Hover(), quad=q, seed=RACER_HOVER_SEED, duration_s=RACER_HOVER_S, rate_hz=rate)],
                     what="racer hover")
     data["racer-hover"] = {"diverged": _diverged(hover), "rms_pos_err_cm": _metrics(hover, ("rms_pos_err_cm",))["rms_pos_err_cm"]}
-    return {"command": "see README \"The race\" (each variant's code) and indiquad fly --vehicle racer --trajectory hover --rate 2000",
+    return {"command": "the race as in the race table with each variant's change (README \"The race\"); the hover: "
+                       "indiquad.simulate(trajectories.Hover(), quad=Quadrotor.racer(), rate_hz=2000, duration_s=5, seed=0)",
             "setup": {"seeds": SEEDS_0_9, "plant": "realistic", "vehicle": "racer", "rate_hz": rate, "speed_m_s": RACE_SPEED_M_S,
                       "laps": RACE_LAPS, "variants": list(RACE_VARIANTS),
                       "racer_hover": {"seed": RACER_HOVER_SEED, "duration_s": RACER_HOVER_S}},
