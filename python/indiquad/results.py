@@ -290,30 +290,29 @@ RACE_VARIANTS = ("euler", "snap-feedforward-off", "forward-yaw", "imu-2khz", "im
 RACER_HOVER_SEED, RACER_HOVER_S = 0, 5.0
 
 
-def _race_variant(name: str, q: Quadrotor) -> dict[str, Any]:
-    """The :func:`indiquad.simulate` arguments (beside quad, seed, rate, duration) of the race
-    variant ``name`` of :data:`RACE_VARIANTS`."""
+def _race_variants(q: Quadrotor) -> dict[str, dict[str, Any]]:
+    """The :func:`indiquad.simulate` arguments (beside quad, seed, rate, duration) of every race
+    variant of :data:`RACE_VARIANTS`, keyed by its name."""
     tr = race(RACE_SPEED_M_S, RACE_LAPS, quad=q)
     imu_2khz = Plant.default().replace(imu_rate_hz=2000.0)
-    if name == "euler":
-        return dict(trajectory=tr, controller_options=ControllerOptions(attitude="euler"))
-    if name == "snap-feedforward-off":
-        return dict(trajectory=tr, features=Features(snap_feedforward=False))
-    if name == "forward-yaw":
-        return dict(trajectory=race(RACE_SPEED_M_S, RACE_LAPS, quad=q, yaw="forward"))
-    if name == "imu-2khz":
-        return dict(trajectory=tr, plant=imu_2khz)
-    if name == "imu-2khz-designed":
-        return dict(trajectory=tr, plant=imu_2khz, gains=Gains.from_poles(q, **Gains.design_poles(q, rate_hz=2000.0, imu_delay_s=0.002)))
-    raise ValueError(f"unknown race variant {name!r}; one of {RACE_VARIANTS}")
+    return {
+        "euler": dict(trajectory=tr, controller_options=ControllerOptions(attitude="euler")),
+        "snap-feedforward-off": dict(trajectory=tr, features=Features(snap_feedforward=False)),
+        "forward-yaw": dict(trajectory=race(RACE_SPEED_M_S, RACE_LAPS, quad=q, yaw="forward")),
+        "imu-2khz": dict(trajectory=tr, plant=imu_2khz),
+        "imu-2khz-designed": dict(trajectory=tr, plant=imu_2khz,
+                                  gains=Gains.from_poles(q, **Gains.design_poles(q, rate_hz=2000.0, imu_delay_s=0.002))),
+    }
 
 
 def compute_race_variants() -> Data:
     q = Quadrotor.racer()
     rate = paper.TCST_CONTROL_RATE_HZ
     data: Data = {}
+    variants = _race_variants(q)
+    assert tuple(variants) == RACE_VARIANTS
     for name in RACE_VARIANTS:
-        v = _race_variant(name, q)
+        v = variants[name]
         res = fly_all([dict(v, quad=q, seed=s, duration_s=v["trajectory"].lap_time_s, rate_hz=rate) for s in SEEDS_0_9],
                       what=f"race flights, {name}")
         data[name] = {"diverged": _diverged(res), "rms_pos_err_cm": _metrics(res, ("rms_pos_err_cm",))["rms_pos_err_cm"]}

@@ -440,6 +440,9 @@ impl<T: Real> Controller<T> {
             },
             reference: FlatOutput::hover(z, T::zero()),
         };
+        // The encoder lags the IMU by this many control periods (negative: the IMU lags); the
+        // motor speeds are delayed by it, the IMU by its negative (each line clamps at zero).
+        let motor_align_periods = (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz;
         Ok(Controller {
             quad,
             gains,
@@ -455,19 +458,15 @@ impl<T: Real> Controller<T> {
             held,
             invalid_count: 0,
             history: ImuHistory::new(),
-            imu_align: DelayLine::new(
-                (config.encoder_delay_s - config.imu_delay_s) * config.rate_hz,
-            ),
-            motor_align: DelayLine::new(
-                (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
-            ),
+            imu_align: DelayLine::new(-motor_align_periods),
+            motor_align: DelayLine::new(motor_align_periods),
             heading: HeadingChart::default(),
             #[cfg(feature = "adaptive")]
             adaptive: EffectivenessEstimator::new(config.adaptive)?,
             #[cfg(feature = "adaptive")]
             motor_lag: MotorLagEstimator::new(
                 coeffs,
-                (config.imu_delay_s - config.encoder_delay_s) * config.rate_hz,
+                motor_align_periods,
                 quad.params().motor_time_constant_s,
             ),
             #[cfg(feature = "adaptive")]
