@@ -66,6 +66,33 @@ def test_table2_figures(law: str) -> None:
     assert not bad, bad
 
 
+def test_adaptive_table2() -> None:
+    """README "Default off" (adaptive INDI): Table II on the held-out seeds 10–29, fixed model
+    and adaptive INDI: each column's mean RMS position and yaw error, and on how many seeds
+    adaptive INDI was better (exactly: the simulator is deterministic)."""
+    seeds = range(10, 30)
+    entry = _table("adaptive-table2", seeds)
+    bad = []
+    per_seed = {}
+    for name, adapt in (("fixed", False), ("adaptive", True)):
+        opts = iq.ControllerOptions(adapt_effectiveness=adapt)
+        for i, (col, c) in enumerate(zip(entry[name], paper.TABLE_II)):
+            assert col["column"] == c.label and col["diverged"] == 0
+            res = iq.simulate_many([dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), seed=s, duration_s=6 * math.pi / c.k_rad_s,
+                                         controller_options=opts) for s in seeds], metrics_only=True)
+            per_seed[(name, i)] = np.array([[r.rms_pos_err_m * 100.0, r.rms_yaw_err_deg] for r in res])
+            for j, key in enumerate(("rms_pos_err_cm", "rms_yaw_err_deg")):
+                got = float(np.mean(per_seed[(name, i)][:, j]))
+                if got != pytest.approx(col["metrics"][key]["mean"], rel=REL):
+                    bad.append(f"{name} {c.label} {key}: {got:.3f}, results file {col['metrics'][key]['mean']}")
+    for i, c in enumerate(paper.TABLE_II):
+        for j, key in enumerate(("adaptive_minus_fixed", "adaptive_minus_fixed_yaw")):
+            lower = int(np.sum(per_seed[("adaptive", i)][:, j] < per_seed[("fixed", i)][:, j]))
+            if lower != entry[key][i]["lower"]:
+                bad.append(f"{c.label} {key}: adaptive better on {lower}, results file {entry[key][i]['lower']}")
+    assert not bad, bad
+
+
 @pytest.mark.parametrize("name", sorted(MANEUVERS))
 def test_maneuver_figures(name: str) -> None:
     """The maneuvers, seeds 0–9: RMS and max position error and yaw RMS."""
@@ -138,6 +165,54 @@ def test_race_variants_and_racer_hover() -> None:
     hover = _mean_rms_cm([dict(trajectory=iq.trajectories.Hover(), quad=q, seed=0, duration_s=5.0, rate_hz=2000.0)])
     if hover != pytest.approx(want["racer-hover"]["rms_pos_err_cm"]["mean"], rel=REL):
         bad.append(f"racer hover: {hover:.3f} cm, results file {want['racer-hover']}")
+    assert not bad, bad
+
+
+def test_race_breakdown() -> None:
+    """README "Where the error comes from" (the race, seeds 0–9): the RMS error with each effect
+    group of the realistic plant at its ideal value, in the ideal plant, and per axis of the
+    realistic flights with the height above the reference. Each RMS within 5 %; the largest
+    change by the groups the README bounds together within 5 % or 0.005 cm."""
+    q = iq.Quadrotor.racer()
+    tr = race(15.5, 2, quad=q)
+    real, ideal = iq.Plant.default(), iq.Plant.ideal()
+
+    def off(*fields: str) -> iq.Plant:
+        return real.replace(**{f: getattr(ideal, f) for f in fields})
+
+    plants = {
+        "realistic": real,
+        "drag": off("rotor_drag", "body_drag", "aero_moment"),
+        "esc-battery": off("esc_mismatch", "battery_sag"),
+        "wind": off("constant_wind", "gusts"),
+        "latency": off("mocap_latency", "mocap_latency_jitter_s", "imu_delay_s", "encoder_delay_s", "actuator_delay_s"),
+        "vibration": real.replace(vibration_accel_m_s2=0.0, vibration_gyro_rad_s=0.0),
+        "noise": off("sensor_noise", "sensor_biases"),
+        "vehicle": off("mass_factor", "inertia_factors", "k_tau_factors", "k_mu_z_factors", "j_rz_factor", "motor_time_constant_factor",
+                       "com_offset_m"),
+        "ideal": ideal,
+    }
+    want = _table("race-breakdown", SEEDS)
+    got = {n: _mean_rms_cm([dict(trajectory=tr, quad=q, plant=p, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
+           for n, p in plants.items()}
+    bad = [f"{n}: {g:.3f} cm, results file {want[n]}" for n, g in got.items()
+           if want[n]["diverged"] != 0 or g != pytest.approx(want[n]["rms_pos_err_cm"]["mean"], rel=REL)]
+    together = ("wind", "latency", "vibration", "noise", "vehicle")
+    w = {n: want[n]["rms_pos_err_cm"]["mean"] for n in plants}
+    change, change_want = (max(abs(d[n] - d["realistic"]) for n in together) for d in (got, w))
+    if abs(change - change_want) > max(REL * change_want, 0.005):
+        bad.append(f"largest change of {together}: {change:.3f} cm, results file {change_want:.3f}")
+    axes, height = [], []
+    for s in SEEDS:
+        f = iq.simulate(tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0)
+        e = f.position_m - f.ref_position_m
+        axes.append(np.sqrt(np.mean(e**2, axis=0)) * 100.0)
+        height.append(-e[:, 2].min() * 100.0)
+    for i, (g, s) in enumerate(zip(np.mean(axes, axis=0), want["per_axis_rms_cm"])):
+        if g != pytest.approx(s["mean"], rel=REL):
+            bad.append(f"axis {'xyz'[i]}: {g:.3f} cm, results file {s['mean']}")
+    if np.mean(height) != pytest.approx(want["max_height_above_cm"]["mean"], rel=REL):
+        bad.append(f"height above the reference: {np.mean(height):.3f} cm, results file {want['max_height_above_cm']}")
     assert not bad, bad
 
 

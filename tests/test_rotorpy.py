@@ -631,17 +631,34 @@ def test_indiquad_plant_matches_rotorpy_plant_on_the_same_motor_inputs(effects: 
         assert 2.5e-3 < raw[0] < 1.0e-2 and 3.0e-4 < raw[1] < 1.2e-3
 
 
-SETTLED_AFTER_5_S_M = {"px4_sihsim_quadx": 8.39e-3, "hummingbird": 6.4e-5, "crazyflie": 7.98e-3}
+def _design_entry() -> dict[str, Any]:
+    """The results file's ``rotorpy-design`` table (README "Default gains"), by vehicle."""
+    import pathlib
+
+    from indiquad import results
+
+    entry = results.load(pathlib.Path(__file__).resolve().parents[1] / results.DEFAULT_FILE)["tables"]["rotorpy-design"]
+    s = entry["setup"]
+    assert (s["rate_hz"], s["seed"], s["offset_m"], s["settle_s"], s["rest_flight_s"], s["score_from_s"]) == (RATE_HZ, 0, 0.2, 5.0, 10.0, 5.0)
+    return {r["vehicle"]: r for r in entry["data"]}
 
 
 @pytest.mark.parametrize("name", ["px4_sihsim_quadx", "hummingbird", "crazyflie"])
 def test_default_gains_settle_every_bundled_vehicle_from_a_20_cm_offset(name: str) -> None:
     """Issue target: the vehicle-aware default gains settle from a 0.2 m start offset to within
-    2 cm in 5 s. Measured (seed 0): 0.839 / 0.0064 / 0.798 cm at 5 s. With the fixed tilt-15 /
-    position-6 gains of the previous default the px4 vehicle was still 1.37 m off after 6 s."""
+    2 cm in 5 s (aerodynamics on, seed 0). The error at 5 s and the designed pole frequencies
+    are pinned (5 %) to the results file that the README renders (measured 0.839 / 0.0064 /
+    0.798 cm). With the fixed tilt-15 / position-6 gains of the previous default the px4 vehicle
+    was still 1.37 m off after 6 s."""
     from rotorpy.trajectories.hover_traj import HoverTraj
 
+    want = _design_entry()[name]
     qp = params(name)
+    quad = irp.quadrotor_from_params(qp)[0]
+    poles = iq.Gains.design_poles(quad, rate_hz=RATE_HZ)
+    assert quad.motor_time_constant_s * 1e3 == pytest.approx(want["tau_m_ms"], rel=1e-9)
+    for key in ("tilt_omega_rad_s", "position_omega_rad_s"):
+        assert poles[key] == pytest.approx(want[key], rel=0.05), (name, key, poles[key])
     traj = HoverTraj(x0=np.zeros(3))
     x0 = irp.reference_initial_state(qp, traj.update(0.0))
     x0["x"] = x0["x"] + np.array([0.2, 0.0, 0.0])
@@ -652,8 +669,32 @@ def test_default_gains_settle_every_bundled_vehicle_from_a_20_cm_offset(name: st
     err = np.linalg.norm(r["state"]["x"] - r["flat"]["x"], axis=1)
     assert err[0] == pytest.approx(0.2, abs=1e-9)
     assert err[-1] < 0.02, f"{name}: {err[-1]:.4f} m after 5 s"  # the issue's target
-    # and 2x what is measured (0.839 / 0.0064 / 0.798 cm)
-    assert err[-1] < 2.0 * SETTLED_AFTER_5_S_M[name], f"{name}: {err[-1]:.6f} m after 5 s"
+    assert err[-1] * 100 == pytest.approx(want["settled_err_cm"], rel=0.05), (name, err[-1])
+
+
+@pytest.mark.parametrize("name", ["px4_sihsim_quadx", "hummingbird", "crazyflie"])
+def test_default_gains_fly_eq36_from_rest(name: str) -> None:
+    """README "Default gains": eq. (36) (k 0.7 / 0.7 / 0.5, r_xy 1.5 m, r_z 0.5 m) flown from rest
+    at its start point for 10 s (aerodynamics on, no wind, seed 0): the RMS error from 5 s on
+    pinned (5 %) to the results file, and no motor at a bound from 5 s on, as the file says."""
+    want = _design_entry()[name]
+    qp = params(name)
+    traj = irp.as_rotorpy_trajectory(iq.trajectories.Lissajous(k=want["k_rad_s"], r_xy=1.5, r_z=0.5))
+    x0 = irp.reference_initial_state(qp, traj.update(0.0))
+    x0["v"] = np.zeros(3)
+    assert np.linalg.norm(traj.update(0.0)["x_dot"]) > 0.5  # the reference does not start at rest
+    vehicle = Multirotor(qp, initial_state=x0, control_abstraction="cmd_motor_speeds", aero=True)
+    np.random.seed(0)
+    ctrl = irp.IndiController(qp, rate_hz=RATE_HZ, first_accel="rest")
+    r = Environment(vehicle=vehicle, controller=ctrl, trajectory=traj, sim_rate=RATE_HZ).run(t_final=10.0, terminate=False)
+    assert r["exit"].name == "TIMEOUT"
+    late = np.asarray(r["time"]) >= 5.0
+    err = np.linalg.norm(r["state"]["x"] - r["flat"]["x"], axis=1)[late]
+    rms_cm = float(np.sqrt(np.mean(err**2))) * 100
+    assert rms_cm == pytest.approx(want["rest_rms_cm"], rel=0.05), (name, rms_cm)
+    sat = np.asarray(r["control"]["saturated"])
+    assert bool(sat[late].any()) == want["rest_saturated_late"] and bool(sat.any()) == want["rest_saturated_any"]
+    assert not want["rest_saturated_late"]  # the README's claim
 
 
 def test_imu_noise_is_reproducible_by_seed_and_leaves_the_global_state_alone() -> None:

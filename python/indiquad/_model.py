@@ -178,7 +178,7 @@ class Gains:
         """Vehicle-aware gains for ``quad`` (default vehicle if ``None``) at ``rate_hz``: the
         pole frequencies of :meth:`design_poles` (loop analysis with the vehicle's motor time
         constant, the filter and typical hardware delays) placed by :meth:`from_poles`. For the
-        default vehicle at 500 Hz: tilt 12, position 5, yaw 6 rad/s."""
+        default vehicle at 500 Hz: tilt 14, position 6, yaw 7 rad/s."""
         q = quad if quad is not None else Quadrotor.default()
         return cls(**_core.default_gains(q, rate_hz=as_float("rate_hz", rate_hz, finite=True)))
 

@@ -4,7 +4,7 @@
                  [--vehicle default|racer] [--rate 500] [--attitude quaternion|euler]
     indiquad fly --trajectory {loop,roll,split-s,flip,flip-roll} [--radius R] [--omega W]
     indiquad fly --trajectory race --vehicle racer --rate 2000 [--speed 15.5]
-    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR] [--vehicle default|racer] [--rate 500]
+    indiquad table2 [--seeds 10] [--seed-start 0] [--out DIR] [--vehicle default|racer] [--rate 500] [--adaptive]
     indiquad ablation [--seeds 3]
     indiquad faults [--seeds 3] [--seed-start 0] [--quick]
     indiquad sweep [--runs 64] [--csv sweep.csv]
@@ -183,9 +183,9 @@ def cmd_table2(a: argparse.Namespace) -> int:
     note_seeds = seed_note(seeds)
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
     _status(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {a.vehicle} vehicle, "
-            f"{a.rate:g} Hz, {a.attitude} attitude law, {laps} each ...")
+            f"{a.rate:g} Hz, {a.attitude} attitude law{', adaptive INDI' if a.adaptive else ''}, {laps} each ...")
     quad = Quadrotor.preset(a.vehicle)
-    scen = table2_scenarios(seeds, plant=plant, quad=quad, rate_hz=a.rate, attitude=a.attitude, laps=a.laps)
+    scen = table2_scenarios(seeds, plant=plant, quad=quad, rate_hz=a.rate, attitude=a.attitude, laps=a.laps, adaptive=a.adaptive)
     results = fly_all(scen, workers=a.workers, what="Table II flights")
     per_col = [results[i * n : (i + 1) * n] for i in range(len(paper.TABLE_II))]
 
@@ -228,7 +228,8 @@ def cmd_table2(a: argparse.Namespace) -> int:
         notes.append(note)
     what = "one seed" if n == 1 else f"mean ± sd over {n} seeds"
     setup = "" if (a.vehicle, a.rate) == ("default", 500.0) else f"{a.vehicle} vehicle at {a.rate:g} Hz, "
-    title = f"Table II: paper vs indiquad ({setup}{a.plant} plant, {a.attitude} attitude law, {laps} each, {what}; {note_seeds})"
+    law = f"{a.attitude} attitude law" + (", adaptive INDI" if a.adaptive else "")
+    title = f"Table II: paper vs indiquad ({setup}{a.plant} plant, {law}, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()
     for note in notes:
@@ -358,6 +359,8 @@ def _add_table2(sub: Any) -> None:
                    help="realistic: the default plant with hardware timing; ideal: every effect off (default %(default)s)")
     t.add_argument("--attitude", choices=list(ATTITUDE_LAWS), default=default("table2", "--attitude"),
                    help="attitude law: quaternion (TCST journal form) or euler (the CDC paper's ZYX law) (default %(default)s)")
+    t.add_argument("--adaptive", action="store_true",
+                   help="adaptive INDI on (ControllerOptions(adapt_effectiveness=True); default: off, the fixed model)")
     t.add_argument("--vehicle", choices=list(VEHICLE_PRESETS), default=default("table2", "--vehicle"),
                    help="vehicle preset: the paper's 980 g quadrotor or the TCST-like 5-inch racer (default %(default)s)")
     t.add_argument("--rate", type=positive_float, default=default("table2", "--rate"), help="controller rate [Hz] (default %(default)g, the paper's)")

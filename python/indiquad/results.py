@@ -151,14 +151,15 @@ def _fly_table2(seeds: Sequence[int], plant: Plant, what: str, **kw: Any) -> lis
             "diverged": _diverged(col),
             "metrics": _metrics(col),
             "rms_pos_err_cm_per_seed": [_r(getattr(r, "rms_pos_err_m", math.nan) * 100.0) for r in col],
+            "rms_yaw_err_deg_per_seed": [_r(getattr(r, "rms_yaw_err_deg", math.nan)) for r in col],
         })
     return out
 
 
-def _paired(a: Data, b: Data) -> Data:
-    """The paired difference a − b of two laws' per-seed RMS [cm] in one column: mean, sd and
-    on how many seeds a was lower."""
-    delta = np.array(a["rms_pos_err_cm_per_seed"], dtype=float) - np.array(b["rms_pos_err_cm_per_seed"], dtype=float)
+def _paired(a: Data, b: Data, key: str = "rms_pos_err_cm_per_seed") -> Data:
+    """The paired difference a − b of two laws' per-seed figures ``key`` (RMS position [cm] by
+    default) in one column: mean, sd and on how many seeds a was lower."""
+    delta = np.array(a[key], dtype=float) - np.array(b[key], dtype=float)
     return {**_stat(delta), "lower": int(np.sum(delta < 0))}
 
 
@@ -195,6 +196,43 @@ def render_attitude_laws(t: Data) -> str:
              for i, p in enumerate(d["quaternion_minus_euler"])]
     rows.append(["paired difference, quaternion − Euler", *diffs])
     return _table(headers, rows)
+
+
+#: The held-out seeds of adaptive INDI's Table II comparison (its settings were chosen on 0–2).
+ADAPTIVE_TABLE2_SEEDS = list(range(10, 30))
+
+
+def compute_adaptive_table2() -> Data:
+    plant = Plant.default()
+    s = ADAPTIVE_TABLE2_SEEDS
+    runs = {name: _fly_table2(s, plant, f"Table II flights, {name}", adaptive=name == "adaptive") for name in ("fixed", "adaptive")}
+    return {"command": f"indiquad table2 --seed-start {s[0]} --seeds {len(s)} [--adaptive]",
+            "setup": {"seeds": s, "plant": "realistic", "vehicle": "default", "rate_hz": 500.0, "laps": 1.0, "attitude": "quaternion",
+                      "compared": ["fixed", "adaptive"]},
+            "data": {**runs,
+                     "adaptive_minus_fixed": [_paired(a, f) for a, f in zip(runs["adaptive"], runs["fixed"])],
+                     "adaptive_minus_fixed_yaw": [_paired(a, f, "rms_yaw_err_deg_per_seed") for a, f in zip(runs["adaptive"], runs["fixed"])]}}
+
+
+def render_adaptive_table2(t: Data) -> str:
+    """README "Default off": RMS position error [cm] of the fixed model and adaptive INDI per
+    Table II column, and their paired difference."""
+    d = t["data"]
+    rows: list[list[object]] = [[label, *(_pm(c["metrics"]["rms_pos_err_cm"]) for c in d[key])]
+                                for label, key in (("fixed model", "fixed"), ("adaptive", "adaptive"))]
+    rows.append(["adaptive − fixed", *(f"{_signed(p['mean'], 2)} ± {p['sd']:.2f} ({p['lower']}/{p['n']}{' better' if i == 0 else ''})"
+                                       for i, p in enumerate(d["adaptive_minus_fixed"]))])
+    return _table(["", *(_short(c) for c in paper.TABLE_II)], rows)
+
+
+def render_adaptive_yaw(t: Data) -> str:
+    """README "Default off": the yaw RMS of both at the fastest yaw rate, inline."""
+    d = t["data"]
+    i = max(range(len(paper.TABLE_II)), key=lambda j: paper.TABLE_II[j].yaw_rate_rad_s)
+    a, f, p = (d["adaptive"][i]["metrics"]["rms_yaw_err_deg"], d["fixed"][i]["metrics"]["rms_yaw_err_deg"], d["adaptive_minus_fixed_yaw"][i])
+    return (f"RMS yaw at {_short(paper.TABLE_II[i])} {a['mean']:.2f} ± {a['sd']:.2f}° against {f['mean']:.2f} ± {f['sd']:.2f}°, "
+            f"better on {p['lower']}/{p['n']} seeds; better in {sum(q['mean'] < 0 for q in d['adaptive_minus_fixed_yaw'])} of "
+            f"{len(paper.TABLE_II)} columns on average")
 
 
 def compute_table2_ideal() -> Data:
@@ -325,6 +363,71 @@ def compute_race_variants() -> Data:
                       "laps": RACE_LAPS, "variants": list(RACE_VARIANTS),
                       "racer_hover": {"seed": RACER_HOVER_SEED, "duration_s": RACER_HOVER_S}},
             "data": data}
+
+
+#: Where the race's error comes from: each effect group of the realistic plant switched to its
+#: ideal value on its own (name → the :class:`~indiquad.Plant` fields changed), then the ideal
+#: plant; the race as in its table (quaternion law, seeds 0–9).
+RACE_BREAKDOWN: dict[str, tuple[str, ...]] = {
+    "drag": ("rotor_drag", "body_drag", "aero_moment"),
+    "esc-battery": ("esc_mismatch", "battery_sag"),
+    "wind": ("constant_wind", "gusts"),
+    "latency": ("mocap_latency", "mocap_latency_jitter_s", "imu_delay_s", "encoder_delay_s", "actuator_delay_s"),
+    "vibration": ("vibration_accel_m_s2", "vibration_gyro_rad_s"),
+    "noise": ("sensor_noise", "sensor_biases"),
+    "vehicle": ("mass_factor", "inertia_factors", "k_tau_factors", "k_mu_z_factors", "j_rz_factor", "motor_time_constant_factor",
+                "com_offset_m"),
+}
+#: Groups whose effect the README states one by one; the others are bounded together.
+RACE_BREAKDOWN_NAMED = ("drag", "esc-battery")
+#: How the README names the other groups.
+RACE_BREAKDOWN_LABELS = {"wind": "wind", "latency": "the latency and delays", "vibration": "vibration",
+                         "noise": "sensor noise and biases", "vehicle": "the vehicle perturbation"}
+
+
+def compute_race_breakdown() -> Data:
+    from .simulation import simulate
+
+    q = Quadrotor.racer()
+    rate = paper.TCST_CONTROL_RATE_HZ
+    tr = race(RACE_SPEED_M_S, RACE_LAPS, quad=q)
+    real, ideal = Plant.default(), Plant.ideal()
+    plants = {"realistic": real, **{n: real.replace(**{f: getattr(ideal, f) for f in fs}) for n, fs in RACE_BREAKDOWN.items()},
+              "ideal": ideal}
+    data: Data = {}
+    for name, plant in plants.items():
+        res = fly_all([dict(trajectory=tr, quad=q, plant=plant, seed=s, duration_s=tr.lap_time_s, rate_hz=rate) for s in SEEDS_0_9],
+                      what=f"race flights, {name}")
+        data[name] = {"diverged": _diverged(res), "rms_pos_err_cm": _metrics(res, ("rms_pos_err_cm",))["rms_pos_err_cm"]}
+    axes, height = [], []
+    with Progress(len(SEEDS_0_9), "race flights, per axis") as prog:
+        for s in SEEDS_0_9:
+            f = simulate(tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=rate)
+            e = f.position_m - f.ref_position_m
+            axes.append(np.sqrt(np.mean(e**2, axis=0)) * 100.0)
+            height.append(float(np.max(-e[:, 2])) * 100.0)  # z down: above the reference is −e_z
+            prog.advance()
+    a = np.array(axes)
+    data["per_axis_rms_cm"] = [_stat(a[:, i]) for i in range(3)]
+    data["max_height_above_cm"] = _stat(height)
+    return {"command": "the race as in the race table, in the realistic plant with one effect group at its ideal value, "
+                       "and per axis (README \"The race\", \"Where the error comes from\")",
+            "setup": {"seeds": SEEDS_0_9, "vehicle": "racer", "rate_hz": rate, "speed_m_s": RACE_SPEED_M_S, "laps": RACE_LAPS,
+                      "attitude": "quaternion", "groups": {n: list(fs) for n, fs in RACE_BREAKDOWN.items()}},
+            "data": data}
+
+
+def render_race_breakdown(t: Data) -> str:
+    """README "The race": the error per axis, in the ideal plant, and with each effect group off."""
+    d = t["data"]
+    x, y, z = (s["mean"] for s in d["per_axis_rms_cm"])
+    mean = {n: d[n]["rms_pos_err_cm"]["mean"] for n in (*RACE_BREAKDOWN, "realistic", "ideal")}
+    rest = [RACE_BREAKDOWN_LABELS[n] for n in RACE_BREAKDOWN if n not in RACE_BREAKDOWN_NAMED]
+    bound = max(abs(mean[n] - mean["realistic"]) for n in RACE_BREAKDOWN if n not in RACE_BREAKDOWN_NAMED)
+    return (f"per axis x {x:.2f}, y {y:.2f}, z {z:.2f} cm RMS, the height up to {d['max_height_above_cm']['mean']:.1f} cm above the "
+            f"reference (means over the seeds); {mean['ideal']:.2f} cm in the ideal plant; without rotor and body drag "
+            f"{mean['drag']:.2f} cm; without ESC mismatch and battery sag {mean['esc-battery']:.2f} cm; "
+            f"{', '.join(rest[:-1])} and {rest[-1]} each change it by at most {bound:.2f} cm")
 
 
 def _race_variant_cell(name: str) -> Callable[[Data], str]:
@@ -589,6 +692,86 @@ def render_rotorpy(t: Data) -> str:
     return _table(["vehicle", "indiquad RMS [cm]", "RotorPy SE3 RMS [cm]", "SE3 / indiquad"], rows)
 
 
+#: RotorPy's vehicles flown with the vehicle-aware default gains, and the eq. (36) speed factor
+#: of each one's flight from rest (the crazyflie's thrust-to-weight is lower).
+ROTORPY_DESIGN_VEHICLES: dict[str, float] = {"px4_sihsim_quadx": 0.7, "hummingbird": 0.7, "crazyflie": 0.5}
+#: Both flights: RotorPy at 500 Hz, aerodynamics on, no wind, seed 0; the settling flight holds
+#: the origin from a 0.2 m offset along x for 5 s; the flight from rest starts at eq. (36)'s
+#: start point with zero velocity and the accelerometer assumed at rest, and is scored from 5 s on.
+ROTORPY_DESIGN_SETUP: dict[str, Any] = {"rate_hz": 500.0, "seed": 0, "offset_m": 0.2, "settle_s": 5.0, "r_xy_m": 1.5, "r_z_m": 0.5,
+                                        "rest_flight_s": 10.0, "score_from_s": 5.0}
+
+
+def compute_rotorpy_design(_root: pathlib.Path) -> Data:
+    """The vehicle-aware default gains on RotorPy's vehicles: the designed pole frequencies, the
+    error left 5 s after a 0.2 m offset, and eq. (36) flown from rest (its RMS error from 5 s
+    on, and whether a motor reached a bound then). Needs the ``rotorpy`` extra."""
+    import importlib
+
+    from .integrations import rotorpy as irp
+
+    Environment = importlib.import_module("rotorpy.environments").Environment
+    HoverTraj = importlib.import_module("rotorpy.trajectories.hover_traj").HoverTraj
+    Multirotor = importlib.import_module("rotorpy.vehicles.multirotor").Multirotor
+
+    s = ROTORPY_DESIGN_SETUP
+    rate = s["rate_hz"]
+
+    def flight(qp: Any, traj: Any, x0: dict[str, Any], t_final: float, **kw: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        vehicle = Multirotor(qp, initial_state=x0, control_abstraction="cmd_motor_speeds", aero=True)
+        np.random.seed(s["seed"])
+        env = Environment(vehicle=vehicle, controller=irp.IndiController(qp, rate_hz=rate, **kw), trajectory=traj, sim_rate=rate)
+        r = env.run(t_final=t_final, terminate=False)
+        if r["exit"].name != "TIMEOUT":
+            raise RuntimeError(f"flight ended early: {r['exit'].value}")
+        err = np.linalg.norm(r["state"]["x"] - r["flat"]["x"], axis=1)
+        return np.asarray(r["time"]), err, np.asarray(r["control"]["saturated"])
+
+    rows = []
+    with Progress(2 * len(ROTORPY_DESIGN_VEHICLES), "RotorPy vehicle flights") as prog:
+        for name, k in ROTORPY_DESIGN_VEHICLES.items():
+            qp = importlib.import_module(f"rotorpy.vehicles.{name}_params").quad_params
+            quad = irp.quadrotor_from_params(qp)[0]
+            poles = Gains.design_poles(quad, rate_hz=rate)
+            hover = HoverTraj(x0=np.zeros(3))
+            x0 = irp.reference_initial_state(qp, hover.update(0.0))
+            x0["x"] = x0["x"] + np.array([s["offset_m"], 0.0, 0.0])
+            _, settle_err, _ = flight(qp, hover, x0, s["settle_s"])
+            prog.advance(note=f"{name}, settling")
+            traj = irp.as_rotorpy_trajectory(Lissajous(k=k, r_xy=s["r_xy_m"], r_z=s["r_z_m"]))
+            x0 = irp.reference_initial_state(qp, traj.update(0.0))
+            x0["v"] = np.zeros(3)
+            t, err, sat = flight(qp, traj, x0, s["rest_flight_s"], first_accel="rest")
+            prog.advance(note=f"{name}, eq. (36) from rest")
+            late = t >= s["score_from_s"]
+            rows.append({"vehicle": name, "tau_m_ms": _r(quad.motor_time_constant_s * 1e3), "k_rad_s": k,
+                         "tilt_omega_rad_s": _r(poles["tilt_omega_rad_s"]), "position_omega_rad_s": _r(poles["position_omega_rad_s"]),
+                         "settled_err_cm": _r(float(settle_err[-1]) * 100.0),
+                         "rest_rms_cm": _r(float(np.sqrt(np.mean(err[late] ** 2))) * 100.0),
+                         "rest_saturated_late": bool(sat[late].any()), "rest_saturated_any": bool(sat.any())})
+    return {"command": "indiquad results --only rotorpy-design", "setup": dict(s, vehicles=dict(ROTORPY_DESIGN_VEHICLES)), "data": rows}
+
+
+def _slash(t: Data, key: str, fmt: str) -> str:
+    """``a / b / c``: ``key`` of every vehicle of the table, formatted with ``fmt``."""
+    return " / ".join(format(r[key], fmt) for r in t["data"])
+
+
+def render_rotorpy_design(t: Data) -> str:
+    """README "Default gains": each RotorPy vehicle's τ_m and designed tilt / position frequency."""
+    return ", ".join(f"{r['vehicle']} (τ_m {r['tau_m_ms']:g} ms) tilt {r['tilt_omega_rad_s']:.2f} / position {r['position_omega_rad_s']:.2f}"
+                     for r in t["data"])
+
+
+def render_rotorpy_rest(t: Data) -> str:
+    """README "Default gains": eq. (36) from rest in RotorPy, its set-up, bounds and RMS."""
+    s = t["setup"]
+    late = [r["vehicle"] for r in t["data"] if r["rest_saturated_late"]]
+    bound = ("no vehicle had a motor at a bound" if not late else f"{', '.join(late)} had a motor at a bound") + f" after {s['score_from_s']:g} s"
+    return (f"(k = {', '.join(format(r['k_rad_s'], 'g') for r in t['data'])}; {s['rest_flight_s']:g} s; seed {s['seed']}), {bound}, "
+            f"with RMS errors from {s['score_from_s']:g} s on of {_slash(t, 'rest_rms_cm', '.2f')} cm")
+
+
 # --- The registry: tables, README regions --------------------------------------------------
 
 
@@ -616,33 +799,43 @@ class Region:
 
 TABLES: dict[str, Table] = {t.name: t for t in (
     Table("table2", "Table II, both attitude laws, seeds 0–9", lambda _root: compute_table2()),
+    Table("adaptive-table2", "Table II, fixed model against adaptive INDI, seeds 10–29", lambda _root: compute_adaptive_table2()),
     Table("table2-ideal", "Table II in the ideal plant, seed 0, both laws", lambda _root: compute_table2_ideal()),
     Table("vehicle-rate", "Table II RMS for {default, racer} × {500 Hz, 2 kHz}", lambda _root: compute_vehicle_rate()),
     Table("race", "the racer's race at 2 kHz", lambda _root: compute_race()),
     Table("race-variants", "the race's variants and the racer's hover at 2 kHz", lambda _root: compute_race_variants()),
+    Table("race-breakdown", "the race per axis and with each plant effect group off", lambda _root: compute_race_breakdown()),
     Table("maneuvers", "the maneuvers through inverted flight", compute_maneuvers),
     Table("ablation", "the ablation, seeds 0–1", lambda _root: compute_ablation()),
     Table("faults", "the fault table, seeds 0–2", lambda _root: compute_faults()),
     Table("faults-adaptive", "the fault table with adaptive INDI, seeds 10–19", lambda _root: compute_faults_adaptive()),
     Table("sensitivity", "the hardware-timing sensitivity rows, seeds 0–2", lambda _root: compute_sensitivity()),
     Table("rotorpy", "indiquad against RotorPy's SE3 in RotorPy", compute_rotorpy, needs="rotorpy"),
+    Table("rotorpy-design", "the default gains on RotorPy's vehicles: settling and eq. (36) from rest", compute_rotorpy_design,
+          needs="rotorpy"),
 )}
 
 REGIONS: dict[str, Region] = {r.name: r for r in (
     Region("table2", "table2", render_table2),
     Region("attitude-laws", "table2", render_attitude_laws),
+    Region("adaptive-table2", "adaptive-table2", render_adaptive_table2),
+    Region("adaptive-yaw", "adaptive-table2", render_adaptive_yaw, inline=True),
     Region("ideal-quaternion", "table2-ideal", _ideal("quaternion"), inline=True),
     Region("ideal-euler", "table2-ideal", _ideal("euler"), inline=True),
     Region("vehicle-rate", "vehicle-rate", render_vehicle_rate),
     Region("race", "race", render_race),
     *(Region(f"race-{n}" if n != "racer-hover" else n, "race-variants", _race_variant_cell(n), inline=True)
       for n in (*RACE_VARIANTS, "racer-hover")),
+    Region("race-breakdown", "race-breakdown", render_race_breakdown, inline=True),
     Region("maneuvers", "maneuvers", render_maneuvers),
     Region("ablation", "ablation", render_ablation),
     Region("faults", "faults", render_faults),
     Region("faults-adaptive", "faults-adaptive", render_faults_adaptive),
     Region("sensitivity", "sensitivity", render_sensitivity),
     Region("rotorpy", "rotorpy", render_rotorpy),
+    Region("rotorpy-design", "rotorpy-design", render_rotorpy_design, inline=True),
+    Region("rotorpy-settled", "rotorpy-design", lambda t: _slash(t, "settled_err_cm", ".3g") + " cm", inline=True),
+    Region("rotorpy-rest", "rotorpy-design", render_rotorpy_rest, inline=True),
 )}
 
 

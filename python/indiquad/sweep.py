@@ -119,10 +119,11 @@ SETTLE_S = 1.0
 
 
 def table2_scenarios(seeds: Sequence[int], *, plant: Plant, quad: Quadrotor | None = None, rate_hz: float = 500.0,
-                     attitude: str = "quaternion", laps: float = 1.0) -> list[dict[str, Any]]:
+                     attitude: str = "quaternion", laps: float = 1.0, adaptive: bool = False) -> list[dict[str, Any]]:
     """The flights of ``indiquad table2``: every Table II column (eq. (36), ``laps`` laps of
-    6π/k s) for each of ``seeds``, column by column."""
-    opts = ControllerOptions(attitude=attitude)
+    6π/k s) for each of ``seeds``, column by column; ``adaptive`` switches adaptive INDI on
+    (``ControllerOptions.adapt_effectiveness``)."""
+    opts = ControllerOptions(attitude=attitude, adapt_effectiveness=adaptive)
     return [dict(trajectory=Lissajous(c.k_rad_s, c.yaw_rate_rad_s), quad=quad, plant=plant, seed=s,
                  duration_s=laps * 6.0 * math.pi / c.k_rad_s, rate_hz=rate_hz, controller_options=opts)
             for c in paper.TABLE_II for s in seeds]

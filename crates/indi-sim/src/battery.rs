@@ -275,6 +275,67 @@ mod tests {
         );
     }
 
+    /// Without internal resistance the pack is a voltage source: I = P / e (at the first step,
+    /// before any polarisation).
+    #[test]
+    fn without_internal_resistance_the_current_is_power_over_emf() {
+        let o = BatteryOptions {
+            internal_resistance_ohm: 0.0,
+            ..BatteryOptions::default()
+        };
+        let mut b = Battery::new(o, true, 15.6).unwrap();
+        let e = o.cells as f64 * cell_ocv_v(o.initial_soc);
+        let shaft_w = 200.0;
+        b.advance(shaft_w, 1e-3);
+        let p = shaft_w / o.powertrain_efficiency + o.avionics_power_w;
+        assert!(
+            (b.current_a() - p / e).abs() < 1e-12 * p / e,
+            "{} vs {}",
+            b.current_a(),
+            p / e
+        );
+    }
+
+    /// A full pack (initial state of charge 1) is accepted, above 1 refused by name; so is a
+    /// powertrain efficiency above 1.
+    #[test]
+    fn a_full_pack_is_accepted_and_more_than_full_refused() {
+        let full = BatteryOptions {
+            initial_soc: 1.0,
+            ..BatteryOptions::default()
+        };
+        full.validate().unwrap();
+        // A lossless powertrain too, but not one that gives more than it takes.
+        BatteryOptions {
+            powertrain_efficiency: 1.0,
+            ..full
+        }
+        .validate()
+        .unwrap();
+        assert!(matches!(
+            BatteryOptions {
+                powertrain_efficiency: 1.2,
+                ..full
+            }
+            .validate(),
+            Err(SimError::InvalidArgument {
+                name: "battery.powertrain_efficiency",
+                ..
+            })
+        ));
+        let over = BatteryOptions {
+            initial_soc: 1.0 + 1e-12,
+            ..full
+        };
+        assert!(matches!(
+            over.validate(),
+            Err(SimError::InvalidArgument {
+                name: "battery.initial_soc",
+                ..
+            })
+        ));
+    }
+
     #[test]
     fn voltage_sags_a_few_percent_in_an_aggressive_flight() {
         let mut b = Battery::new(BatteryOptions::default(), true, 15.6).unwrap();

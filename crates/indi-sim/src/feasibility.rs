@@ -410,3 +410,87 @@ fn worst_direction_usage(quad: &Quadrotor<f64>, mu_nm: f64, tau: f64) -> f64 {
         })
         .fold(0.0, f64::max)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// For the X frame with l_x = l_y the roll/pitch moment that needs the most rotor headroom
+    /// points along a diagonal (π/4): each rotor's share is |μ_x|/(4 l_y k) + |μ_y|/(4 l_x k),
+    /// largest where |cos θ| + |sin θ| is. The 16-direction search holds the diagonals, so it
+    /// finds that maximum exactly, and no direction of a 720-point sweep exceeds it.
+    #[test]
+    fn worst_direction_is_the_diagonal_of_the_square_x_frame() {
+        let q = Quadrotor::paper_default();
+        assert_eq!(q.params().l_x_m, q.params().l_y_m);
+        let (mu, tau) = (0.05, 9.80665);
+        let worst = worst_direction_usage(&q, mu, tau);
+        let d = core::f64::consts::FRAC_1_SQRT_2 * mu;
+        let diagonal = moment_usage_of(&q, &nalgebra::Vector3::new(d, d, 0.0), tau);
+        assert!(
+            (worst - diagonal).abs() <= 1e-12 * diagonal,
+            "{worst} vs {diagonal}"
+        );
+        let axis = moment_usage_of(&q, &nalgebra::Vector3::new(mu, 0.0, 0.0), tau);
+        // |cos θ| + |sin θ| is √2 on the diagonal and 1 on an axis.
+        assert!(
+            (diagonal / axis - core::f64::consts::SQRT_2).abs() < 1e-9,
+            "{}",
+            diagonal / axis
+        );
+        for i in 0..720 {
+            let (s, c) = (i as f64 * core::f64::consts::PI / 360.0).sin_cos();
+            let u = moment_usage_of(&q, &nalgebra::Vector3::new(mu * c, mu * s, 0.0), tau);
+            assert!(
+                u <= worst * (1.0 + 1e-12),
+                "direction {i}/720: {u} > {worst}"
+            );
+        }
+    }
+
+    /// The usage in closed form (every rotor at ω₀² = m τ / 4k): a roll moment μ moves each
+    /// rotor's ω² by μ / (4 l_y k), and the rotors' headroom is the nearer speed bound, so the
+    /// usage is μ / (4 l_y k · min(ω_max² − ω₀², ω₀² − ω_min²)); at hover, near the maximum and
+    /// near the minimum thrust, so that each bound binds somewhere.
+    #[test]
+    fn the_usage_is_the_moment_over_the_rotor_headroom() {
+        let q = Quadrotor::paper_default();
+        let p = q.params();
+        let mu = 0.05;
+        let (w_min, w_max) = q.omega_bounds();
+        let (lo, hi) = (w_min * w_min, w_max * w_max);
+        let tau_of = |w2: f64| 4.0 * p.k_tau_n_s2_rad2 * w2 / p.mass_kg;
+        let (mut up, mut down) = (false, false);
+        for tau in [
+            9.80665,
+            tau_of(lo + 0.1 * (hi - lo)),
+            tau_of(lo + 0.9 * (hi - lo)),
+        ] {
+            let w2 = p.mass_kg * tau / (4.0 * p.k_tau_n_s2_rad2);
+            let room = (hi - w2).min(w2 - lo);
+            up |= hi - w2 < w2 - lo;
+            down |= hi - w2 > w2 - lo;
+            let want = mu / (4.0 * p.l_y_m * p.k_tau_n_s2_rad2) / room;
+            let got = moment_usage_of(&q, &nalgebra::Vector3::new(mu, 0.0, 0.0), tau);
+            assert!((got / want - 1.0).abs() < 1e-9, "τ {tau}: {got} vs {want}");
+        }
+        assert!(up && down);
+    }
+
+    /// Beyond the thrust the rotors can give, no moment is available: the usage is infinite
+    /// for every direction (never a negative or finite fraction).
+    #[test]
+    fn beyond_the_available_thrust_no_moment_is_available() {
+        let q = Quadrotor::paper_default();
+        let p = q.params();
+        let max = 4.0 * p.k_tau_n_s2_rad2 * p.omega_max_rad_s * p.omega_max_rad_s / p.mass_kg;
+        for tau in [1.2 * max, 2.0 * max] {
+            for i in 0..16 {
+                let (s, c) = (i as f64 * core::f64::consts::PI / 8.0).sin_cos();
+                let mu = nalgebra::Vector3::new(0.05 * c, 0.05 * s, 0.0);
+                let u = moment_usage_of(&q, &mu, tau);
+                assert!(u == f64::INFINITY, "τ {tau}, direction {i}: {u}");
+            }
+        }
+    }
+}

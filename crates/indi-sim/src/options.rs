@@ -92,7 +92,7 @@ pub struct PlantOptions {
     /// difference + 30 Hz Butterworth, [`crate::sensors::mocap`]); else the true velocity at
     /// the sample instant plus white noise. Default on; `ideal()`: off.
     pub mocap_velocity_from_positions: bool,
-    /// Actuation delay \[s\] (0.001): the PWM computed at controller step t_k reaches the ESC at
+    /// Actuation delay \[s\] (0.001; 0 to 1 s): the PWM computed at controller step t_k reaches the ESC at
     /// the first plant instant ≥ t_k + delay (resolution: the plant step; before the first
     /// command arrives the ESC holds the initial speeds). ≈ 0.5 ms of computation plus half of
     /// a ≈ 1 kHz ESC update period (an assumption). `ideal()`: 0.
@@ -102,7 +102,7 @@ pub struct PlantOptions {
     /// τ_down is τ_m ([`crate::dynamics`]). `ideal()`: 1.
     pub motor_spin_down_ratio: f64,
     /// Exponent e of the speed dependence τ ∝ (ω_hover/ω)^e of the motor time constant (0.5;
-    /// [`crate::dynamics`]). `ideal()`: 0 (constant τ_m).
+    /// 0 to 2; [`crate::dynamics`]). `ideal()`: 0 (constant τ_m).
     pub motor_tau_speed_exponent: f64,
 
     /// Aerodynamic coefficients (and the optional drag plate).

@@ -44,6 +44,14 @@ fn hover_in_the_realistic_plant_stays_close() {
     // Measured 0.641 cm RMS (1.6x under the bound).
     assert!(f.metrics.rms_pos_err_m < 0.01, "{:?}", f.metrics);
     assert!(f.status_failsafe.iter().all(|&x| !x));
+    // Its Debug form is a summary (not the logged rows).
+    let dbg = format!("{f:?}");
+    assert!(
+        dbg.starts_with("Flight {")
+            && dbg.contains(&format!("rows: {}", f.len()))
+            && dbg.contains("seed: 3"),
+        "{dbg}"
+    );
 }
 
 #[test]
@@ -107,9 +115,33 @@ fn bad_arguments_are_typed_errors() {
         bad.simulate(&h, Some(1.0), 0),
         Err(SimError::RateMismatch { .. })
     ));
+    // A sensor may run at the plant rate to rounding (1e-12), not faster: at the plant rate it
+    // is accepted, 1e-7 above refused.
+    let mut at = Scenario::default();
+    at.plant.imu_rate_hz = at.plant.plant_rate_hz;
+    assert!(at.simulate_metrics(&h, Some(0.1), 0).is_ok());
+    let mut bad = Scenario::default();
+    bad.plant.imu_rate_hz = bad.plant.plant_rate_hz * (1.0 + 1e-7);
+    assert!(matches!(
+        bad.simulate(&h, Some(1.0), 0),
+        Err(SimError::RateMismatch {
+            name: "plant_rate_hz/imu_rate_hz",
+            ..
+        })
+    ));
     let mut bad = Scenario::default();
     bad.controller.rate_hz = -1.0;
     assert!(bad.simulate(&h, Some(1.0), 0).is_err());
+    // A controller configuration the core refuses is wrapped, with the core's error as source.
+    let mut bad = Scenario::default();
+    bad.controller.filter_cutoff_rad_s = -1.0;
+    match bad.simulate(&h, Some(1.0), 0) {
+        Err(e @ SimError::Config(_)) => {
+            let inner = std::error::Error::source(&e).expect("the core's error");
+            assert!(e.to_string().ends_with(&inner.to_string()), "{e} / {inner}");
+        }
+        other => panic!("{other:?}"),
+    }
     let mut bad = Scenario::default();
     bad.perturbation.mass_factor = f64::INFINITY;
     assert!(matches!(
@@ -284,5 +316,69 @@ fn the_plant_and_controller_rates_must_agree_to_rounding() {
     assert!(matches!(
         s.simulate_metrics(&l, Some(0.1), 0),
         Err(SimError::RateMismatch { .. })
+    ));
+    // The plant steps per control period (1 kHz / 500 Hz = 2) must be an integer to 1e-9 of
+    // the ratio: a controller at 500 (1 + 6e-10) Hz passes, at 500 (1 + 2e-9) Hz it is refused.
+    let mut s = Scenario::default();
+    s.controller.rate_hz = 500.0 * (1.0 + 6e-10);
+    assert!(s.simulate_metrics(&l, Some(0.1), 0).is_ok());
+    s.controller.rate_hz = 500.0 * (1.0 + 2e-9);
+    assert!(matches!(
+        s.simulate_metrics(&l, Some(0.1), 0),
+        Err(SimError::RateMismatch {
+            name: "plant_rate_hz/controller_rate_hz",
+            ..
+        })
+    ));
+}
+
+/// Under the quaternion law the yaw metrics measure the heading on the controller's chart with
+/// its heading offset (what the law tracks): through a split-S, whose chart switch gives the
+/// offset, the yaw error stays small (seed 0, the lap alone: measured 7.69° RMS, bound 2×; with
+/// the offset's sign flipped in the metric it reads 76.5°).
+#[test]
+fn the_yaw_metrics_follow_the_heading_offset_through_a_chart_switch() {
+    use indi_sim::{Maneuver, ManeuverKind, ManeuverParams};
+    let m = Maneuver::new(
+        ManeuverKind::SplitS,
+        ManeuverParams::default_for(ManeuverKind::SplitS),
+    )
+    .unwrap();
+    let f = Scenario::default().simulate(&m, None, 0).unwrap();
+    assert!(f.metrics.rms_yaw_err_deg < 15.4, "{:?}", f.metrics);
+}
+
+/// The start is moved by the initial position offset: the first logged true position is the
+/// reference's plus the offset (before any plant step).
+#[test]
+fn the_start_is_moved_by_the_initial_position_offset() {
+    let mut s = Scenario {
+        plant: indi_sim::PlantOptions::ideal(),
+        ..Scenario::default()
+    };
+    let off = [0.1, -0.05, 0.02];
+    s.plant.initial_position_offset_m = Vector3::from(off);
+    let f = s
+        .simulate(&Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.0), Some(0.1), 0)
+        .unwrap();
+    let moved = Vector3::from(f.position_m[0]) - Vector3::from(f.ref_position_m[0]);
+    assert!(
+        (moved - Vector3::from(off)).norm() < 1e-12,
+        "{moved} vs {off:?}"
+    );
+}
+
+/// A flight longer than `MAX_STEPS` controller steps is refused before it starts.
+#[test]
+fn an_endless_flight_is_refused_by_its_duration() {
+    let s = Scenario::default();
+    let h = Hover::new(Vector3::new(0.0, 0.0, -1.0), 0.0);
+    let too_long = (indi_sim::sim::MAX_STEPS as f64 + 10.0) / s.controller.rate_hz;
+    assert!(matches!(
+        s.simulate_metrics(&h, Some(too_long), 0),
+        Err(SimError::InvalidArgument {
+            name: "duration_s",
+            ..
+        })
     ));
 }

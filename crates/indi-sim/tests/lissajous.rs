@@ -245,6 +245,7 @@ fn a_polynomial_is_its_last_segment_at_the_end_and_holds_after_it() {
         vec![[vec![0.0, 1.0], vec![0.0], vec![-1.0], vec![0.0, 0.5]]],
     )
     .unwrap();
+    assert_eq!(p.breaks_s(), &[0.0, 2.0]);
     let end = p.flat_output(2.0);
     assert_eq!(
         (end.position_m.x, end.velocity_m_s.x, end.yaw_rate_rad_s),
@@ -262,13 +263,59 @@ fn a_polynomial_is_its_last_segment_at_the_end_and_holds_after_it() {
     );
 }
 
-/// A boxed trajectory is the trajectory: its flat output and lap time pass through.
+/// A polynomial of two segments that starts at t₀ = 1 s: its duration is t_M − t₀, and each
+/// time is evaluated on its own segment in the segment's local time τ. The segments differ in
+/// their τ⁵ term only (continuous through snap, as `Polynomial::new` requires): x = τ⁵ on
+/// [1, 2), x = (τ + 1)⁵ − τ⁵ on [2, 4], so the wrong segment gives a wrong value on either side.
+#[test]
+fn a_polynomial_evaluates_each_segment_in_its_local_time() {
+    use indi_sim::Polynomial;
+    let z = || vec![0.0];
+    let p = Polynomial::new(
+        vec![1.0, 2.0, 4.0],
+        vec![
+            [vec![0.0, 0.0, 0.0, 0.0, 0.0, 1.0], z(), z(), z()],
+            [vec![1.0, 5.0, 10.0, 10.0, 5.0, 0.0], z(), z(), z()],
+        ],
+    )
+    .unwrap();
+    assert_eq!(p.duration_s(), 3.0);
+    assert_eq!(p.coefficients().len(), 2);
+    assert_eq!(p.coefficients()[1][0], vec![1.0, 5.0, 10.0, 10.0, 5.0, 0.0]);
+    for t in [1.0, 1.5, 1.99, 2.0, 2.5, 3.0, 4.0] {
+        let f = p.flat_output(t);
+        let (x, v) = if t < 2.0 {
+            ((t - 1.0f64).powi(5), 5.0 * (t - 1.0f64).powi(4))
+        } else {
+            let tau = t - 2.0;
+            (
+                (tau + 1.0f64).powi(5) - tau.powi(5),
+                5.0 * ((tau + 1.0f64).powi(4) - tau.powi(4)),
+            )
+        };
+        assert!(
+            (f.position_m.x - x).abs() < 1e-12 && (f.velocity_m_s.x - v).abs() < 1e-12,
+            "t = {t}: {} {} (want {x} {v})",
+            f.position_m.x,
+            f.velocity_m_s.x
+        );
+    }
+}
+
+/// A boxed or borrowed trajectory is the trajectory: its flat output and lap time pass through.
 #[test]
 fn a_boxed_trajectory_passes_everything_through() {
     let l = Lissajous::paper(0.9, 0.5).unwrap();
     let b: Box<dyn Trajectory> = Box::new(l);
     assert_eq!(b.lap_time_s(), l.lap_time_s());
     assert_eq!(b.flat_output(1.3), l.flat_output(1.3));
+    // So is a borrowed one (`impl Trajectory for &T`, taken by generic code).
+    fn through<Tr: Trajectory>(t: Tr) -> (Option<f64>, FlatOutput<f64>) {
+        (t.lap_time_s(), t.flat_output(1.3))
+    }
+    let borrowed: &Lissajous = &l;
+    assert_eq!(through(borrowed), (l.lap_time_s(), l.flat_output(1.3)));
+    assert!(l.lap_time_s().is_some());
 }
 
 /// The start on the reference under the Euler law: its Ω̇_ref (one-sided differences of step
@@ -290,4 +337,25 @@ fn the_euler_start_state_has_the_reference_angular_acceleration() {
         (w_dot - want).norm() < 1e-3 * want.norm(),
         "{w_dot} vs {want}"
     );
+    // Its motors give the reference wrench through G1: the thrust m ‖a − g i_z‖ (Σ k_τ,i ω_i²)
+    // and the moment J Ω̇ + Ω × JΩ of its own rate and angular acceleration (both laws).
+    for law in [AttitudeLaw::Euler, AttitudeLaw::Quaternion] {
+        let (s, w_dot) = state_on_reference(&l, t, &p, g, nalgebra::Vector4::zeros(), law);
+        let wrench = p.g1_true() * s.motor_speed_rad_s.map(|w| w * w);
+        let (j, om) = (p.inertia_kg_m2, s.body_rate_rad_s);
+        let mu = j * w_dot + om.cross(&(j * om));
+        let got = Vector3::new(wrench[0], wrench[1], wrench[2]);
+        assert!(
+            om.norm() > 1.0 && (got - mu).norm() < 1e-9 * mu.norm().max(1e-3),
+            "{law:?}: {got} vs {mu}"
+        );
+        let thrust: f64 = (0..4)
+            .map(|i| p.k_tau_n_s2_rad2[i] * s.motor_speed_rad_s[i].powi(2))
+            .sum();
+        let want = p.mass_kg * reference_state(&l.flat_output(t), g).specific_thrust_m_s2;
+        assert!(
+            (thrust / want - 1.0).abs() < 1e-9,
+            "{law:?}: {thrust} vs {want}"
+        );
+    }
 }

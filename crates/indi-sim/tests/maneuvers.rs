@@ -342,3 +342,129 @@ fn the_lap_ends_in_hover() {
         assert!(m.flat_output(0.5 * t).velocity_m_s.norm() > 1.0, "{kind:?}");
     }
 }
+
+/// The barrel roll's helix travels forward (its default forward speed, 2 m/s, along the
+/// heading): over the maneuver it advances by more than 2 m along i_x, where a roll in place
+/// would return to its start.
+#[test]
+fn the_barrel_roll_travels_along_its_heading() {
+    let m = Maneuver::new(
+        ManeuverKind::BarrelRoll,
+        ManeuverParams::default_for(ManeuverKind::BarrelRoll),
+    )
+    .unwrap();
+    let (a, b) = (m.flat_output(0.0), m.flat_output(m.duration_s()));
+    let advance = b.position_m.x - a.position_m.x;
+    assert!(advance > 2.0, "advance {advance} m");
+}
+
+/// In free fall (a = g i_z, no thrust) the thrust axis has no direction: it is taken level,
+/// with zero derivatives and zero specific thrust, never NaN.
+#[test]
+fn the_thrust_axis_in_free_fall_is_level() {
+    let mut f = FlatOutput::hover(Vector3::zeros(), 0.0);
+    f.acceleration_m_s2 = Vector3::new(0.0, 0.0, G);
+    f.jerk_m_s3 = Vector3::new(1.0, 0.0, 0.0);
+    let a = thrust_axis(&f, G);
+    assert_eq!(a.b_z, Vector3::z());
+    assert_eq!(
+        (a.b_z_rate, a.b_z_acc),
+        (Vector3::zeros(), Vector3::zeros())
+    );
+    assert_eq!(a.specific_thrust_m_s2, 0.0);
+}
+
+/// The defaults are the documented ones (`ManeuverParams::default_for`'s doc, the README's
+/// maneuvers table): radius, rate, forward speed, lateral offset, drop, ramps and ε = 0.3.
+#[test]
+fn the_defaults_are_the_documented_ones() {
+    let d = ManeuverParams::default_for;
+    let shape = |p: ManeuverParams| {
+        (
+            p.radius_m,
+            p.rate_rad_s,
+            p.forward_speed_m_s,
+            p.lateral_offset_m,
+            p.drop_m,
+            p.entry_s,
+            p.exit_s,
+        )
+    };
+    assert_eq!(
+        shape(d(ManeuverKind::Loop)),
+        (1.5, 3.0, 0.0, 0.0, 0.0, 0.9, 0.9)
+    );
+    assert_eq!(
+        shape(d(ManeuverKind::BarrelRoll)),
+        (1.5, 3.0, 2.0, 0.0, 0.0, 0.9, 0.9)
+    );
+    assert_eq!(
+        shape(d(ManeuverKind::SplitS)),
+        (1.3, 3.0, 1.5, 5.0, 0.3, 0.9, 0.9)
+    );
+    for axis in [FlipAxis::Pitch, FlipAxis::Roll] {
+        assert_eq!(
+            shape(d(ManeuverKind::Flip(axis))),
+            (0.5, 5.0, 0.0, 0.0, 0.0, 0.6, 0.6)
+        );
+    }
+    for kind in KINDS {
+        let p = d(kind);
+        assert_eq!(
+            (p.top_speedup, p.laps, p.heading_rad),
+            (0.3, 1, 0.0),
+            "{kind:?}"
+        );
+    }
+}
+
+/// A maneuver flown at heading ψ is the one at heading 0 turned by ψ about the vertical: its
+/// offset from the start and its velocity are R_z(ψ) times those of heading 0, for every kind
+/// (the lateral axis is (−sin ψ, cos ψ, 0), to the right of the heading in NED).
+#[test]
+fn a_turned_maneuver_is_the_maneuver_rotated_about_the_vertical() {
+    // At heading 0 the lateral axis is +i_y (to the right in NED): the split-S ends its lateral
+    // offset (5 m) to the right of its start.
+    let s = Maneuver::new(
+        ManeuverKind::SplitS,
+        ManeuverParams::default_for(ManeuverKind::SplitS),
+    )
+    .unwrap();
+    let end = s.flat_output(s.duration_s()).position_m;
+    assert!((end.y - s.params().lateral_offset_m).abs() < 1e-12, "{end}");
+    let psi: f64 = 0.7;
+    let rz = nalgebra::Rotation3::from_axis_angle(&Vector3::z_axis(), psi);
+    for kind in KINDS {
+        let flat = Maneuver::new(kind, ManeuverParams::default_for(kind)).unwrap();
+        let m = turned(kind);
+        for t in samples(&m, 200) {
+            let (a, b) = (flat.flat_output(t), m.flat_output(t));
+            let off = b.position_m - m.params().start_m;
+            assert!(
+                (off - rz * a.position_m).norm() < 1e-12
+                    && (b.velocity_m_s - rz * a.velocity_m_s).norm() < 1e-12,
+                "{kind:?} at t = {t}: {off} vs {}",
+                rz * a.position_m
+            );
+        }
+    }
+}
+
+/// At exactly 90° of roll (b_z along −i_y, ψ = 0) the yaw-rate conversion of the Euler-angle
+/// reference divides by the guarded cos φ (magnitude 1e-6), not by cos(π/2) ≈ 6e-17: with
+/// ψ̇ = 1 rad/s its r is 10⁶ rad/s, not 10¹⁶.
+#[test]
+fn the_euler_reference_guards_its_cosine_at_90_degrees_of_roll() {
+    use indi_sim::reference_state;
+    let mut f = FlatOutput::hover(Vector3::zeros(), 0.0);
+    f.acceleration_m_s2 = Vector3::new(0.0, G, G);
+    f.yaw_rate_rad_s = 1.0;
+    let r = reference_state(&f, G);
+    assert!(
+        (r.euler_rad.x - core::f64::consts::FRAC_PI_2).abs() < 1e-12,
+        "{}",
+        r.euler_rad
+    );
+    let rr = r.body_rate_rad_s.z;
+    assert!(rr.is_finite() && rr.abs() <= 1e6 * (1.0 + 1e-9), "{rr}");
+}

@@ -189,13 +189,65 @@ fn rk4_stages_sample_a_force_at_t_the_midpoint_and_t_plus_h() {
     }
 }
 
-/// The aerodynamic coefficients are checked when a plant is built: a negative or non-finite one
-/// is refused by its name (each field of `AeroOptions` in turn).
+/// The aerodynamic and wind coefficients, the motor and actuator settings and the scheduled
+/// disturbances are checked when a plant is built: a negative, non-finite or out-of-range
+/// value is refused by its name (each field of `AeroOptions`, `WindOptions` and `Disturbance`
+/// in turn; a disturbance must also end after it starts).
 #[test]
-fn bad_aero_coefficients_are_refused_by_name() {
+fn bad_plant_options_are_refused_by_name() {
     use indi_sim::SimError;
     type Set = fn(&mut PlantOptions);
-    let cases: [(Set, &str); 5] = [
+    fn pull() -> Disturbance {
+        Disturbance::rope_pull(1.0, 2.0, Vector3::new(1.0, 0.0, 0.0))
+    }
+    let cases: [(Set, &str); 14] = [
+        (
+            |o| {
+                o.disturbances.push(Disturbance {
+                    t_start_s: f64::NAN,
+                    ..pull()
+                })
+            },
+            "disturbance.t_start_s",
+        ),
+        (
+            |o| {
+                o.disturbances.push(Disturbance {
+                    t_end_s: 0.5,
+                    ..pull()
+                })
+            },
+            "disturbance.t_end_s",
+        ),
+        (
+            |o| {
+                o.disturbances.push(Disturbance {
+                    force_inertial_n: Vector3::new(0.0, f64::INFINITY, 0.0),
+                    ..pull()
+                })
+            },
+            "disturbance.force_inertial_n",
+        ),
+        (
+            |o| {
+                o.disturbances.push(Disturbance {
+                    moment_body_nm: Vector3::new(0.0, 0.0, f64::NAN),
+                    ..pull()
+                })
+            },
+            "disturbance.moment_body_nm",
+        ),
+        (
+            |o| o.motor_tau_speed_exponent = 3.0,
+            "motor_tau_speed_exponent",
+        ),
+        (|o| o.wind.mean_m_s.x = f64::NAN, "wind.mean_m_s"),
+        (|o| o.wind.gust_sigma_m_s.z = -0.1, "wind.gust_sigma_m_s"),
+        (
+            |o| o.wind.gust_correlation_time_s = 0.0,
+            "wind.gust_correlation_time_s",
+        ),
+        (|o| o.actuator_delay_s = 1.0 + 1e-9, "actuator_delay_s"),
         (
             |o| o.aero.rotor_drag_per_s.y = -0.1,
             "aero.rotor_drag_per_s",
@@ -220,10 +272,32 @@ fn bad_aero_coefficients_are_refused_by_name() {
         let q = Quadrotor::paper_default();
         let p = PlantParams::new(q.params(), &Perturbation::none()).unwrap();
         match Plant::new(p, &o, q.params(), PlantState::at_rest(), 1) {
-            Err(SimError::InvalidArgument { name: got, .. }) => assert_eq!(got, name),
+            Err(
+                SimError::InvalidArgument { name: got, .. }
+                | SimError::OutOfRange { name: got, .. },
+            ) => {
+                assert_eq!(got, name)
+            }
             other => panic!("{name}: {other:?}"),
         }
     }
+    // The error's Debug form is its message (a Diverged error would otherwise print its log).
+    let e = SimError::InvalidArgument {
+        name: "actuator_delay_s",
+        value: 2.0,
+    };
+    assert_eq!(
+        format!("{e:?}"),
+        "SimError(invalid argument actuator_delay_s = 2)"
+    );
+    // The ranges' closed ends are accepted: an actuator delay of exactly 1 s, a speed exponent
+    // of exactly 2.
+    let o = PlantOptions {
+        actuator_delay_s: 1.0,
+        motor_tau_speed_exponent: 2.0,
+        ..PlantOptions::default()
+    };
+    o.validate().unwrap();
 }
 
 /// `set_state` replaces the state (the time stays); the battery draws more current while the
@@ -248,6 +322,52 @@ fn set_state_replaces_the_state_and_the_battery_draws_current_in_hover() {
     rest.step(&Vector4::zeros());
     let (hover, idle) = (p.battery_current_a(), rest.battery_current_a());
     assert!(hover > idle + 1.0, "hover {hover} A, at rest {idle} A");
+    // A 4S pack near 90 % charge: its terminal voltage lies between 3.3 and 4.2 V per cell, lower
+    // under the hover's current.
+    let (v_hover, v_idle) = (p.battery_voltage_v(), rest.battery_voltage_v());
+    assert!(
+        v_hover > 13.2 && v_hover < v_idle && v_idle < 16.8,
+        "{v_hover} {v_idle}"
+    );
+    // The state of charge starts at the default 0.90 and the hover drains it faster.
+    let (soc_hover, soc_idle) = (p.battery_soc(), rest.battery_soc());
+    assert!(
+        soc_idle <= 0.9 && soc_idle > 0.9 - 1e-6 && soc_hover < soc_idle && soc_hover > 0.89,
+        "{soc_hover} {soc_idle}"
+    );
+}
+
+/// `Plant::derivative` uses the wind of the coming step, as `acceleration_m_s2` does (what the
+/// accelerometer reads is the plant's own v̇): with gusts and body drag the two agree at every
+/// step.
+#[test]
+fn the_derivative_sees_the_current_wind() {
+    let q = Quadrotor::paper_default();
+    let mut o = PlantOptions::ideal();
+    o.gusts = true;
+    o.constant_wind = true;
+    o.body_drag = true;
+    let mut p = plant(&o, PlantState::at_rest());
+    assert_eq!(p.dt_s(), 1.0 / o.plant_rate_hz);
+    // The ideal plant's motors are the constant first-order model, the default's are shaped.
+    assert!(p.dynamics().motor_shape().is_none());
+    let shaped = plant(&PlantOptions::default(), PlantState::at_rest());
+    let m = shaped
+        .dynamics()
+        .motor_shape()
+        .expect("the default plant shapes its motors");
+    assert!(m.tau_s(1000.0, false) > m.tau_s(1000.0, true));
+    let pwm = Vector4::repeat(q.pwm_of_speed(q.hover_speed_rad_s(9.80665)));
+    let mut moved = 0.0;
+    let mut w_prev = p.wind_m_s();
+    for _ in 0..200 {
+        p.step(&pwm);
+        moved += (p.wind_m_s() - w_prev).norm();
+        w_prev = p.wind_m_s();
+        let (d, a) = (p.derivative().acceleration_m_s2, p.acceleration_m_s2());
+        assert!((d - a).norm() <= 1e-12 * a.norm().max(1.0), "{d} vs {a}");
+    }
+    assert!(moved > 1e-3, "the gusts must move the wind: {moved}");
 }
 
 /// A state is finite only if every field is: a NaN in any one of them makes it non-finite.
@@ -267,5 +387,112 @@ fn a_nan_in_any_field_makes_the_state_non_finite() {
         let mut s = ok;
         set(&mut s);
         assert!(!s.is_finite(), "field {i}");
+    }
+}
+
+/// RK4 renormalises the attitude quaternion after each step, and leaves a zero quaternion (a
+/// degenerate state, no rotation to recover) as it is instead of dividing by its zero norm, and
+/// a non-finite one non-finite.
+#[test]
+fn rk4_renormalises_the_attitude_and_leaves_a_zero_one_finite() {
+    use indi_sim::dynamics::HeldInputs;
+    let p = plant(&PlantOptions::ideal(), PlantState::at_rest());
+    let u = HeldInputs {
+        omega_ss_rad_s: Vector4::repeat(1000.0),
+        wind_m_s: Vector3::zeros(),
+    };
+    let mut x = PlantState::at_rest();
+    x.body_rate_rad_s = Vector3::new(3.0, -2.0, 1.0);
+    let next = p.dynamics().rk4_step(0.0, &x, &u, 0.01);
+    assert!(
+        (next.attitude.norm() - 1.0).abs() < 1e-15,
+        "{}",
+        next.attitude.norm()
+    );
+    x.attitude = nalgebra::Quaternion::new(0.0, 0.0, 0.0, 0.0);
+    let next = p.dynamics().rk4_step(0.0, &x, &u, 0.01);
+    assert!(next.is_finite(), "{next:?}");
+    assert_eq!(next.attitude.norm(), 0.0);
+    // A non-finite attitude stays non-finite (dividing by an infinite norm would hide it).
+    x.attitude = nalgebra::Quaternion::new(f64::INFINITY, 0.0, 0.0, 0.0);
+    let next = p.dynamics().rk4_step(0.0, &x, &u, 0.01);
+    assert!(!next.attitude.norm().is_finite(), "{:?}", next.attitude);
+}
+
+/// A scheduled body moment enters Euler's equation with its sign: at rest (no rate, no
+/// gyroscopic or aerodynamic moment, motors off) one RK4 step adds h·J⁻¹μ to the body rate.
+#[test]
+fn a_scheduled_moment_accelerates_the_body_by_j_inverse_mu() {
+    use indi_sim::dynamics::HeldInputs;
+    let mu = Vector3::new(0.02, -0.01, 0.005);
+    let mut o = PlantOptions::ideal();
+    o.disturbances.push(Disturbance {
+        moment_body_nm: mu,
+        ..Disturbance::rope_pull(-1.0, 1.0, Vector3::zeros())
+    });
+    let p = plant(&o, PlantState::at_rest());
+    let u = HeldInputs {
+        omega_ss_rad_s: Vector4::zeros(),
+        wind_m_s: Vector3::zeros(),
+    };
+    let h = 1e-3;
+    let next = p.dynamics().rk4_step(0.0, &PlantState::at_rest(), &u, h);
+    let want = p.dynamics().params.inertia_inv * mu * h;
+    assert!(
+        (next.body_rate_rad_s - want).norm() < 1e-6 * want.norm(),
+        "{} vs {want}",
+        next.body_rate_rad_s
+    );
+}
+
+/// A disturbance acts on [t_start, t_end); an empty window (t_start = t_end) is valid and
+/// never acts. Active disturbances add up.
+#[test]
+fn a_disturbance_acts_on_its_window() {
+    use indi_sim::disturbance::total_at;
+    let d = Disturbance::rope_pull(1.0, 2.0, Vector3::new(1.0, 0.0, 0.0));
+    assert_eq!(
+        [d.active(0.99), d.active(1.0), d.active(1.99), d.active(2.0)],
+        [false, true, true, false]
+    );
+    let empty = Disturbance::rope_pull(1.0, 1.0, Vector3::new(1.0, 0.0, 0.0));
+    empty.validate().unwrap();
+    assert!(!empty.active(1.0));
+    let twist = Disturbance {
+        moment_body_nm: Vector3::new(0.0, 0.0, 0.2),
+        ..Disturbance::rope_pull(1.5, 3.0, Vector3::new(0.0, -3.0, 0.0))
+    };
+    let (f, m) = total_at(&[d, twist, empty], 1.7);
+    assert_eq!(
+        (f, m),
+        (Vector3::new(1.0, -3.0, 0.0), Vector3::new(0.0, 0.0, 0.2))
+    );
+}
+
+/// `quaternion_of_rotation` gives the unit quaternion of R with w ≥ 0 (its documented sign):
+/// over rotations by 0.1–3.1 rad about several axes it reproduces R and keeps w ≥ 0, also where
+/// the matrix-to-quaternion conversion picks the other sign.
+#[test]
+fn quaternion_of_rotation_has_a_non_negative_w_and_reproduces_r() {
+    use indi_sim::math::rotation_of_quaternion;
+    let axes = [
+        Vector3::new(1.0, 0.0, 0.0),
+        Vector3::new(0.0, 1.0, 0.0),
+        Vector3::new(0.0, 0.0, 1.0),
+        Vector3::new(1.0, -2.0, 0.5),
+        Vector3::new(-0.3, 0.2, -1.0),
+    ];
+    for a in axes {
+        for k in 1..=31 {
+            let angle = 0.1 * k as f64;
+            let r = *nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_normalize(a), angle)
+                .matrix();
+            let q = quaternion_of_rotation(&r);
+            assert!(q.w >= 0.0, "axis {a}, angle {angle}: w = {}", q.w);
+            assert!(
+                (rotation_of_quaternion(&q) - r).norm() < 1e-12,
+                "axis {a}, angle {angle}"
+            );
+        }
     }
 }

@@ -279,6 +279,23 @@ fn delays_quantise_up_with_a_nanosecond_tolerance() {
     assert_eq!(quantised_delay_s(0.002 + 1e-8, 0.001), 0.003);
 }
 
+/// A delay line holds what is in flight and releases the newest due value.
+#[test]
+fn a_delay_line_counts_what_is_in_flight() {
+    use indi_sim::sensors::DelayLine;
+    let mut line = DelayLine::new(1000.0, 0.01);
+    assert!(line.is_empty());
+    line.push(0.005, 1.0);
+    line.push(0.006, 2.0);
+    assert!(!line.is_empty());
+    assert_eq!(line.len(), 2);
+    assert_eq!(line.pop_due(0.0055), Some(1.0));
+    assert_eq!(line.len(), 1);
+    assert_eq!(line.pop_due(0.01), Some(2.0));
+    assert!(line.is_empty());
+    assert_eq!(line.len(), 0);
+}
+
 /// The discrete noise σ of the IMU is its density × √(rate/2) (white noise band-limited at
 /// Nyquist), and 0 with the noise off.
 #[test]
@@ -324,4 +341,207 @@ fn the_mocap_reports_its_latency() {
             .0,
         0.0
     );
+}
+
+/// When the rotor's edges come faster than the capture timer's tick (1 kHz timer, 64 edges per
+/// revolution at 1000 rad/s: an edge every 0.1 ms), several edges share one captured tick; the
+/// zero periods between them are not measurements, so the reading stays finite, positive and
+/// within what the timer can resolve, pitch / tick, and the edges go on being counted.
+#[test]
+fn edges_faster_than_the_timer_tick_give_a_bounded_reading() {
+    let o = EncoderOptions {
+        pulses_per_rev: 64,
+        timer_clock_hz: 1000.0,
+        edge_jitter_s: 0.0,
+        ..EncoderOptions::default()
+    };
+    let w = 1000.0;
+    let pitch = 2.0 * std::f64::consts::PI / 64.0;
+    let mut e = Encoders::new(
+        &o,
+        1000.0,
+        true,
+        false,
+        5,
+        &Vector4::repeat(w),
+        &Vector4::zeros(),
+    )
+    .unwrap();
+    let dt = 1e-4;
+    for k in 1..=2000 {
+        let t = k as f64 * dt;
+        e.update(t, &Vector4::repeat(w * t), &Vector4::repeat(w));
+        for r in e.reading().iter() {
+            assert!(
+                r.is_finite() && *r > 0.0 && *r <= pitch * 1000.0 * (1.0 + 1e-9),
+                "t = {t}: {r}"
+            );
+        }
+    }
+}
+
+/// The IMU and the encoders report the delivery delay they were built with.
+#[test]
+fn the_imu_and_the_encoders_report_their_delays() {
+    let o = ImuOptions {
+        delay_s: 0.0036,
+        ..ImuOptions::default()
+    };
+    assert_eq!(
+        Imu::new(&o, 500.0, false, false, 1).unwrap().delay_s(),
+        0.0036
+    );
+    let o = EncoderOptions {
+        delay_s: 0.0007,
+        ..EncoderOptions::default()
+    };
+    let e = Encoders::new(
+        &o,
+        500.0,
+        true,
+        false,
+        1,
+        &Vector4::repeat(1000.0),
+        &Vector4::zeros(),
+    );
+    assert_eq!(e.unwrap().delay_s(), 0.0007);
+}
+
+/// The IMU dropout window is [start, start + duration).
+#[test]
+fn the_imu_dropout_lasts_from_its_start_for_its_duration() {
+    let o = ImuOptions {
+        dropout_start_s: 1.0,
+        dropout_duration_s: 0.05,
+        ..ImuOptions::default()
+    };
+    let inside = |t: f64| o.in_dropout(t);
+    assert_eq!(
+        [
+            inside(0.99),
+            inside(1.0),
+            inside(1.04),
+            inside(1.05),
+            inside(2.0)
+        ],
+        [false, true, true, false, false]
+    );
+}
+
+/// The vibration is periodic in each rotor's angle: turning any rotor by a whole revolution
+/// gives the same gyro and accelerometer vibration (sinusoids of the rotor angle plus a phase).
+#[test]
+fn vibration_is_periodic_in_each_rotor_angle() {
+    use indi_sim::sensors::Vibration;
+    let v = Vibration::new(2.0, 0.3, 1386.0, f64::INFINITY, 7).unwrap();
+    let w = Vector4::new(1300.0, 1400.0, 1350.0, 1420.0);
+    let a = Vector4::new(0.3, 1.1, 2.0, -0.7);
+    let (g0, a0) = v.at(&a, &w);
+    assert!(a0.norm() > 0.1 && g0.norm() > 0.01, "{a0} {g0}");
+    for i in 0..4 {
+        let mut turned = a;
+        turned[i] += 2.0 * std::f64::consts::PI;
+        let (g1, a1) = v.at(&turned, &w);
+        assert!(
+            (a1 - a0).norm() < 1e-9 && (g1 - g0).norm() < 1e-9,
+            "rotor {i}: {a1} vs {a0}, {g1} vs {g0}"
+        );
+    }
+}
+
+/// The vibration phases are uniform over the revolution: over 400 seeds, rotor 1's vibration
+/// at rotor angle 0 (amplitude × sin φ) and at π/2 (amplitude × cos φ) have the same mean
+/// square, as E[sin² φ] = E[cos² φ] = ½ for a uniform φ (phases drawn from part of the circle
+/// would make them differ: 2/π · u instead of 2π · u gives about 0.1; measured 0.90, bounds
+/// 0.75–1.33, about ±3 standard errors of the 800 phases).
+#[test]
+fn vibration_phases_are_uniform_over_the_revolution() {
+    use indi_sim::sensors::Vibration;
+    let w = Vector4::new(1386.0, 0.0, 0.0, 0.0);
+    let (mut sin2, mut cos2) = (0.0, 0.0);
+    for seed in 0..400 {
+        let v = Vibration::new(2.0, 0.3, 1386.0, f64::INFINITY, seed).unwrap();
+        let at = |a: f64| v.at(&Vector4::new(a, 0.0, 0.0, 0.0), &w);
+        let ((g0, a0), (g1, a1)) = (at(0.0), at(std::f64::consts::FRAC_PI_2));
+        sin2 += a0.norm_squared() + g0.norm_squared() / 0.3f64.powi(2) * 4.0;
+        cos2 += a1.norm_squared() + g1.norm_squared() / 0.3f64.powi(2) * 4.0;
+    }
+    let ratio = sin2 / cos2;
+    assert!((0.75..=1.33).contains(&ratio), "{ratio}");
+}
+
+/// The mocap latency and the encoder and IMU delays are at most 1 s, the mocap jitter at most
+/// 0.1 s (and the IMU's low-pass positive):
+/// those limits are accepted, anything above refused by name.
+#[test]
+fn sensor_delays_above_their_limits_are_refused() {
+    let enc = EncoderOptions {
+        delay_s: 1.0,
+        ..EncoderOptions::default()
+    };
+    enc.validate().unwrap();
+    let late = EncoderOptions {
+        delay_s: 2.0,
+        ..enc
+    };
+    assert!(matches!(
+        late.validate(),
+        Err(indi_sim::SimError::InvalidArgument {
+            name: "encoder.delay_s",
+            ..
+        })
+    ));
+    let imu = ImuOptions {
+        delay_s: 1.0,
+        ..ImuOptions::default()
+    };
+    imu.validate().unwrap();
+    // The IMU's internal low-pass must be positive (∞: none); NaN or ≤ 0 is refused.
+    for lowpass_hz in [f64::NAN, 0.0, -100.0] {
+        assert!(matches!(
+            ImuOptions { lowpass_hz, ..imu }.validate(),
+            Err(indi_sim::SimError::InvalidArgument {
+                name: "imu.lowpass_hz",
+                ..
+            })
+        ));
+    }
+    assert!(matches!(
+        ImuOptions {
+            delay_s: 2.0,
+            ..imu
+        }
+        .validate(),
+        Err(indi_sim::SimError::InvalidArgument {
+            name: "imu.delay_s",
+            ..
+        })
+    ));
+    let ok = MocapOptions {
+        latency_s: 1.0,
+        latency_jitter_s: 0.1,
+        ..MocapOptions::default()
+    };
+    ok.validate().unwrap();
+    for (bad, name) in [
+        (
+            MocapOptions {
+                latency_s: 2.0,
+                ..ok
+            },
+            "mocap.latency_s",
+        ),
+        (
+            MocapOptions {
+                latency_jitter_s: 0.2,
+                ..ok
+            },
+            "mocap.latency_jitter_s",
+        ),
+    ] {
+        match bad.validate() {
+            Err(indi_sim::SimError::InvalidArgument { name: got, .. }) => assert_eq!(got, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
 }

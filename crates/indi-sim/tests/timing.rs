@@ -355,6 +355,19 @@ fn motor_spin_up_is_faster_than_spin_down_by_the_ratio() {
     assert!((m.tau_s(wr / 100.0, true) / 0.03 - 2.0).abs() < 1e-12);
     assert!((m.tau_s(wr * 100.0, true) / 0.03 - 0.5).abs() < 1e-12);
     assert!((m.tau_s(0.0, true) / 0.03 - 2.0).abs() < 1e-12);
+    // The motor's rate uses that same τ(ω) on either side of ω_ref, for the square-root
+    // exponent (the default) and a general one: ω̇ = (ω_ss − ω)/τ(ω).
+    for e in [0.5, 0.7] {
+        let m = MotorShape::new(0.03, 1.0, e, wr);
+        for w in [0.3 * wr, 0.8 * wr, 1.5 * wr, 3.0 * wr] {
+            let want = 10.0 / m.tau_s(w, true);
+            assert!(
+                (m.rate(w + 10.0, w) / want - 1.0).abs() < 1e-12,
+                "e {e}, ω {w}: {} vs {want}",
+                m.rate(w + 10.0, w)
+            );
+        }
+    }
 
     // In the plant: the time to 63 % of a small step, up and down.
     let q = Quadrotor::paper_default();
@@ -363,12 +376,12 @@ fn motor_spin_up_is_faster_than_spin_down_by_the_ratio() {
         motor_spin_down_ratio: 1.3,
         ..PlantOptions::ideal()
     };
-    let step_time = |from_pwm: f64, to_pwm: f64| {
+    let step_time_in = |o: &PlantOptions, from_pwm: f64, to_pwm: f64| {
         let mut x0 = PlantState::at_rest();
-        let mut plant = Plant::new(p, &o, q.params(), x0, 0).unwrap();
+        let mut plant = Plant::new(p, o, q.params(), x0, 0).unwrap();
         let w_from = plant.esc().speed_at_nominal_rad_s(from_pwm);
         x0.motor_speed_rad_s = Vector4::repeat(w_from);
-        plant = Plant::new(p, &o, q.params(), x0, 0).unwrap();
+        plant = Plant::new(p, o, q.params(), x0, 0).unwrap();
         let mut t = 0.0;
         let pwm = Vector4::repeat(to_pwm);
         plant.step(&pwm);
@@ -387,12 +400,29 @@ fn motor_spin_up_is_faster_than_spin_down_by_the_ratio() {
             assert!(t < 1.0); // a loop guard (crossings measured at ≤ 0.033 s), not a bound
         }
     };
+    let step_time = |from_pwm: f64, to_pwm: f64| step_time_in(&o, from_pwm, to_pwm);
     let v = q.params().pwm_max;
     let (lo, hi) = (0.5 * v, 0.52 * v);
     let t_up = step_time(lo, hi);
     let t_down = step_time(hi, lo);
     eprintln!("63 % step times: up {t_up} s, down {t_down} s");
     assert!((t_down / t_up - 1.3).abs() < 0.02, "{t_up} {t_down}"); // measured 0.0119
+
+    // The speed dependence alone (r = 1, e = 0.5) is in the plant too: a small step at a speed
+    // below the hover speed ω_ref is slower than with e = 0 by (ω_ref/ω)^e.
+    let shaped = |e: f64| PlantOptions {
+        motor_tau_speed_exponent: e,
+        ..PlantOptions::ideal()
+    };
+    let (lo, hi) = (0.25 * v, 0.26 * v);
+    let slow = step_time_in(&shaped(0.5), lo, hi) / step_time_in(&shaped(0.0), lo, hi);
+    let plant = Plant::new(p, &shaped(0.0), q.params(), PlantState::at_rest(), 0).unwrap();
+    let w = plant.esc().speed_at_nominal_rad_s(lo);
+    let want = (p.hover_speed_rad_s(9.80665) / w).sqrt();
+    assert!(
+        want > 1.1 && (slow / want - 1.0).abs() < 0.03,
+        "{slow} vs {want}"
+    );
 }
 
 #[test]
