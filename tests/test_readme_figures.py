@@ -181,7 +181,6 @@ def test_race_breakdown() -> None:
         return real.replace(**{f: getattr(ideal, f) for f in fields})
 
     plants = {
-        "realistic": real,
         "drag": off("rotor_drag", "body_drag", "aero_moment"),
         "esc-battery": off("esc_mismatch", "battery_sag"),
         "wind": off("constant_wind", "gusts"),
@@ -193,18 +192,20 @@ def test_race_breakdown() -> None:
         "ideal": ideal,
     }
     want = _table("race-breakdown", SEEDS)
-    got = {n: _mean_rms_cm([dict(trajectory=tr, quad=q, plant=p, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
-           for n, p in plants.items()}
+    # The realistic race with its whole log: its RMS, per axis and height above the reference.
+    flights = [iq.simulate(tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS]
+    got = {"realistic": float(np.mean([f.metrics.rms_pos_err_m for f in flights])) * 100.0}
+    got.update({n: _mean_rms_cm([dict(trajectory=tr, quad=q, plant=p, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0) for s in SEEDS])
+                for n, p in plants.items()})
     bad = [f"{n}: {g:.3f} cm, results file {want[n]}" for n, g in got.items()
            if want[n]["diverged"] != 0 or g != pytest.approx(want[n]["rms_pos_err_cm"]["mean"], rel=REL)]
     together = ("wind", "latency", "vibration", "noise", "vehicle")
-    w = {n: want[n]["rms_pos_err_cm"]["mean"] for n in plants}
+    w = {n: want[n]["rms_pos_err_cm"]["mean"] for n in got}
     change, change_want = (max(abs(d[n] - d["realistic"]) for n in together) for d in (got, w))
     if abs(change - change_want) > max(REL * change_want, 0.005):
         bad.append(f"largest change of {together}: {change:.3f} cm, results file {change_want:.3f}")
     axes, height = [], []
-    for s in SEEDS:
-        f = iq.simulate(tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=2000.0)
+    for f in flights:
         e = f.position_m - f.ref_position_m
         axes.append(np.sqrt(np.mean(e**2, axis=0)) * 100.0)
         height.append(-e[:, 2].min() * 100.0)

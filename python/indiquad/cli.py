@@ -182,8 +182,9 @@ def cmd_table2(a: argparse.Namespace) -> int:
     n = len(seeds)
     note_seeds = seed_note(seeds)
     laps = "one lap" if a.laps == 1.0 else f"{a.laps:g} lap(s)"
+    law = f"{a.attitude} attitude law" + (", adaptive INDI" if a.adaptive else "")
     _status(f"Table II: {len(paper.TABLE_II)} columns × {n} seed(s) ({note_seeds}), {a.plant} plant, {a.vehicle} vehicle, "
-            f"{a.rate:g} Hz, {a.attitude} attitude law{', adaptive INDI' if a.adaptive else ''}, {laps} each ...")
+            f"{a.rate:g} Hz, {law}, {laps} each ...")
     quad = Quadrotor.preset(a.vehicle)
     scen = table2_scenarios(seeds, plant=plant, quad=quad, rate_hz=a.rate, attitude=a.attitude, laps=a.laps, adaptive=a.adaptive)
     results = fly_all(scen, workers=a.workers, what="Table II flights")
@@ -228,7 +229,6 @@ def cmd_table2(a: argparse.Namespace) -> int:
         notes.append(note)
     what = "one seed" if n == 1 else f"mean ± sd over {n} seeds"
     setup = "" if (a.vehicle, a.rate) == ("default", 500.0) else f"{a.vehicle} vehicle at {a.rate:g} Hz, "
-    law = f"{a.attitude} attitude law" + (", adaptive INDI" if a.adaptive else "")
     title = f"Table II: paper vs indiquad ({setup}{a.plant} plant, {law}, {laps} each, {what}; {note_seeds})"
     print(render(headers, cols, title=title))
     print()

@@ -392,21 +392,26 @@ def compute_race_breakdown() -> Data:
     rate = paper.TCST_CONTROL_RATE_HZ
     tr = race(RACE_SPEED_M_S, RACE_LAPS, quad=q)
     real, ideal = Plant.default(), Plant.ideal()
-    plants = {"realistic": real, **{n: real.replace(**{f: getattr(ideal, f) for f in fs}) for n, fs in RACE_BREAKDOWN.items()},
-              "ideal": ideal}
+    plants = {**{n: real.replace(**{f: getattr(ideal, f) for f in fs}) for n, fs in RACE_BREAKDOWN.items()}, "ideal": ideal}
     data: Data = {}
-    for name, plant in plants.items():
-        res = fly_all([dict(trajectory=tr, quad=q, plant=plant, seed=s, duration_s=tr.lap_time_s, rate_hz=rate) for s in SEEDS_0_9],
-                      what=f"race flights, {name}")
-        data[name] = {"diverged": _diverged(res), "rms_pos_err_cm": _metrics(res, ("rms_pos_err_cm",))["rms_pos_err_cm"]}
-    axes, height = [], []
-    with Progress(len(SEEDS_0_9), "race flights, per axis") as prog:
+
+    def entry(res: Sequence[FlightResult]) -> Data:
+        return {"diverged": _diverged(res), "rms_pos_err_cm": _metrics(res, ("rms_pos_err_cm",))["rms_pos_err_cm"]}
+
+    # The realistic race, flown with its whole log (per axis, height) and its metrics from it.
+    axes, height, metrics = [], [], []
+    with Progress(len(SEEDS_0_9), "race flights, realistic, per axis") as prog:
         for s in SEEDS_0_9:
             f = simulate(tr, quad=q, seed=s, duration_s=tr.lap_time_s, rate_hz=rate)
             e = f.position_m - f.ref_position_m
             axes.append(np.sqrt(np.mean(e**2, axis=0)) * 100.0)
             height.append(float(np.max(-e[:, 2])) * 100.0)  # z down: above the reference is −e_z
+            metrics.append(f.metrics)
             prog.advance()
+    data["realistic"] = entry(metrics)
+    for name, plant in plants.items():
+        data[name] = entry(fly_all([dict(trajectory=tr, quad=q, plant=plant, seed=s, duration_s=tr.lap_time_s, rate_hz=rate)
+                                    for s in SEEDS_0_9], what=f"race flights, {name}"))
     a = np.array(axes)
     data["per_axis_rms_cm"] = [_stat(a[:, i]) for i in range(3)]
     data["max_height_above_cm"] = _stat(height)

@@ -475,22 +475,25 @@ fn vibration_phases_are_uniform_over_the_revolution() {
 /// those limits are accepted, anything above refused by name.
 #[test]
 fn sensor_delays_above_their_limits_are_refused() {
+    fn refused(r: Result<(), indi_sim::SimError>, name: &str) {
+        match r {
+            Err(indi_sim::SimError::InvalidArgument { name: got, .. }) => assert_eq!(got, name),
+            other => panic!("{name}: {other:?}"),
+        }
+    }
     let enc = EncoderOptions {
         delay_s: 1.0,
         ..EncoderOptions::default()
     };
     enc.validate().unwrap();
-    let late = EncoderOptions {
-        delay_s: 2.0,
-        ..enc
-    };
-    assert!(matches!(
-        late.validate(),
-        Err(indi_sim::SimError::InvalidArgument {
-            name: "encoder.delay_s",
-            ..
-        })
-    ));
+    refused(
+        EncoderOptions {
+            delay_s: 2.0,
+            ..enc
+        }
+        .validate(),
+        "encoder.delay_s",
+    );
     let imu = ImuOptions {
         delay_s: 1.0,
         ..ImuOptions::default()
@@ -498,50 +501,39 @@ fn sensor_delays_above_their_limits_are_refused() {
     imu.validate().unwrap();
     // The IMU's internal low-pass must be positive (∞: none); NaN or ≤ 0 is refused.
     for lowpass_hz in [f64::NAN, 0.0, -100.0] {
-        assert!(matches!(
+        refused(
             ImuOptions { lowpass_hz, ..imu }.validate(),
-            Err(indi_sim::SimError::InvalidArgument {
-                name: "imu.lowpass_hz",
-                ..
-            })
-        ));
+            "imu.lowpass_hz",
+        );
     }
-    assert!(matches!(
+    refused(
         ImuOptions {
             delay_s: 2.0,
             ..imu
         }
         .validate(),
-        Err(indi_sim::SimError::InvalidArgument {
-            name: "imu.delay_s",
-            ..
-        })
-    ));
+        "imu.delay_s",
+    );
     let ok = MocapOptions {
         latency_s: 1.0,
         latency_jitter_s: 0.1,
         ..MocapOptions::default()
     };
     ok.validate().unwrap();
-    for (bad, name) in [
-        (
-            MocapOptions {
-                latency_s: 2.0,
-                ..ok
-            },
-            "mocap.latency_s",
-        ),
-        (
-            MocapOptions {
-                latency_jitter_s: 0.2,
-                ..ok
-            },
-            "mocap.latency_jitter_s",
-        ),
-    ] {
-        match bad.validate() {
-            Err(indi_sim::SimError::InvalidArgument { name: got, .. }) => assert_eq!(got, name),
-            other => panic!("{name}: {other:?}"),
+    refused(
+        MocapOptions {
+            latency_s: 2.0,
+            ..ok
         }
-    }
+        .validate(),
+        "mocap.latency_s",
+    );
+    refused(
+        MocapOptions {
+            latency_jitter_s: 0.2,
+            ..ok
+        }
+        .validate(),
+        "mocap.latency_jitter_s",
+    );
 }
